@@ -1,0 +1,103 @@
+cmake_minimum_required(VERSION 3.25)
+project(spheremap VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo)
+endif()
+
+option(SPHEREMAP_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
+set(SPHEREMAP_OSMESA AUTO CACHE STRING "OSMesa offscreen display: AUTO, ON or OFF")
+
+add_compile_options(-Wall -Wextra -Wpedantic)
+if(SPHEREMAP_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+  add_compile_definitions(SPHEREMAP_SANITIZE=1)
+endif()
+
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(EGL REQUIRED IMPORTED_TARGET egl)
+find_package(glm REQUIRED)
+# pkg-config, not OpenImageIO's CMake config: Debian's names /usr/include/opencv4, absent without OpenCV.
+pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
+find_package(CLI11 REQUIRED)
+find_package(tomlplusplus REQUIRED)
+find_package(tinyobjloader REQUIRED)
+find_package(TinyGLTF REQUIRED)
+find_package(Threads REQUIRED)
+
+set(HAVE_OSMESA OFF)
+if(NOT SPHEREMAP_OSMESA STREQUAL "OFF")
+  pkg_check_modules(OSMESA IMPORTED_TARGET osmesa)
+  if(OSMESA_FOUND)
+    set(HAVE_OSMESA ON)
+  elseif(SPHEREMAP_OSMESA STREQUAL "ON")
+    message(FATAL_ERROR "SPHEREMAP_OSMESA=ON but osmesa was not found (apt-get install libosmesa6-dev)")
+  endif()
+endif()
+message(STATUS "OSMesa display: ${HAVE_OSMESA}")
+
+# GLSL sources live in shaders/ as files; the build embeds them so the binary runs anywhere.
+set(SHADERS shaders/object.vert shaders/object.frag shaders/quad.vert shaders/quad.frag)
+list(TRANSFORM SHADERS PREPEND ${CMAKE_SOURCE_DIR}/)
+string(REPLACE ";" "|" SHADER_LIST "${SHADERS}")  # one command-line argument
+add_custom_command(
+  OUTPUT ${CMAKE_BINARY_DIR}/generated/shaders.cpp
+  COMMAND ${CMAKE_COMMAND} -DOUT=${CMAKE_BINARY_DIR}/generated/shaders.cpp
+          "-DSOURCES=${SHADER_LIST}" -P ${CMAKE_SOURCE_DIR}/cmake/embed_shaders.cmake
+  DEPENDS ${SHADERS} ${CMAKE_SOURCE_DIR}/cmake/embed_shaders.cmake
+  VERBATIM
+  COMMENT "Embedding shaders")
+
+# app/: platform-neutral (no DRM, GBM, EGL-platform, GPIO or evdev headers).
+add_library(spheremap_app STATIC
+  app/image.cpp
+  app/mesh.cpp
+  app/mesh_io.cpp
+  app/bake.cpp
+  app/show.cpp
+  app/script.cpp
+  app/settings.cpp
+  app/gl_api.cpp
+  app/gl_objects.cpp
+  app/camera.cpp
+  app/renderer.cpp
+  app/scene.cpp
+  app/loop.cpp
+  app/commands.cpp
+  app/session.cpp
+  app/gallery.cpp
+  app/bench.cpp
+  ${CMAKE_BINARY_DIR}/generated/shaders.cpp)
+target_include_directories(spheremap_app PUBLIC app)
+target_compile_definitions(spheremap_app PUBLIC
+  SPHEREMAP_SOURCE_ASSETS="${CMAKE_SOURCE_DIR}/assets"
+  SPHEREMAP_INSTALLED_ASSETS="${CMAKE_INSTALL_PREFIX}/share/spheremap/assets")
+target_link_libraries(spheremap_app PUBLIC
+  glm::glm PkgConfig::OIIO tomlplusplus::tomlplusplus CLI11::CLI11
+  tinyobjloader::tinyobjloader TinyGLTF::TinyGLTF Threads::Threads)
+
+# platform/: one small file per backend behind app/display.hpp.
+add_library(spheremap_platform STATIC
+  platform/displays.cpp
+  platform/display_surfaceless.cpp)
+target_include_directories(spheremap_platform PUBLIC platform)
+target_link_libraries(spheremap_platform PUBLIC spheremap_app PkgConfig::EGL)
+if(HAVE_OSMESA)
+  target_sources(spheremap_platform PRIVATE platform/display_osmesa.cpp)
+  target_compile_definitions(spheremap_platform PUBLIC SPHEREMAP_HAVE_OSMESA=1)
+  target_link_libraries(spheremap_platform PUBLIC PkgConfig::OSMESA)
+endif()
+
+add_executable(spheremap app/main.cpp)
+target_link_libraries(spheremap PRIVATE spheremap_platform)
+
+include(GNUInstallDirs)
+install(TARGETS spheremap RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY assets/ DESTINATION ${CMAKE_INSTALL_DATADIR}/spheremap/assets)
+
+enable_testing()
+add_subdirectory(tests)

@@ -1,0 +1,38 @@
+#include "camera.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include <glm/gtc/matrix_transform.hpp>
+
+namespace spheremap {
+
+View makeView(const CameraSettings& camera, float aspect, float angleDegrees)
+{
+    // Fit the unit sphere into the narrower of the two fields of view, with a margin.
+    constexpr float kMargin = 1.12f;
+    const float halfVertical = glm::radians(camera.fovDegrees) * 0.5f;
+    const float halfHorizontal = std::atan(std::tan(halfVertical) * aspect);
+    const float halfFov = std::min(halfVertical, halfHorizontal);
+
+    View view;
+    view.orthographic = camera.orthographic;
+    view.distance = camera.orthographic ? 3.0f : kMargin / std::sin(halfFov);
+    glm::mat4 model = glm::translate(glm::mat4(1.0f), glm::vec3(0.0f, 0.0f, -view.distance));
+    model = glm::rotate(model, glm::radians(camera.tiltDegrees), glm::vec3(1, 0, 0));
+    model = glm::rotate(model, glm::radians(angleDegrees), glm::vec3(0, 1, 0));
+    view.modelView = model;  // the camera is the eye space's origin: view = identity
+    view.normalMatrix = glm::transpose(glm::inverse(glm::mat3(model)));
+
+    // Near and far hug the unit sphere, so a 16-bit depth buffer is plenty.
+    const float nearPlane = view.distance - 1.5f, farPlane = view.distance + 1.5f;
+    if (camera.orthographic) {
+        const float halfWidth = std::max(1.0f, aspect), halfHeight = halfWidth / aspect;
+        view.projection = glm::ortho(-halfWidth, halfWidth, -halfHeight, halfHeight, nearPlane, farPlane);
+    } else {
+        view.projection = glm::perspective(2.0f * halfVertical, aspect, nearPlane, farPlane);
+    }
+    return view;
+}
+
+}  // namespace spheremap

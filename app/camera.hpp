@@ -1,0 +1,27 @@
+// The stationary camera and the turning object: the matrices both the GPU and the CPU
+// checks use. The camera sits at the origin looking down -z; the object, scaled to the
+// unit sphere, turns about its y axis at a fixed tilt, a few units in front of it.
+#pragma once
+
+#include <glm/glm.hpp>
+
+namespace spheremap {
+
+struct CameraSettings {
+    bool orthographic = false;  // orthographic: the unit sphere exactly fills the height
+    float fovDegrees = 35.0f;   // vertical field of view (perspective)
+    float tiltDegrees = 20.0f;  // the object leans towards the camera by this much
+};
+
+struct View {
+    glm::mat4 modelView{1.0f};
+    glm::mat4 projection{1.0f};
+    glm::mat3 normalMatrix{1.0f};  // inverse-transpose of modelView's 3x3
+    bool orthographic = false;
+    float distance = 0.0f;  // camera to object centre
+};
+
+// aspect = width / height; angleDegrees = the object's turn about its y axis.
+View makeView(const CameraSettings& camera, float aspect, float angleDegrees);
+
+}  // namespace spheremap

@@ -1,0 +1,168 @@
+#include "commands.hpp"
+
+#include <iostream>
+
+#include <CLI/CLI.hpp>
+
+#include "bake.hpp"
+#include "bench.hpp"
+#include "gallery.hpp"
+#include "loop.hpp"
+#include "session.hpp"
+
+namespace spheremap {
+
+namespace {
+
+void addSceneOptions(CLI::App& command, Overrides& o)
+{
+    command.add_option("-c,--config", o.config, "Settings file (TOML); flags win over it")->check(CLI::ExistingFile);
+    command.add_option("--display", o.display, "Display backend: auto, surfaceless, osmesa");
+    command.add_option("--size", o.size, "Offscreen size WIDTHxHEIGHT (default 1280x720)");
+    command.add_option("--mesh", o.mesh, "sphere, torus, torus-knot, or a .obj/.gltf/.glb file");
+    command.add_option("--environment", o.environment, "Environment to start with: name or index");
+    command.add_option("--roughness", o.roughness, "Start with roughness on (true/false)");
+    command.add_option("--camera", o.camera, "perspective or orthographic");
+    command.add_option("--speed", o.speed, "Rotation in degrees per second; 0 = still");
+    command.add_option("--tilt", o.tilt, "Tilt of the object towards the camera, degrees");
+    command.add_option("--fov", o.fov, "Vertical field of view, degrees");
+    command.add_option("--fps", o.fps, "Frames per second of the fixed timestep");
+    command.add_option("--assets", o.assets, "Folder with the default maps");
+}
+
+struct RenderOptions {
+    long frames = 1;
+    std::optional<double> seconds;
+    std::string output = "spheremap-out/frame.png";
+    std::vector<std::string> script;
+    std::optional<std::string> gallery;
+    long galleryFrame = 0;
+    bool strict = false;
+};
+
+// Headless frames through the real loop: scripted actions fire as buttons will.
+int render(const Overrides& overrides, const RenderOptions& r, const OpenDisplay& openDisplay)
+{
+    WarningLog log;
+    const Settings settings = resolveSettings(overrides, log.warn());
+    Session session(settings, openDisplay, log.warn(), overrides.environment);
+    if (!session.offscreen) throw InputError("render needs an offscreen display (--display surfaceless)");
+    if (r.gallery) {
+        for (const auto& path : renderGallery(session, *r.gallery, r.galleryFrame)) std::cout << path << "\n";
+        return r.strict && log.count > 0 ? 3 : 0;
+    }
+    LoopOptions options;
+    options.fps = settings.fps;
+    options.maxFrames = r.seconds ? std::max(1L, std::lround(*r.seconds * settings.fps)) : r.frames;
+    options.script = parseScript(r.script, settings.fps);
+    Show show(session.stage->environmentCount(), settings.rotationSpeed,
+              ShowState{session.startEnvironment, settings.startRoughness, false, 0.0});
+    Loop loop(*session.display, *session.stage, show, options);
+    const bool everyFrame = r.output.find("{frame}") != std::string::npos;
+    loop.onFrameDone([&](long frame, const ShowState& state) {
+        if (!everyFrame && frame != options.maxFrames - 1) return;
+        std::string path = r.output;
+        if (everyFrame) path.replace(path.find("{frame}"), 7, std::to_string(frame));
+        writePng(path, readPixels(*session.gl, session.size()));
+        std::cout << "frame " << frame << ": " << session.stage->environmentName(state.environment)
+                  << ", roughness " << (state.roughness ? "on" : "off") << " -> " << path << "\n";
+    });
+    loop.run();
+    return r.strict && log.count > 0 ? 3 : 0;
+}
+
+// The kiosk's main job. With no display to show on, it renders every state headless and
+// says where the pictures are.
+int run(const Overrides& overrides, const std::string& outputFolder, const OpenDisplay& openDisplay)
+{
+    WarningLog log;
+    const Settings settings = resolveSettings(overrides, log.warn());
+    Session session(settings, openDisplay, log.warn(), overrides.environment);
+    if (session.offscreen) {
+        std::cout << "No display to show on (display '" << session.display->name()
+                  << "' is offscreen): rendering every environment headless.\n";
+        const auto paths = renderGallery(session, outputFolder, 0);
+        for (const auto& path : paths) std::cout << "  " << path << "\n";
+        std::cout << "Pictures of every environment, roughness off and on, are in "
+                  << std::filesystem::absolute(outputFolder).lexically_normal().string() << "\n";
+        return 0;
+    }
+    Show show(session.stage->environmentCount(), settings.rotationSpeed,
+              ShowState{session.startEnvironment, settings.startRoughness, false, 0.0});
+    LoopOptions options;
+    options.fixedTimestep = false;
+    options.fps = settings.fps;
+    Loop loop(*session.display, *session.stage, show, options);
+    loop.run();
+    return 0;
+}
+
+int bake(const std::string& folder)
+{
+    for (const BakedAsset& asset : bakeDefaultAssets()) {
+        const auto path = std::filesystem::path(folder) / asset.fileName;
+        writePng(path, asset.image);
+        std::cout << path.string() << "\n";
+    }
+    return 0;
+}
+
+}  // namespace
+
+int runCommandLine(int argc, char** argv, const OpenDisplay& openDisplay)
+{
+    CLI::App app{"spheremap: a sphere-mapped object for kiosk displays"};
+    app.require_subcommand(0, 1);
+    Overrides overrides;
+
+    std::string runOutput = "spheremap-out";
+    CLI::App* runCommand = app.add_subcommand("run", "Show the turning object (the default command)");
+    addSceneOptions(*runCommand, overrides);
+    runCommand->add_option("--output-dir", runOutput, "Where the headless pictures go when there is no display");
+
+    RenderOptions r;
+    CLI::App* renderCommand = app.add_subcommand("render", "Render frames headless to PNG");
+    addSceneOptions(*renderCommand, overrides);
+    renderCommand->add_option("--frames", r.frames, "Frames to render (fixed timestep)")->check(CLI::Range(1L, 10000000L));
+    renderCommand->add_option("--seconds", r.seconds, "Time to render instead of --frames");
+    renderCommand->add_option("-o,--output", r.output, "PNG path; with {frame} in it, every frame is written");
+    renderCommand->add_option("--script", r.script, "Timed actions, e.g. 10:NextEnvironment,1.5s:ToggleRoughness");
+    renderCommand->add_option("--gallery", r.gallery, "Write every environment, roughness off and on, to this folder");
+    renderCommand->add_option("--frame", r.galleryFrame, "The frame whose angle the gallery shows");
+    renderCommand->add_flag("--strict", r.strict, "Exit with status 3 if anything fell back to a built-in");
+
+    std::string bakeOutput = "assets";
+    CLI::App* bakeCommand = app.add_subcommand("bake", "Regenerate the default assets (deterministic)");
+    bakeCommand->add_option("-o,--output", bakeOutput, "Folder to write them to");
+
+    BenchOptions b;
+    CLI::App* benchCommand = app.add_subcommand("bench", "Print frame time, first-frame time and peak RSS");
+    addSceneOptions(*benchCommand, overrides);
+    benchCommand->add_option("--frames", b.frames, "Frames per case")->check(CLI::Range(3, 100000));
+    CLI::App* benchCase = app.add_subcommand("bench-case", "One benchmark case (bench runs these)");
+    benchCase->group("");  // internal: hidden from --help
+    addSceneOptions(*benchCase, overrides);
+    benchCase->add_option("case", b.caseName, "clear, quad or scene")->required();
+    benchCase->add_option("--frames", b.frames, "Frames");
+
+    CLI11_PARSE(app, argc, argv);
+    try {
+        if (*renderCommand) return render(overrides, r, openDisplay);
+        if (*bakeCommand) return bake(bakeOutput);
+        if (*benchCommand) {
+            // Each case gets bench's own flags: everything after the subcommand name.
+            for (int i = 2; i < argc; ++i) b.forwarded.emplace_back(argv[i]);
+            return bench(argv[0], b);
+        }
+        if (*benchCase) return benchOneCase(overrides, b, openDisplay);
+        return run(overrides, runOutput, openDisplay);
+    } catch (const InputError& e) {
+        std::cerr << "spheremap: " << e.what() << "\n";
+        return 2;
+    } catch (const std::exception& e) {
+        std::cerr << "spheremap: " << e.what() << "\n";
+        return 1;
+    }
+}
+
+}  // namespace spheremap

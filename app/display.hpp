@@ -1,0 +1,34 @@
+// What the app needs of a display: a current GLES2 context, its size, a way to show a
+// frame, and the file descriptors the main loop must watch. Backends live in platform/.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "gl_api.hpp"
+
+namespace spheremap {
+
+class Display {
+public:
+    virtual ~Display() = default;
+
+    virtual std::string name() const = 0;         // "surfaceless", "osmesa", "kms"
+    virtual glm::ivec2 size() const = 0;          // drawable size in pixels
+    virtual GetProcAddress procAddress() const = 0;
+    // Offscreen displays have no visible framebuffer: the app renders into its own
+    // framebuffer object and reads the pixels back.
+    virtual bool offscreen() const = 0;
+
+    // Shows the frame just drawn (a page flip on KMS; nothing to do offscreen).
+    virtual void present() {}
+    // False while a shown frame is still pending (a flip not yet done).
+    virtual bool readyForFrame() const { return true; }
+    // File descriptors for the main loop's poll(), and what to do when one is readable.
+    virtual std::vector<int> pollFds() const { return {}; }
+    virtual void handleReadable(int /*fd*/) {}
+};
+
+}  // namespace spheremap

@@ -1,0 +1,126 @@
+#include "image.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include <OpenImageIO/imagebuf.h>
+#include <OpenImageIO/imagebufalgo.h>
+#include <OpenImageIO/imageio.h>
+
+namespace spheremap {
+
+namespace OIIO = OIIO_NAMESPACE;
+
+glm::vec4 Image::sample(glm::vec2 st) const
+{
+    // GL_LINEAR with CLAMP_TO_EDGE: texel centres at (i + 0.5) / width.
+    const float x = std::clamp(st.x * width - 0.5f, 0.0f, float(width - 1));
+    const float y = std::clamp(st.y * height - 0.5f, 0.0f, float(height - 1));
+    const int x0 = int(x), y0 = int(y);
+    const int x1 = std::min(x0 + 1, width - 1), y1 = std::min(y0 + 1, height - 1);
+    const float fx = x - x0, fy = y - y0;
+    auto at = [&](int px, int py) {
+        const std::uint8_t* p = pixel(px, py);
+        return glm::vec4(p[0], p[1], p[2], p[3]) / 255.0f;
+    };
+    return glm::mix(glm::mix(at(x0, y0), at(x1, y0), fx), glm::mix(at(x0, y1), at(x1, y1), fx), fy);
+}
+
+namespace {
+
+std::string firstLine(std::string text)
+{
+    const auto end = text.find('\n');
+    if (end != std::string::npos) text.resize(end);
+    return text.empty() ? "unknown error" : text;
+}
+
+// ImageBuf (top-down, any channel count) -> Image (RGBA8, bottom-up).
+Image toImage(const OIIO::ImageBuf& source)
+{
+    const OIIO::ImageSpec& spec = source.spec();
+    OIIO::ImageBuf rgba;
+    if (spec.nchannels >= 3) {
+        const int order[] = {0, 1, 2, spec.nchannels >= 4 ? 3 : -1};
+        const float fill[] = {0, 0, 0, 1};
+        rgba = OIIO::ImageBufAlgo::channels(source, 4, order, fill);
+    } else {  // gray or gray + alpha
+        const int order[] = {0, 0, 0, spec.nchannels == 2 ? 1 : -1};
+        const float fill[] = {0, 0, 0, 1};
+        rgba = OIIO::ImageBufAlgo::channels(source, 4, order, fill);
+    }
+    if (spec.format.is_floating_point()) {
+        // HDR and EXR are linear light: clamp, then encode to sRGB like the 8-bit maps.
+        rgba = OIIO::ImageBufAlgo::clamp(rgba, 0.0f, 1.0f);
+        OIIO::ImageBufAlgo::colorconvert(rgba, rgba, "linear", "sRGB");
+    }
+    Image image(spec.width, spec.height);
+    const auto rowBytes = OIIO::stride_t(image.width) * 4;
+    // Negative y stride: write the last row first, so rows come out bottom-up.
+    rgba.get_pixels(OIIO::ROI(0, image.width, 0, image.height, 0, 1, 0, 4), OIIO::TypeDesc::UINT8,
+                    image.pixel(0, image.height - 1), OIIO::AutoStride, -rowBytes);
+    return image;
+}
+
+}  // namespace
+
+Image loadImage(const std::filesystem::path& path)
+{
+    const std::string name = path.string();
+    if (!std::filesystem::exists(path))
+        throw InputError(name + ": no such file (check the path in the settings)");
+    auto input = OIIO::ImageInput::open(name);
+    if (!input)
+        throw InputError(name + ": cannot read image: " + firstLine(OIIO::geterror()) +
+                         " (use a PNG, JPEG, EXR, HDR or TIFF file)");
+    const OIIO::ImageSpec spec = input->spec();
+    if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0)
+        throw InputError(name + ": image has no pixels (" + std::to_string(spec.width) + "x" +
+                         std::to_string(spec.height) + ")");
+    const bool isFloat = spec.format.is_floating_point();
+    OIIO::ImageBuf buffer(OIIO::ImageSpec(spec.width, spec.height, spec.nchannels,
+                                          isFloat ? OIIO::TypeDesc::FLOAT : OIIO::TypeDesc::UINT8));
+    if (!input->read_image(0, 0, 0, spec.nchannels, buffer.spec().format, buffer.localpixels()))
+        throw InputError(name + ": image data is damaged or truncated: " +
+                         firstLine(input->geterror()) + " (re-export the file)");
+    return toImage(buffer);
+}
+
+Image resizeImage(const Image& image, int width, int height)
+{
+    const OIIO::ImageSpec spec(image.width, image.height, 4, OIIO::TypeDesc::UINT8);
+    OIIO::ImageBuf source(spec, const_cast<std::uint8_t*>(image.rgba.data()));
+    OIIO::ImageBuf resized = OIIO::ImageBufAlgo::resize(
+        source, "", 0.0f, OIIO::ROI(0, width, 0, height, 0, 1, 0, 4));
+    Image out(width, height);
+    resized.get_pixels(OIIO::ROI(0, width, 0, height, 0, 1, 0, 4), OIIO::TypeDesc::UINT8,
+                       out.rgba.data());
+    return out;
+}
+
+void writePng(const std::filesystem::path& path, const Image& image)
+{
+    const std::string name = path.string();
+    if (path.has_parent_path()) {
+        std::error_code ignored;
+        std::filesystem::create_directories(path.parent_path(), ignored);
+    }
+    auto output = OIIO::ImageOutput::create(name);
+    const OIIO::ImageSpec spec(image.width, image.height, 4, OIIO::TypeDesc::UINT8);
+    if (!output || !output->open(name, spec))
+        throw InputError(name + ": cannot write image: " + firstLine(OIIO::geterror()) +
+                         " (check the folder exists and is writable)");
+    const auto rowBytes = OIIO::stride_t(image.width) * 4;
+    const bool ok = output->write_image(OIIO::TypeDesc::UINT8, image.pixel(0, image.height - 1),
+                                        OIIO::AutoStride, -rowBytes);
+    if (!ok || !output->close())
+        throw InputError(name + ": cannot write image: " + firstLine(output->geterror()));
+}
+
+void configureImageLibrary(int threads)
+{
+    OIIO::attribute("threads", threads);
+    OIIO::attribute("exr_threads", threads);
+}
+
+}  // namespace spheremap

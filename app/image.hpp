@@ -1,0 +1,49 @@
+// Images in memory and through OpenImageIO. Every image read or written goes through here.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+namespace spheremap {
+
+// Bad user input (file, mesh, config, flag). what() is one line that names the thing and
+// says what to do; callers log it and fall back to something built in.
+struct InputError : std::runtime_error {
+    using std::runtime_error::runtime_error;
+};
+
+// 8-bit RGBA, rows bottom-up (row 0 is t = 0, the first row given to GL).
+struct Image {
+    int width = 0;
+    int height = 0;
+    std::vector<std::uint8_t> rgba;  // width * height * 4
+
+    Image() = default;
+    Image(int w, int h) : width(w), height(h), rgba(std::size_t(w) * h * 4, 0) {}
+    bool empty() const { return width <= 0 || height <= 0; }
+    std::uint8_t* pixel(int x, int y) { return &rgba[(std::size_t(y) * width + x) * 4]; }
+    const std::uint8_t* pixel(int x, int y) const { return &rgba[(std::size_t(y) * width + x) * 4]; }
+    // Bilinear sample at texture coordinate st with clamp-to-edge, as GL_LINEAR does; 0..1.
+    glm::vec4 sample(glm::vec2 st) const;
+};
+
+// Reads any image OpenImageIO knows (PNG, JPEG, EXR, HDR, TIFF, ...): gray is spread to
+// RGB, a missing alpha becomes opaque, float (linear) images are clamped and encoded to
+// sRGB, rows are flipped to bottom-up. Throws InputError naming the file on failure.
+Image loadImage(const std::filesystem::path& path);
+
+// Resizes with a filter (OpenImageIO); used for power-of-two masks and oversized maps.
+Image resizeImage(const Image& image, int width, int height);
+
+// Writes a PNG (rows flipped back to top-down). Throws InputError naming the file on failure.
+void writePng(const std::filesystem::path& path, const Image& image);
+
+// Keeps OpenImageIO's thread pool small: a kiosk has other work to do.
+void configureImageLibrary(int threads);
+
+}  // namespace spheremap

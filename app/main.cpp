@@ -1,0 +1,5 @@
+// spheremap: a sphere-mapped object for kiosk displays. See README.md.
+#include "commands.hpp"
+#include "displays.hpp"
+
+int main(int argc, char** argv) { return spheremap::runCommandLine(argc, argv, spheremap::openDisplay); }

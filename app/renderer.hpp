@@ -1,0 +1,58 @@
+// Draws the scene with GLES2: the turning object, sphere-mapped per fragment.
+#pragma once
+
+#include <string>
+
+#include <glm/glm.hpp>
+
+#include "camera.hpp"
+#include "gl_api.hpp"
+#include "gl_objects.hpp"
+#include "mesh.hpp"
+
+namespace spheremap {
+
+// One environment on the GPU: the sharp layer and the blurred one roughness mixes in.
+struct GpuEnvironment {
+    Texture sharp;
+    Texture blurred;
+};
+
+class Renderer {
+public:
+    explicit Renderer(const GlApi& gl);
+
+    void setMesh(const Mesh& mesh);
+    void setMask(const Image& mask);  // the roughness mask, mapped through the mesh UVs
+    void draw(const View& view, const GpuEnvironment& environment, bool roughness,
+              glm::ivec2 viewport, glm::vec3 background) const;
+    // A fullscreen textured quad: the benchmark's floor.
+    void drawQuad(const Texture& texture, glm::ivec2 viewport) const;
+
+    const GlApi& gl() const { return gl_; }
+    bool highPrecision() const { return highPrecision_; }
+    std::string describe() const;  // renderer, version and precision, for logs
+
+private:
+    struct ObjectProgram {
+        Program program;
+        GLint modelView, projection, normalMatrix, orthographic;
+    };
+    ObjectProgram makeObjectProgram(bool roughness) const;
+    void bindMesh() const;
+
+    const GlApi& gl_;
+    bool highPrecision_ = false;
+    ObjectProgram mirror_;  // one fetch: the common case
+    ObjectProgram rough_;   // sharp + blurred + mask
+    Program quad_;
+    Buffer quadVertices_;
+    Buffer vertices_;
+    Buffer indices_;
+    GLsizei indexCount_ = 0;
+    GLenum indexType_ = GL_UNSIGNED_SHORT;
+    bool cullBackFaces_ = false;
+    Texture mask_;
+};
+
+}  // namespace spheremap

@@ -1,0 +1,141 @@
+#include "scene.hpp"
+
+#include <cstdlib>
+#include <unistd.h>
+
+#include "bake.hpp"
+
+namespace spheremap {
+
+namespace {
+
+std::filesystem::path executableFolder()
+{
+    std::error_code error;
+    const auto self = std::filesystem::read_symlink("/proc/self/exe", error);
+    return error ? std::filesystem::path{} : self.parent_path();
+}
+
+bool hasDefaultMaps(const std::filesystem::path& folder)
+{
+    std::error_code error;
+    return !folder.empty() && std::filesystem::exists(folder / "lights.png", error);
+}
+
+// A map made on the spot from the sharp layer: a blur over directions, kept small so
+// it stays quick on a weak CPU (blurred maps carry little detail anyway).
+Image blurredFrom(const Image& sharp) { return blurSphereMap(sharp, 0.25f, 64); }
+
+}  // namespace
+
+std::filesystem::path findAssets(const std::filesystem::path& configured)
+{
+    if (!configured.empty()) return configured;
+    if (const char* env = std::getenv("SPHEREMAP_ASSETS"); env && *env) return env;
+    const std::filesystem::path candidates[] = {
+        executableFolder() / "../share/spheremap/assets",
+        SPHEREMAP_INSTALLED_ASSETS,
+        SPHEREMAP_SOURCE_ASSETS,
+    };
+    for (const auto& candidate : candidates)
+        if (hasDefaultMaps(candidate)) return candidate.lexically_normal();
+    return {};
+}
+
+std::vector<EnvironmentSource> environmentSources(const Settings& settings, const std::filesystem::path& assets)
+{
+    if (!settings.environments.empty()) return settings.environments;
+    std::vector<EnvironmentSource> sources;
+    for (const char* name : {"lights", "matte", "silver", "mountain"})
+        sources.push_back({name, assets / (std::string(name) + ".png"),
+                           assets / (std::string(name) + "-blurred.png")});
+    return sources;
+}
+
+EnvironmentImages fallbackEnvironment()
+{
+    Image map = bakeSphereMap(fallbackWorld(), 128, 1);
+    return {map, map};  // a smooth gradient: its blur looks the same
+}
+
+EnvironmentImages loadEnvironment(const EnvironmentSource& source, const Warn& warn)
+{
+    EnvironmentImages images;
+    try {
+        images.sharp = loadImage(source.sharp);
+    } catch (const InputError& e) {
+        warn(std::string(e.what()) + "; showing the built-in environment for '" + source.name + "'");
+        return fallbackEnvironment();
+    }
+    if (source.blurred.empty()) {
+        images.blurred = blurredFrom(images.sharp);
+        return images;
+    }
+    try {
+        images.blurred = loadImage(source.blurred);
+    } catch (const InputError& e) {
+        warn(std::string(e.what()) + "; blurring the sharp map of '" + source.name + "' instead");
+        images.blurred = blurredFrom(images.sharp);
+    }
+    return images;
+}
+
+Image loadMask(const std::filesystem::path& path, const Warn& warn)
+{
+    try {
+        return loadImage(path);
+    } catch (const InputError& e) {
+        warn(std::string(e.what()) + "; using the built-in roughness mask");
+        return bakeMask(64);
+    }
+}
+
+Mesh loadSceneMesh(const std::string& nameOrPath, const Warn& warn)
+{
+    try {
+        return makeNamedMesh(nameOrPath);
+    } catch (const InputError& e) {
+        warn(std::string(e.what()) + "; showing the built-in torus knot");
+        return makeNamedMesh("torus-knot");
+    }
+}
+
+Stage::Stage(const GlApi& gl, const Settings& settings, const Warn& warn)
+    : renderer_(gl), settings_(settings), warn_(warn)
+{
+    const auto assets = findAssets(settings.assets);
+    if (assets.empty() && settings.environments.empty())
+        warn("no default assets found (set SPHEREMAP_ASSETS or scene.assets); showing built-in ones");
+    sources_ = environmentSources(settings, assets);
+    renderer_.setMesh(loadSceneMesh(settings.mesh, warn));
+    renderer_.setMask(loadMask(settings.mask.empty() ? assets / "mask.png" : settings.mask, warn));
+}
+
+const GpuEnvironment& Stage::environment(int index)
+{
+    auto found = loaded_.find(index);
+    if (found != loaded_.end()) return found->second;
+    const EnvironmentImages images = loadEnvironment(sources_.at(std::size_t(index)), warn_);
+    const GlApi& gl = renderer_.gl();
+    GpuEnvironment gpu{uploadTexture(gl, images.sharp, TextureUse::SphereMap),
+                       uploadTexture(gl, images.blurred, TextureUse::SphereMap)};
+    return loaded_.emplace(index, std::move(gpu)).first->second;
+}
+
+bool Stage::preloadOne()
+{
+    for (int i = 0; i < environmentCount(); ++i)
+        if (!loaded_.contains(i)) {
+            environment(i);
+            return true;
+        }
+    return false;
+}
+
+void Stage::draw(const ShowState& state, glm::ivec2 viewport)
+{
+    const View view = makeView(settings_.camera, aspect(viewport), float(state.angleDegrees));
+    renderer_.draw(view, environment(state.environment), state.roughness, viewport, settings_.background);
+}
+
+}  // namespace spheremap

@@ -1,0 +1,65 @@
+// What the show is made of: the mesh, the environments and the roughness mask, loaded
+// from the settings with a built-in fallback for each, so a bad file never means black.
+#pragma once
+
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "gl_api.hpp"
+#include "image.hpp"
+#include "mesh.hpp"
+#include "renderer.hpp"
+#include "settings.hpp"
+#include "show.hpp"
+
+namespace spheremap {
+
+using Warn = std::function<void(const std::string& line)>;
+
+// The default maps' folder: settings.assets, else $SPHEREMAP_ASSETS, else the installed
+// share/spheremap/assets beside the binary, else the source tree's assets/. Empty if none.
+std::filesystem::path findAssets(const std::filesystem::path& configured);
+
+// The environments to cycle: the configured ones, or the four defaults in `assets`.
+std::vector<EnvironmentSource> environmentSources(const Settings& settings, const std::filesystem::path& assets);
+
+struct EnvironmentImages {
+    Image sharp;
+    Image blurred;
+};
+
+// Each loader reports a bad file in one line through `warn` and returns the fallback.
+EnvironmentImages loadEnvironment(const EnvironmentSource& source, const Warn& warn);
+Image loadMask(const std::filesystem::path& path, const Warn& warn);
+Mesh loadSceneMesh(const std::string& nameOrPath, const Warn& warn);
+
+// The built-in environment: a small baked sky-over-ground, never black.
+EnvironmentImages fallbackEnvironment();
+
+// The scene on the GPU. Environments are read and uploaded on first use, so the first
+// frame waits for one map only; preloadOne() fetches the rest while the show runs.
+class Stage {
+public:
+    Stage(const GlApi& gl, const Settings& settings, const Warn& warn);
+
+    void draw(const ShowState& state, glm::ivec2 viewport);
+    bool preloadOne();  // loads one environment not yet loaded; false when all are
+    int environmentCount() const { return int(sources_.size()); }
+    const std::string& environmentName(int index) const { return sources_.at(std::size_t(index)).name; }
+    Renderer& renderer() { return renderer_; }
+    float aspect(glm::ivec2 viewport) const { return float(viewport.x) / float(viewport.y); }
+
+private:
+    const GpuEnvironment& environment(int index);
+
+    Renderer renderer_;
+    Settings settings_;
+    Warn warn_;
+    std::vector<EnvironmentSource> sources_;
+    std::map<int, GpuEnvironment> loaded_;
+};
+
+}  // namespace spheremap

@@ -1,0 +1,85 @@
+#include "session.hpp"
+
+#include <charconv>
+#include <iostream>
+
+namespace spheremap {
+
+Warn WarningLog::warn()
+{
+    return [this](const std::string& line) {
+        ++count;
+        std::cerr << "spheremap: " << line << "\n";
+    };
+}
+
+glm::ivec2 parseSize(const std::string& text)
+{
+    const auto x = text.find('x');
+    int w = 0, h = 0;
+    const char* end = text.data() + text.size();
+    const bool ok = x != std::string::npos &&
+                    std::from_chars(text.data(), text.data() + x, w).ptr == text.data() + x &&
+                    std::from_chars(text.data() + x + 1, end, h).ptr == end && w > 0 && h > 0 &&
+                    w <= 16384 && h <= 16384;
+    if (!ok) throw InputError("--size '" + text + "': expected WIDTHxHEIGHT, e.g. 1920x1080");
+    return {w, h};
+}
+
+Settings resolveSettings(const Overrides& o, const Warn& warn)
+{
+    Settings settings;
+    if (!o.config.empty()) {
+        try {
+            loadSettingsFile(o.config, settings);
+        } catch (const InputError& e) {
+            warn(std::string(e.what()) + "; using the built-in settings");
+            settings = Settings{};
+        }
+    }
+    if (o.display) settings.display = *o.display;
+    if (o.mesh) settings.mesh = *o.mesh;
+    if (o.camera) {
+        if (*o.camera != "perspective" && *o.camera != "orthographic")
+            throw InputError("--camera '" + *o.camera + "': expected perspective or orthographic");
+        settings.camera.orthographic = *o.camera == "orthographic";
+    }
+    if (o.size) {
+        const glm::ivec2 size = parseSize(*o.size);
+        settings.width = size.x;
+        settings.height = size.y;
+    }
+    if (o.speed) settings.rotationSpeed = *o.speed;
+    if (o.fps) settings.fps = *o.fps;
+    if (o.tilt) settings.camera.tiltDegrees = float(*o.tilt);
+    if (o.fov) settings.camera.fovDegrees = float(*o.fov);
+    if (o.roughness) settings.startRoughness = *o.roughness;
+    if (o.assets) settings.assets = *o.assets;
+    return settings;
+}
+
+Session::Session(const Settings& s, const OpenDisplay& openDisplay, const Warn& warn,
+                 const std::optional<std::string>& environment)
+    : settings(s)
+{
+    display = openDisplay(settings.display, {settings.width, settings.height});
+    gl = std::make_unique<GlApi>(display->procAddress());
+    if (display->offscreen()) {
+        offscreen = std::make_unique<Framebuffer>(*gl, display->size());
+        offscreen->bind();
+    }
+    stage = std::make_unique<Stage>(*gl, settings, warn);
+    startEnvironment = std::clamp(settings.startEnvironment, 0, stage->environmentCount() - 1);
+    if (!environment) return;
+    for (int i = 0; i < stage->environmentCount(); ++i)
+        if (stage->environmentName(i) == *environment || std::to_string(i) == *environment) {
+            startEnvironment = i;
+            return;
+        }
+    std::string names;
+    for (int i = 0; i < stage->environmentCount(); ++i) names += (i ? ", " : "") + stage->environmentName(i);
+    throw InputError("--environment '" + *environment + "': no such environment (choose " + names +
+                     " or an index from 0)");
+}
+
+}  // namespace spheremap

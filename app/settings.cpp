@@ -1,0 +1,225 @@
+#include "settings.hpp"
+
+#include <algorithm>
+#include <fstream>
+#include <sstream>
+
+#include <toml++/toml.h>
+
+#include "image.hpp"
+
+namespace spheremap {
+
+namespace {
+
+std::string typeName(const toml::node& node)
+{
+    switch (node.type()) {
+    case toml::node_type::string: return "a string";
+    case toml::node_type::integer: return "an integer";
+    case toml::node_type::floating_point: return "a number";
+    case toml::node_type::boolean: return "true/false";
+    case toml::node_type::array: return "an array";
+    case toml::node_type::table: return "a table";
+    default: return "a date or time";
+    }
+}
+
+// Walks one table, checking each key's type; remembers which keys it has seen so the
+// unknown ones can be reported.
+class Reader {
+public:
+    Reader(const toml::table& table, std::string prefix, const std::filesystem::path& origin)
+        : table_(table), prefix_(std::move(prefix)), origin_(origin) {}
+
+    InputError error(const toml::node& node, const std::string& key, const std::string& what) const
+    {
+        return InputError(origin_.string() + ":" + std::to_string(node.source().begin.line) + ": " +
+                          prefix_ + key + ": " + what);
+    }
+
+    const toml::node* find(const std::string& key)
+    {
+        known_.push_back(key);
+        return table_.get(key);
+    }
+
+    void number(const std::string& key, double& out, double min, double max)
+    {
+        const toml::node* node = find(key);
+        if (!node) return;
+        if (!node->is_number()) throw error(*node, key, "expected a number, got " + typeName(*node));
+        const double value = node->value<double>().value_or(0.0);
+        if (value < min || value > max)
+            throw error(*node, key, "expected a number from " + format(min) + " to " + format(max) +
+                                        ", got " + format(value));
+        out = value;
+    }
+    void number(const std::string& key, float& out, double min, double max)
+    {
+        double value = out;
+        number(key, value, min, max);
+        out = float(value);
+    }
+    void integer(const std::string& key, int& out, int min, int max)
+    {
+        const toml::node* node = find(key);
+        if (!node) return;
+        if (!node->is_integer()) throw error(*node, key, "expected an integer, got " + typeName(*node));
+        const auto value = node->value<std::int64_t>().value_or(0);
+        if (value < min || value > max)
+            throw error(*node, key, "expected an integer from " + std::to_string(min) + " to " +
+                                        std::to_string(max) + ", got " + std::to_string(value));
+        out = int(value);
+    }
+    void boolean(const std::string& key, bool& out)
+    {
+        const toml::node* node = find(key);
+        if (!node) return;
+        if (!node->is_boolean()) throw error(*node, key, "expected true or false, got " + typeName(*node));
+        out = node->value<bool>().value_or(false);
+    }
+    void string(const std::string& key, std::string& out, std::initializer_list<const char*> choices = {})
+    {
+        const toml::node* node = find(key);
+        if (!node) return;
+        if (!node->is_string()) throw error(*node, key, "expected a string, got " + typeName(*node));
+        const std::string value = node->value<std::string>().value_or("");
+        if (choices.size() != 0 && std::find(choices.begin(), choices.end(), value) == choices.end()) {
+            std::string list;
+            for (const char* c : choices) list += (list.empty() ? "" : ", ") + std::string(c);
+            throw error(*node, key, "expected one of " + list + ", got '" + value + "'");
+        }
+        out = value;
+    }
+    void path(const std::string& key, std::filesystem::path& out)
+    {
+        std::string text;
+        string(key, text);
+        if (!text.empty()) out = origin_.parent_path() / text;  // relative to the file
+    }
+    void colour(const std::string& key, glm::vec3& out)
+    {
+        const toml::node* node = find(key);
+        if (!node) return;
+        const toml::array* array = node->as_array();
+        if (!array || array->size() != 3 || !allNumbers(*array))
+            throw error(*node, key, "expected [red, green, blue] with numbers from 0 to 1");
+        for (int i = 0; i < 3; ++i) {
+            const double c = (*array)[std::size_t(i)].value<double>().value_or(-1.0);
+            if (c < 0.0 || c > 1.0) throw error(*node, key, "expected colour values from 0 to 1");
+            out[i] = float(c);
+        }
+    }
+
+    // Every key not asked about is a mistake (a typo most likely): say so.
+    void rejectUnknown() const
+    {
+        for (const auto& [key, node] : table_) {
+            const std::string name(key.str());
+            if (std::find(known_.begin(), known_.end(), name) != known_.end()) continue;
+            std::string list;
+            for (const auto& k : known_) list += (list.empty() ? "" : ", ") + k;
+            throw error(node, name, "unknown key (known here: " + list + ")");
+        }
+    }
+
+private:
+    static bool allNumbers(const toml::array& array)
+    {
+        for (const auto& e : array)
+            if (!e.is_number()) return false;
+        return true;
+    }
+    static std::string format(double v)
+    {
+        std::ostringstream out;
+        out << v;
+        return out.str();
+    }
+
+    const toml::table& table_;
+    std::string prefix_;
+    const std::filesystem::path& origin_;
+    std::vector<std::string> known_;
+};
+
+const toml::table* subTable(Reader& reader, const std::string& key)
+{
+    const toml::node* node = reader.find(key);
+    if (!node) return nullptr;
+    if (!node->is_table()) throw reader.error(*node, key, "expected a table ([" + key + "]), got " + typeName(*node));
+    return node->as_table();
+}
+
+void readEnvironments(Reader& top, const std::filesystem::path& origin, Settings& settings)
+{
+    const toml::node* node = top.find("environments");
+    if (!node) return;
+    const toml::array* array = node->as_array();
+    if (!array || !array->is_array_of_tables())
+        throw top.error(*node, "environments", "expected [[environments]] tables with name and image");
+    settings.environments.clear();
+    for (std::size_t i = 0; i < array->size(); ++i) {
+        const toml::table& table = *(*array)[i].as_table();
+        Reader reader(table, "environments[" + std::to_string(i) + "].", origin);
+        EnvironmentSource source;
+        reader.string("name", source.name);
+        reader.path("image", source.sharp);
+        reader.path("blurred", source.blurred);
+        reader.rejectUnknown();
+        if (source.sharp.empty()) throw reader.error(table, "image", "missing (the sphere-map file to show)");
+        if (source.name.empty()) source.name = source.sharp.stem().string();
+        settings.environments.push_back(source);
+    }
+}
+
+}  // namespace
+
+void loadSettingsText(const std::string& text, const std::filesystem::path& origin, Settings& settings)
+{
+    toml::table root;
+    try {
+        root = toml::parse(text, origin.string());
+    } catch (const toml::parse_error& e) {
+        throw InputError(origin.string() + ":" + std::to_string(e.source().begin.line) +
+                         ": not valid TOML: " + std::string(e.description()));
+    }
+    Reader top(root, "", origin);
+    top.string("display", settings.display, {"auto", "surfaceless", "osmesa"});
+    top.integer("width", settings.width, 1, 16384);
+    top.integer("height", settings.height, 1, 16384);
+    top.number("fps", settings.fps, 1.0, 1000.0);
+    if (const toml::table* scene = subTable(top, "scene")) {
+        Reader reader(*scene, "scene.", origin);
+        reader.string("mesh", settings.mesh);
+        if (!settings.mesh.empty() && settings.mesh != "sphere" && settings.mesh != "torus" &&
+            settings.mesh != "torus-knot")
+            settings.mesh = (origin.parent_path() / settings.mesh).string();
+        reader.number("rotation_speed", settings.rotationSpeed, -3600.0, 3600.0);
+        reader.number("tilt", settings.camera.tiltDegrees, -90.0, 90.0);
+        reader.number("fov", settings.camera.fovDegrees, 5.0, 120.0);
+        std::string camera = settings.camera.orthographic ? "orthographic" : "perspective";
+        reader.string("camera", camera, {"perspective", "orthographic"});
+        settings.camera.orthographic = camera == "orthographic";
+        reader.colour("background", settings.background);
+        reader.path("assets", settings.assets);
+        reader.path("mask", settings.mask);
+        reader.integer("environment", settings.startEnvironment, 0, 1000);
+        reader.boolean("roughness", settings.startRoughness);
+        reader.rejectUnknown();
+    }
+    readEnvironments(top, origin, settings);
+    top.rejectUnknown();
+}
+
+void loadSettingsFile(const std::filesystem::path& file, Settings& settings)
+{
+    std::ifstream in(file);
+    if (!in) throw InputError(file.string() + ": cannot open settings file (check the path given to --config)");
+    std::ostringstream text;
+    text << in.rdbuf();
+    loadSettingsText(text.str(), file, settings);
+}
+
+}  // namespace spheremap

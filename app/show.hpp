@@ -1,0 +1,46 @@
+// The show: what the kiosk is showing, changed only by actions and the passing of time.
+// Pure: no clocks, no I/O; the loop passes time in.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <string_view>
+
+namespace spheremap {
+
+enum class Action {
+    NextEnvironment,      // the seed's E key
+    PreviousEnvironment,
+    ToggleRoughness,      // the seed's D key
+    PauseRotation,
+    Screenshot,           // handled by the loop: it needs the pixels
+};
+
+std::string_view actionName(Action action);
+std::optional<Action> parseAction(std::string_view name);  // "NextEnvironment", "next-environment"
+std::string actionNames();  // "NextEnvironment, PreviousEnvironment, ..." for error messages
+
+struct ShowState {
+    int environment = 0;
+    bool roughness = false;
+    bool paused = false;
+    double angleDegrees = 0.0;  // the object's turn
+    bool operator==(const ShowState&) const = default;
+};
+
+class Show {
+public:
+    Show(int environmentCount, double degreesPerSecond, ShowState initial = {});
+
+    void apply(Action action);
+    void advance(double seconds);  // turns the object unless paused
+    const ShowState& state() const { return state_; }
+    int environmentCount() const { return environmentCount_; }
+
+private:
+    int environmentCount_;
+    double degreesPerSecond_;
+    ShowState state_;
+};
+
+}  // namespace spheremap

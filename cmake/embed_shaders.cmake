@@ -1,0 +1,11 @@
+# Writes OUT: a C++ file with each shader in SOURCES as a string, looked up by file name.
+set(body "// Generated from shaders/ by cmake/embed_shaders.cmake; do not edit.\n#include <string_view>\n#include \"shaders.hpp\"\nnamespace spheremap {\nstd::string_view shaderSource(std::string_view name)\n{\n")
+string(REPLACE "|" ";" SOURCES "${SOURCES}")
+foreach(src IN LISTS SOURCES)
+  get_filename_component(name ${src} NAME)
+  file(READ ${src} text)
+  string(APPEND body "    if (name == \"${name}\") return R\"glsl(${text})glsl\";\n")
+endforeach()
+string(APPEND body "    return {};\n}\n}  // namespace spheremap\n")
+file(WRITE ${OUT}.tmp "${body}")
+file(COPY_FILE ${OUT}.tmp ${OUT} ONLY_IF_DIFFERENT)

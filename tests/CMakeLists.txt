@@ -1,0 +1,21 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# spheremap_test(NAME LABEL sources...): one GoogleTest program, its tests labelled LABEL
+# (unit: pure CPU; render: needs the headless EGL display; vm: boots a virtual machine).
+function(spheremap_test name label)
+  if(NOT EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${ARGV2})
+    return()
+  endif()
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE spheremap_platform GTest::gtest_main)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(${name} PRIVATE
+    SPHEREMAP_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
+    SPHEREMAP_BINARY="$<TARGET_FILE:spheremap>")
+  gtest_discover_tests(${name} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 120)
+endfunction()
+
+spheremap_test(test_sphere_map unit test_sphere_map.cpp)
+spheremap_test(test_mesh unit test_mesh.cpp)
+spheremap_test(test_bake unit test_bake.cpp)
