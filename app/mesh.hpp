@@ -32,6 +32,8 @@ Mesh makeTorus(float ringRadius = 1.0f, float tubeRadius = 0.4f, int ringSegment
 
 // (p,q) torus knot as a tube of radius tubeRadius; normals exact for the tube (the
 // offset direction from the analytic curve, perpendicular to its analytic tangent).
+// The curve lies on the torus with radii 1 and 0.5 around the y axis: p turns around the
+// axis, q through the hole. u follows the curve, v goes around the tube.
 Mesh makeTorusKnot(int p = 2, int q = 3, float tubeRadius = 0.35f, int curveSegments = 192,
                    int tubeSegments = 16);
 

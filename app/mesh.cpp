@@ -1,0 +1,175 @@
+// Procedural meshes with analytic normals, and the normal / fitting helpers every mesh uses.
+#include "mesh.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <numbers>
+#include <stdexcept>
+
+namespace spheremap {
+
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+constexpr double kTau = 2.0 * std::numbers::pi;
+
+struct SurfacePoint {
+    glm::dvec3 position;
+    glm::dvec3 normal;
+};
+
+// A (cols + 1) x (rows + 1) vertex grid with uv = (i / cols, j / rows); the last column and
+// row repeat the first so u and v reach exactly 1. pointAt(i, j) gives the surface there;
+// its u and v directions must turn counter-clockwise about the outward normal
+// (d/du x d/dv outward), which makes (a, b, c), (a, c, d) front faces.
+template <class PointAt>
+Mesh grid(int cols, int rows, PointAt pointAt)
+{
+    Mesh mesh;
+    mesh.closed = true;
+    mesh.vertices.reserve(std::size_t(cols + 1) * (rows + 1));
+    for (int j = 0; j <= rows; ++j) {
+        for (int i = 0; i <= cols; ++i) {
+            const SurfacePoint s = pointAt(i, j);
+            mesh.vertices.push_back({glm::vec3(s.position), glm::vec3(glm::normalize(s.normal)),
+                                     glm::vec2(float(i) / float(cols), float(j) / float(rows))});
+        }
+    }
+    auto at = [cols](int i, int j) { return std::uint32_t(j * (cols + 1) + i); };
+    auto add = [&mesh](std::uint32_t a, std::uint32_t b, std::uint32_t c) {
+        const glm::vec3 pa = mesh.vertices[a].position;
+        const glm::vec3 e = glm::cross(mesh.vertices[b].position - pa, mesh.vertices[c].position - pa);
+        if (glm::dot(e, e) == 0.0f) return;  // collapsed at a sphere pole: skip, it draws nothing
+        mesh.indices.insert(mesh.indices.end(), {a, b, c});
+    };
+    for (int j = 0; j < rows; ++j) {
+        for (int i = 0; i < cols; ++i) {
+            add(at(i, j), at(i + 1, j), at(i + 1, j + 1));
+            add(at(i, j), at(i + 1, j + 1), at(i, j + 1));
+        }
+    }
+    return mesh;
+}
+
+// Angle of grid step k of n, wrapped so the seam copy has bit-identical positions.
+double turn(int k, int n) { return kTau * double(k % n) / double(n); }
+
+void require(bool ok, const char* what)
+{
+    if (!ok) throw std::invalid_argument(what);
+}
+
+}  // namespace
+
+Mesh makeSphere(int segments, int rings)
+{
+    require(segments >= 3 && rings >= 2, "makeSphere: needs segments >= 3 and rings >= 2");
+    return grid(segments, rings, [&](int i, int j) {
+        if (j == 0 || j == rings) {
+            // Exact poles, so the cap triangles collapse cleanly and get dropped.
+            const glm::dvec3 pole(0.0, j == 0 ? -1.0 : 1.0, 0.0);
+            return SurfacePoint{pole, pole};
+        }
+        const double theta = turn(i, segments);
+        const double phi = kPi * double(j) / double(rings) - 0.5 * kPi;
+        const glm::dvec3 n(std::cos(phi) * std::cos(theta), std::sin(phi), -std::cos(phi) * std::sin(theta));
+        return SurfacePoint{n, n};
+    });
+}
+
+Mesh makeTorus(float ringRadius, float tubeRadius, int ringSegments, int tubeSegments)
+{
+    require(ringSegments >= 3 && tubeSegments >= 3, "makeTorus: needs at least 3 segments");
+    require(tubeRadius > 0.0f && tubeRadius < ringRadius, "makeTorus: needs 0 < tube < ring radius");
+    return grid(ringSegments, tubeSegments, [&](int i, int j) {
+        const double theta = turn(i, ringSegments);
+        const double phi = turn(j, tubeSegments);
+        const glm::dvec3 n(std::cos(phi) * std::cos(theta), std::sin(phi), -std::cos(phi) * std::sin(theta));
+        const glm::dvec3 centre(std::cos(theta), 0.0, -std::sin(theta));
+        return SurfacePoint{double(ringRadius) * centre + double(tubeRadius) * n, n};
+    });
+}
+
+Mesh makeTorusKnot(int p, int q, float tubeRadius, int curveSegments, int tubeSegments)
+{
+    require(p != 0 || q != 0, "makeTorusKnot: p and q cannot both be 0");
+    require(curveSegments >= 3 && tubeSegments >= 3, "makeTorusKnot: needs at least 3 segments");
+    require(tubeRadius > 0.0f, "makeTorusKnot: needs a positive tube radius");
+    // The curve lies on a torus with ring radius 1 and tube radius 0.5 around the y axis:
+    // p turns around the axis, q through the hole.
+    constexpr double R = 1.0, a = 0.5;
+    const double dp = p, dq = q, r = tubeRadius;
+    return grid(curveSegments, tubeSegments, [&](int i, int j) {
+        const double t = turn(i, curveSegments);
+        const double cp = std::cos(dp * t), sp = std::sin(dp * t);
+        const double cq = std::cos(dq * t), sq = std::sin(dq * t);
+        const double rho = R + a * cq, rho1 = -a * dq * sq, rho2 = -a * dq * dq * cq;
+        const glm::dvec3 c(rho * cp, a * sq, -rho * sp);
+        const glm::dvec3 c1(rho1 * cp - rho * dp * sp, a * dq * cq, -(rho1 * sp + rho * dp * cp));
+        const glm::dvec3 c2(rho2 * cp - 2.0 * rho1 * dp * sp - rho * dp * dp * cp, -a * dq * dq * sq,
+                            -(rho2 * sp + 2.0 * rho1 * dp * cp - rho * dp * dp * sp));
+        // Frenet frame from the analytic derivatives: exact and periodic, so the seam closes.
+        const glm::dvec3 T = glm::normalize(c1);
+        const glm::dvec3 B = glm::normalize(glm::cross(c1, c2));
+        const glm::dvec3 N = glm::cross(B, T);
+        // cos N - sin B (not + sin B) keeps d/dt x d/dphi outward.
+        const double phi = turn(j, tubeSegments);
+        const glm::dvec3 n = std::cos(phi) * N - std::sin(phi) * B;
+        return SurfacePoint{c + r * n, n};
+    });
+}
+
+void computeNormals(Mesh& mesh)
+{
+    // Vertices at one position (UV seams, split OBJ corners) share a normal, so seams do
+    // not show as creases in the reflection.
+    using Key = std::array<float, 3>;
+    auto key = [](glm::vec3 p) { return Key{p.x, p.y, p.z}; };
+    std::map<Key, glm::vec3> sums;
+    for (std::size_t t = 0; t + 2 < mesh.indices.size(); t += 3) {
+        const glm::vec3 a = mesh.vertices[mesh.indices[t]].position;
+        const glm::vec3 b = mesh.vertices[mesh.indices[t + 1]].position;
+        const glm::vec3 c = mesh.vertices[mesh.indices[t + 2]].position;
+        const glm::vec3 n = glm::cross(b - a, c - a);  // length is twice the area: area weights
+        for (glm::vec3 p : {a, b, c}) sums[key(p)] += n;
+    }
+    for (Vertex& v : mesh.vertices) {
+        const auto it = sums.find(key(v.position));
+        const float length = it == sums.end() ? 0.0f : glm::length(it->second);
+        // A vertex on no real triangle never lights anything; any unit vector will do.
+        v.normal = length > 0.0f && std::isfinite(length) ? it->second / length : glm::vec3(0.0f, 0.0f, 1.0f);
+    }
+}
+
+void fitToUnitSphere(Mesh& mesh)
+{
+    if (mesh.vertices.empty()) return;
+    glm::vec3 lo(std::numeric_limits<float>::max()), hi(std::numeric_limits<float>::lowest());
+    for (const Vertex& v : mesh.vertices) {
+        lo = glm::min(lo, v.position);
+        hi = glm::max(hi, v.position);
+    }
+    const glm::vec3 centre = 0.5f * (lo + hi);
+    float radius = 0.0f;
+    for (Vertex& v : mesh.vertices) {
+        v.position -= centre;
+        radius = std::max(radius, glm::length(v.position));
+    }
+    if (radius <= 0.0f) return;  // a single point: centred, nothing to scale
+    for (Vertex& v : mesh.vertices) v.position /= radius;
+}
+
+Mesh makeNamedMesh(const std::string& nameOrPath)
+{
+    Mesh mesh = nameOrPath == "sphere"       ? makeSphere()
+                : nameOrPath == "torus"      ? makeTorus()
+                : nameOrPath == "torus-knot" ? makeTorusKnot()
+                                             : loadMesh(nameOrPath);
+    fitToUnitSphere(mesh);
+    return mesh;
+}
+
+}  // namespace spheremap
