@@ -45,8 +45,10 @@ int render(const Overrides& overrides, const RenderOptions& r, const OpenDisplay
 {
     WarningLog log;
     const Settings settings = resolveSettings(overrides, log.warn());
+    const auto script = parseScript(r.script, settings.fps);  // refuse a bad script before any work
     Session session(settings, openDisplay, log.warn(), overrides.environment);
     if (!session.offscreen) throw InputError("render needs an offscreen display (--display surfaceless)");
+    std::cout << "renderer: " << session.stage->renderer().describe() << "\n";
     if (r.gallery) {
         for (const auto& path : renderGallery(session, *r.gallery, r.galleryFrame)) std::cout << path << "\n";
         return r.strict && log.count > 0 ? 3 : 0;
@@ -54,7 +56,7 @@ int render(const Overrides& overrides, const RenderOptions& r, const OpenDisplay
     LoopOptions options;
     options.fps = settings.fps;
     options.maxFrames = r.seconds ? std::max(1L, std::lround(*r.seconds * settings.fps)) : r.frames;
-    options.script = parseScript(r.script, settings.fps);
+    options.script = script;
     Show show(session.stage->environmentCount(), settings.rotationSpeed,
               ShowState{session.startEnvironment, settings.startRoughness, false, 0.0});
     Loop loop(*session.display, *session.stage, show, options);

@@ -21,7 +21,11 @@ GLuint compile(const GlApi& gl, GLenum type, const char* name, const std::string
 {
     const std::string_view body = shaderSource(name);
     if (body.empty()) throw std::runtime_error(std::string("shader ") + name + " is not embedded");
-    const std::string source = defines + std::string(body);
+    // Defines go after the #version line, which must come first. Desktop GL (OSMesa)
+    // needs "#version 100" spelled out: without it, it assumes 110 and rejects precision.
+    std::string source(body);
+    const auto versionEnd = source.rfind("#version", 0) == 0 ? source.find('\n') + 1 : 0;
+    source.insert(versionEnd, defines);
     const char* text = source.c_str();
     const GLuint shader = gl.CreateShader(type);
     gl.ShaderSource(shader, 1, &text, nullptr);

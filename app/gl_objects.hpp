@@ -63,8 +63,8 @@ enum class TextureUse {
 // Uploads image (rows bottom-up) as RGBA8; resizes maps larger than the GPU allows.
 Texture uploadTexture(const GlApi& gl, const Image& image, TextureUse use);
 
-// Compiles and links a program from embedded shaders; `defines` go after nothing but are
-// prepended as #define lines. Throws std::runtime_error with the driver's log.
+// Compiles and links a program from embedded shaders, with `defines` (#define lines)
+// after their #version line. Throws std::runtime_error with the driver's log.
 Program buildProgram(const GlApi& gl, const char* vertexName, const char* fragmentName,
                      const std::string& defines = {});
 

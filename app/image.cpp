@@ -6,6 +6,8 @@
 #include <OpenImageIO/imagebuf.h>
 #include <OpenImageIO/imagebufalgo.h>
 #include <OpenImageIO/imageio.h>
+#include <sys/mman.h>
+#include <unistd.h>
 
 namespace spheremap {
 
@@ -27,6 +29,29 @@ glm::vec4 Image::sample(glm::vec2 st) const
 }
 
 namespace {
+
+// OpenImageIO 2.4's PNG reader leaves libpng's default error handler in place, which
+// prints "libpng error: ..." to stderr on a bad file; our own one-line message says it
+// better. While an image is read, stderr goes to a scratch memfd that is then dropped.
+class QuietStderr {
+public:
+    QuietStderr() : saved_(dup(STDERR_FILENO)), scratch_(memfd_create("spheremap-stderr", MFD_CLOEXEC))
+    {
+        if (saved_ >= 0 && scratch_ >= 0) dup2(scratch_, STDERR_FILENO);
+    }
+    ~QuietStderr()
+    {
+        if (saved_ >= 0 && scratch_ >= 0) dup2(saved_, STDERR_FILENO);
+        if (saved_ >= 0) close(saved_);
+        if (scratch_ >= 0) close(scratch_);
+    }
+    QuietStderr(const QuietStderr&) = delete;
+    QuietStderr& operator=(const QuietStderr&) = delete;
+
+private:
+    int saved_;
+    int scratch_;
+};
 
 std::string firstLine(std::string text)
 {
@@ -69,6 +94,7 @@ Image loadImage(const std::filesystem::path& path)
     const std::string name = path.string();
     if (!std::filesystem::exists(path))
         throw InputError(name + ": no such file (check the path in the settings)");
+    const QuietStderr quiet;
     auto input = OIIO::ImageInput::open(name);
     if (!input)
         throw InputError(name + ": cannot read image: " + firstLine(OIIO::geterror()) +

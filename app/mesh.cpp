@@ -164,10 +164,23 @@ void fitToUnitSphere(Mesh& mesh)
 
 Mesh makeNamedMesh(const std::string& nameOrPath)
 {
-    Mesh mesh = nameOrPath == "sphere"       ? makeSphere()
-                : nameOrPath == "torus"      ? makeTorus()
-                : nameOrPath == "torus-knot" ? makeTorusKnot()
-                                             : loadMesh(nameOrPath);
+    // The procedural UVs run 0..1 once around each direction; repeating them along the
+    // longer one keeps the roughness mask's blobs roughly round on the surface.
+    glm::vec2 uvRepeat{1.0f, 1.0f};
+    Mesh mesh;
+    if (nameOrPath == "sphere") {
+        mesh = makeSphere();
+        uvRepeat = {2.0f, 1.0f};  // equator twice the meridian
+    } else if (nameOrPath == "torus") {
+        mesh = makeTorus();
+        uvRepeat = {3.0f, 1.0f};  // ring 1.0 around, tube 0.4
+    } else if (nameOrPath == "torus-knot") {
+        mesh = makeTorusKnot();
+        uvRepeat = {8.0f, 1.0f};  // the knot's curve is ~8 tube circumferences long
+    } else {
+        mesh = loadMesh(nameOrPath);
+    }
+    for (Vertex& v : mesh.vertices) v.uv *= uvRepeat;
     fitToUnitSphere(mesh);
     return mesh;
 }

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <limits>
 
 #include "image.hpp"
 
@@ -22,12 +23,16 @@ ScriptedAction parseEntry(const std::string& entry, double fps)
     if (seconds) when.pop_back();
     double value = 0;
     const auto [end, error] = std::from_chars(when.data(), when.data() + when.size(), value);
-    if (error != std::errc() || end != when.data() + when.size() || value < 0 || when.empty())
+    if (error != std::errc() || end != when.data() + when.size() || value < 0 || when.empty() ||
+        !std::isfinite(value))
         throw fail("'" + entry.substr(0, colon) + "' is not a frame number or a time like 1.5s");
     if (!seconds && value != std::floor(value)) throw fail("a frame number must be whole (or add s for seconds)");
     const auto action = parseAction(entry.substr(colon + 1));
     if (!action) throw fail("unknown action (choose one of " + actionNames() + ")");
-    return {seconds ? std::lround(value * fps) : long(value), *action};
+    const double frame = seconds ? std::round(value * fps) : value;
+    if (!(frame >= 0.0 && frame < double(std::numeric_limits<long>::max())))  // else the cast is undefined
+        throw fail("'" + entry.substr(0, colon) + "' is out of range for a frame number");
+    return {long(frame), *action};
 }
 
 }  // namespace

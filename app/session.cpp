@@ -49,10 +49,17 @@ Settings resolveSettings(const Overrides& o, const Warn& warn)
         settings.width = size.x;
         settings.height = size.y;
     }
-    if (o.speed) settings.rotationSpeed = *o.speed;
-    if (o.fps) settings.fps = *o.fps;
-    if (o.tilt) settings.camera.tiltDegrees = float(*o.tilt);
-    if (o.fov) settings.camera.fovDegrees = float(*o.fov);
+    // Same ranges as the settings file; written so that NaN fails too.
+    const auto ranged = [](const std::optional<double>& value, const char* flag, double min, double max) {
+        if (!(*value >= min && *value <= max))
+            throw InputError(std::string(flag) + " " + std::to_string(*value) + ": expected a number from " +
+                             std::to_string(int(min)) + " to " + std::to_string(int(max)));
+        return *value;
+    };
+    if (o.speed) settings.rotationSpeed = ranged(o.speed, "--speed", -3600, 3600);
+    if (o.fps) settings.fps = ranged(o.fps, "--fps", 1, 1000);
+    if (o.tilt) settings.camera.tiltDegrees = float(ranged(o.tilt, "--tilt", -90, 90));
+    if (o.fov) settings.camera.fovDegrees = float(ranged(o.fov, "--fov", 5, 120));
     if (o.roughness) settings.startRoughness = *o.roughness;
     if (o.assets) settings.assets = *o.assets;
     return settings;

@@ -50,7 +50,7 @@ public:
         if (!node) return;
         if (!node->is_number()) throw error(*node, key, "expected a number, got " + typeName(*node));
         const double value = node->value<double>().value_or(0.0);
-        if (value < min || value > max)
+        if (!(value >= min && value <= max))  // so that nan is out of range too
             throw error(*node, key, "expected a number from " + format(min) + " to " + format(max) +
                                         ", got " + format(value));
         out = value;
@@ -107,7 +107,7 @@ public:
             throw error(*node, key, "expected [red, green, blue] with numbers from 0 to 1");
         for (int i = 0; i < 3; ++i) {
             const double c = (*array)[std::size_t(i)].value<double>().value_or(-1.0);
-            if (c < 0.0 || c > 1.0) throw error(*node, key, "expected colour values from 0 to 1");
+            if (!(c >= 0.0 && c <= 1.0)) throw error(*node, key, "expected colour values from 0 to 1");
             out[i] = float(c);
         }
     }
@@ -216,7 +216,9 @@ void loadSettingsText(const std::string& text, const std::filesystem::path& orig
 void loadSettingsFile(const std::filesystem::path& file, Settings& settings)
 {
     std::ifstream in(file);
-    if (!in) throw InputError(file.string() + ": cannot open settings file (check the path given to --config)");
+    std::error_code ec;  // a folder opens, then reads as empty: it would pass as a blank file
+    if (!in || std::filesystem::is_directory(file, ec))
+        throw InputError(file.string() + ": cannot open settings file (check the path given to --config)");
     std::ostringstream text;
     text << in.rdbuf();
     loadSettingsText(text.str(), file, settings);

@@ -76,6 +76,7 @@ void Show::advance(double seconds)
     // Kept in [0, 360) so a kiosk running for months keeps full float precision.
     state_.angleDegrees = std::fmod(state_.angleDegrees + degreesPerSecond_ * seconds, 360.0);
     if (state_.angleDegrees < 0.0) state_.angleDegrees += 360.0;
+    if (state_.angleDegrees >= 360.0) state_.angleDegrees = 0.0;  // -1e-15 + 360 rounds to 360
 }
 
 }  // namespace spheremap

@@ -1,3 +1,4 @@
+#version 100
 // Per-fragment sphere mapping (FACTS.md §1, app/sphere_map.hpp is the CPU twin).
 // Built twice: plain (one fetch), and with ROUGHNESS defined, where a mask mapped
 // through the mesh UVs mixes the sharp and the blurred layer per pixel.

@@ -1,3 +1,4 @@
+#version 100
 // The turning object: positions and normals into eye space for per-fragment sphere mapping.
 attribute vec3 a_position;
 attribute vec3 a_normal;

@@ -1,3 +1,4 @@
+#version 100
 // A fullscreen quad: the benchmark's floor, and a way to show a texture as it is.
 attribute vec2 a_position;
 varying vec2 v_uv;

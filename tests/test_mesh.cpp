@@ -22,8 +22,8 @@ namespace {
 namespace fs = std::filesystem;
 constexpr float kTau = 2.0f * std::numbers::pi_v<float>;
 
-// Indices in range, unit normals, UVs in [0, 1] and reaching both ends.
-void expectWellFormed(const Mesh& mesh)
+// Indices in range, unit normals, UVs in [0, uvMax].
+void expectWellFormed(const Mesh& mesh, glm::vec2 uvMax = {1.0f, 1.0f})
 {
     ASSERT_FALSE(mesh.indices.empty());
     ASSERT_EQ(mesh.indices.size() % 3, 0u);
@@ -31,9 +31,9 @@ void expectWellFormed(const Mesh& mesh)
     for (const Vertex& v : mesh.vertices) {
         ASSERT_NEAR(glm::length(v.normal), 1.0f, 1e-5f);
         ASSERT_GE(v.uv.x, 0.0f);
-        ASSERT_LE(v.uv.x, 1.0f);
+        ASSERT_LE(v.uv.x, uvMax.x);
         ASSERT_GE(v.uv.y, 0.0f);
-        ASSERT_LE(v.uv.y, 1.0f);
+        ASSERT_LE(v.uv.y, uvMax.y);
     }
 }
 
@@ -136,9 +136,14 @@ TEST(ProceduralMesh, TorusKnotIsATubeAroundTheCurve)
 
 TEST(ProceduralMesh, NamedMeshes)
 {
-    for (const char* name : {"sphere", "torus", "torus-knot"}) {
+    // Named meshes repeat their UVs along the longer direction, for the mask.
+    const std::pair<const char*, float> named[] = {{"sphere", 2.0f}, {"torus", 3.0f}, {"torus-knot", 8.0f}};
+    for (const auto& [name, repeat] : named) {
         const Mesh mesh = makeNamedMesh(name);
-        expectWellFormed(mesh);
+        expectWellFormed(mesh, {repeat, 1.0f});
+        float uMax = 0.0f;
+        for (const Vertex& v : mesh.vertices) uMax = std::max(uMax, v.uv.x);
+        EXPECT_FLOAT_EQ(uMax, repeat) << name;
         EXPECT_TRUE(mesh.closed) << name;
     }
 }

@@ -1,0 +1,62 @@
+#!/bin/sh
+# The project's commands, each doing its own set-up on Debian 12:
+#   ./dev.sh run      install packages, build, run the main job (headless with no display)
+#   ./dev.sh test     install packages, build, run the whole test suite
+#   ./dev.sh sanitize the test suite built with AddressSanitizer + UBSan
+#   ./dev.sh bench    the benchmark at 1920x1080
+#   ./dev.sh bake     regenerate assets/ (deterministic)
+#   ./dev.sh goldens  regenerate tests/golden/ (say why in the commit)
+set -eu
+cd "$(dirname "$0")"
+command="${1:-run}"
+[ $# -gt 0 ] && shift
+
+jobs=$(nproc 2>/dev/null || echo 2)
+
+setup() {
+    if [ "${SPHEREMAP_SKIP_DEPS:-0}" != 1 ]; then scripts/install-deps; fi
+}
+
+build() {  # build DIR [cmake args...]
+    dir=$1; shift
+    cmake -S . -B "$dir" "$@" >/dev/null
+    cmake --build "$dir" -j "$jobs"
+}
+
+case "$command" in
+run)
+    setup
+    build build
+    exec build/spheremap run "$@"
+    ;;
+test)
+    setup
+    build build
+    exec ctest --test-dir build --output-on-failure -j "$jobs" "$@"
+    ;;
+sanitize)
+    setup
+    build build-asan -DSPHEREMAP_SANITIZE=ON -DCMAKE_BUILD_TYPE=Debug
+    # LeakSanitizer: OSMesa leaks a little at teardown by itself (FACTS.md §3).
+    ASAN_OPTIONS=detect_leaks=1 LSAN_OPTIONS=suppressions=$(pwd)/tests/lsan.supp \
+    UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+        exec ctest --test-dir build-asan --output-on-failure -j "$jobs" "$@"
+    ;;
+bench)
+    setup
+    build build
+    exec build/spheremap bench "$@"
+    ;;
+bake)
+    build build
+    exec build/spheremap bake --output assets
+    ;;
+goldens)
+    build build
+    exec scripts/update-goldens build/spheremap
+    ;;
+*)
+    echo "usage: ./dev.sh run|test|sanitize|bench|bake|goldens" >&2
+    exit 2
+    ;;
+esac

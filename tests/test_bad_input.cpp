@@ -1,0 +1,182 @@
+// Bad input through the real binary: each case prints one clear line naming the file or
+// key, and the picture falls back to something built in, never black.
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+
+#include "headless.hpp"
+
+using namespace spheremap;
+using namespace spheremap::testing;
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Result {
+    int status = -1;
+    std::string out, err;
+    std::vector<std::string> errLines() const
+    {
+        std::vector<std::string> lines;
+        std::istringstream in(err);
+        for (std::string line; std::getline(in, line);) lines.push_back(line);
+        return lines;
+    }
+};
+
+std::string slurp(const fs::path& path)
+{
+    std::ifstream in(path, std::ios::binary);
+    return {std::istreambuf_iterator<char>(in), {}};
+}
+
+void spit(const fs::path& path, const std::string& text)
+{
+    std::ofstream(path, std::ios::binary) << text;
+}
+
+class BadInput : public ::testing::Test {
+protected:
+    void SetUp() override
+    {
+        Headless probe("surfaceless", {8, 8});
+        if (!probe.ok()) GTEST_SKIP() << "no headless GL here: " << probe.error;
+        dir = fs::temp_directory_path() / ("spheremap-bad-" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+        fs::remove_all(dir);
+        fs::create_directories(dir);
+    }
+
+    Result render(const std::string& args, const std::string& size = "160x120")
+    {
+        const fs::path out = dir / "stdout.txt", err = dir / "stderr.txt";
+        const std::string command = std::string(SPHEREMAP_BINARY) + " render --display surfaceless --size " + size + " --assets " +
+                                    SPHEREMAP_SOURCE_ASSETS + " --output " + (dir / "frame.png").string() + " " + args +
+                                    " >" + out.string() + " 2>" + err.string();
+        const int status = std::system(command.c_str());
+        return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(out), slurp(err)};
+    }
+
+    // The object shows: a good share of pixels is well above the dark background.
+    void expectPicture() const
+    {
+        const Image picture = loadImage(dir / "frame.png");
+        long lit = 0;
+        for (int y = 0; y < picture.height; ++y)
+            for (int x = 0; x < picture.width; ++x)
+                lit += picture.pixel(x, y)[0] + picture.pixel(x, y)[1] + picture.pixel(x, y)[2] > 120;
+        EXPECT_GT(double(lit) / (picture.width * picture.height), 0.1) << "the picture is (nearly) black";
+    }
+
+    // Exactly one line on stderr, mentioning every word given.
+    static void expectOneLine(const Result& r, std::initializer_list<std::string> words)
+    {
+        const auto lines = r.errLines();
+        ASSERT_EQ(lines.size(), 1u) << r.err;
+        for (const auto& word : words) EXPECT_NE(lines[0].find(word), std::string::npos) << lines[0] << " lacks " << word;
+    }
+
+    fs::path dir;
+};
+
+// A config with one environment whose image is `image` (relative to the config).
+std::string environmentConfig(const std::string& image) { return "[[environments]]\nname = \"mine\"\nimage = \"" + image + "\"\n"; }
+
+}  // namespace
+
+TEST_F(BadInput, MissingEnvironmentFile)
+{
+    spit(dir / "config.toml", environmentConfig("missing.png"));
+    const Result r = render("--config " + (dir / "config.toml").string() + " --strict");
+    EXPECT_EQ(r.status, 3);  // --strict: fell back
+    expectOneLine(r, {"missing.png", "no such file", "built-in"});
+    expectPicture();
+}
+
+TEST_F(BadInput, TruncatedPng)
+{
+    const std::string whole = slurp(fs::path(SPHEREMAP_SOURCE_ASSETS) / "lights.png");
+    ASSERT_GT(whole.size(), 4000u);
+    spit(dir / "truncated.png", whole.substr(0, 3000));
+    spit(dir / "config.toml", environmentConfig("truncated.png"));
+    const Result r = render("--config " + (dir / "config.toml").string());
+    EXPECT_EQ(r.status, 0);
+    expectOneLine(r, {"truncated.png", "built-in"});
+    expectPicture();
+}
+
+TEST_F(BadInput, ZeroSizeImage)
+{
+    // A PNG signature and an IHDR chunk claiming 0x0 pixels.
+    const std::string png("\x89PNG\r\n\x1a\n\0\0\0\x0dIHDR\0\0\0\0\0\0\0\0\x08\x06\0\0\0\0\0\0\0\0\0\0\0\0IEND\xae\x42\x60\x82", 53);
+    spit(dir / "empty.png", png);
+    spit(dir / "config.toml", environmentConfig("empty.png"));
+    const Result r = render("--config " + (dir / "config.toml").string());
+    expectOneLine(r, {"empty.png", "built-in"});
+    expectPicture();
+}
+
+TEST_F(BadInput, ObjWithOutOfRangeIndices)
+{
+    spit(dir / "broken.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2 9\n");
+    const Result r = render("--mesh " + (dir / "broken.obj").string());
+    EXPECT_EQ(r.status, 0);
+    expectOneLine(r, {"broken.obj", "torus knot"});
+    expectPicture();
+}
+
+TEST_F(BadInput, GltfWithoutNormalsGetsComputedNormals)
+{
+    // A tetrahedron: positions and indices only, in an embedded base64 buffer.
+    const float positions[] = {1, 1, 1, -1, -1, 1, -1, 1, -1, 1, -1, -1};
+    const unsigned short indices[] = {0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3};  // counter-clockwise from outside
+    std::string bytes(reinterpret_cast<const char*>(positions), sizeof positions);
+    bytes.append(reinterpret_cast<const char*>(indices), sizeof indices);
+    static const char* alphabet = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    std::string base64;
+    for (std::size_t i = 0; i < bytes.size(); i += 3) {
+        const unsigned n = (unsigned char)bytes[i] << 16 | (i + 1 < bytes.size() ? (unsigned char)bytes[i + 1] << 8 : 0) |
+                           (i + 2 < bytes.size() ? (unsigned char)bytes[i + 2] : 0);
+        base64 += alphabet[n >> 18 & 63];
+        base64 += alphabet[n >> 12 & 63];
+        base64 += i + 1 < bytes.size() ? alphabet[n >> 6 & 63] : '=';
+        base64 += i + 2 < bytes.size() ? alphabet[n & 63] : '=';
+    }
+    std::ostringstream gltf;
+    gltf << R"({"asset":{"version":"2.0"},"scene":0,"scenes":[{"nodes":[0]}],"nodes":[{"mesh":0}],)"
+         << R"("meshes":[{"primitives":[{"attributes":{"POSITION":0},"indices":1}]}],)"
+         << R"("buffers":[{"byteLength":)" << bytes.size() << R"(,"uri":"data:application/octet-stream;base64,)" << base64 << R"("}],)"
+         << R"("bufferViews":[{"buffer":0,"byteOffset":0,"byteLength":48},{"buffer":0,"byteOffset":48,"byteLength":24}],)"
+         << R"("accessors":[{"bufferView":0,"componentType":5126,"count":4,"type":"VEC3","min":[-1,-1,-1],"max":[1,1,1]},)"
+         << R"({"bufferView":1,"componentType":5123,"count":12,"type":"SCALAR"}]})";
+    spit(dir / "tetra.gltf", gltf.str());
+    const Result r = render("--mesh " + (dir / "tetra.gltf").string() + " --strict");
+    EXPECT_EQ(r.status, 0) << r.err;  // no normals is valid glTF: computed, no fallback
+    EXPECT_TRUE(r.errLines().empty()) << r.err;
+    expectPicture();
+}
+
+TEST_F(BadInput, WrongTomlType)
+{
+    spit(dir / "config.toml", "[scene]\nmesh = \"sphere\"\nrotation_speed = \"fast\"\n");
+    const Result r = render("--config " + (dir / "config.toml").string());
+    EXPECT_EQ(r.status, 0);
+    expectOneLine(r, {"config.toml:3", "scene.rotation_speed", "expected a number", "built-in settings"});
+    expectPicture();
+}
+
+TEST_F(BadInput, BadFlagsAreRefusedInOneLine)
+{
+    const Result size = render("", "0x0");
+    EXPECT_EQ(size.status, 2);
+    expectOneLine(size, {"--size", "WIDTHxHEIGHT"});
+    const Result environment = render("--environment nowhere");
+    EXPECT_EQ(environment.status, 2);
+    expectOneLine(environment, {"--environment", "nowhere", "lights"});
+    const Result script = render("--script 5:Explode");
+    EXPECT_EQ(script.status, 2);
+    expectOneLine(script, {"5:Explode", "NextEnvironment"});
+    const Result fps = render("--fps nan");
+    EXPECT_EQ(fps.status, 2);
+    expectOneLine(fps, {"--fps", "expected a number from 1"});
+}

@@ -1,0 +1,562 @@
+// Settings: TOML text and files (every key, relative paths, one-line errors naming file,
+// line and key), resolveSettings (flags over the file, a bad file warned about once and
+// replaced by the built-in settings) and parseSize.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include <unistd.h>
+
+#include "image.hpp"
+#include "session.hpp"
+#include "settings.hpp"
+
+namespace spheremap {
+namespace {
+
+namespace fs = std::filesystem;
+
+// Assertions on message text (gtest_main only: no gmock matchers).
+::testing::AssertionResult StartsWith(const std::string& text, const std::string& prefix)
+{
+    if (text.rfind(prefix, 0) == 0) return ::testing::AssertionSuccess();
+    return ::testing::AssertionFailure() << "'" << text << "' does not start with '" << prefix << "'";
+}
+::testing::AssertionResult HasSubstr(const std::string& text, const std::string& part)
+{
+    if (text.find(part) != std::string::npos) return ::testing::AssertionSuccess();
+    return ::testing::AssertionFailure() << "'" << text << "' does not contain '" << part << "'";
+}
+
+const fs::path kOrigin = "/cfg/kiosk.toml";
+
+// The error loadSettingsText throws for `text` (fails the test when it throws none).
+std::string errorFor(const std::string& text, const fs::path& origin = kOrigin)
+{
+    Settings settings;
+    try {
+        loadSettingsText(text, origin, settings);
+    } catch (const InputError& e) {
+        return e.what();
+    }
+    ADD_FAILURE() << "no InputError for:\n" << text;
+    return {};
+}
+
+void expectOneLine(const std::string& message)
+{
+    EXPECT_EQ(message.find('\n'), std::string::npos) << message;
+    EXPECT_EQ(message.find('\r'), std::string::npos) << message;
+}
+
+void expectBuiltIn(const Settings& s)
+{
+    const Settings d;
+    EXPECT_EQ(s.display, d.display);
+    EXPECT_EQ(s.width, d.width);
+    EXPECT_EQ(s.height, d.height);
+    EXPECT_EQ(s.mesh, d.mesh);
+    EXPECT_EQ(s.rotationSpeed, d.rotationSpeed);
+    EXPECT_EQ(s.camera.orthographic, d.camera.orthographic);
+    EXPECT_EQ(s.camera.fovDegrees, d.camera.fovDegrees);
+    EXPECT_EQ(s.camera.tiltDegrees, d.camera.tiltDegrees);
+    EXPECT_EQ(s.background, d.background);
+    EXPECT_EQ(s.assets, d.assets);
+    EXPECT_TRUE(s.environments.empty());
+    EXPECT_EQ(s.mask, d.mask);
+    EXPECT_EQ(s.startEnvironment, d.startEnvironment);
+    EXPECT_EQ(s.startRoughness, d.startRoughness);
+    EXPECT_EQ(s.fps, d.fps);
+}
+
+// A fresh folder per test, removed afterwards.
+class SettingsFiles : public ::testing::Test {
+protected:
+    void SetUp() override
+    {
+        const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+        dir_ = fs::temp_directory_path() /
+               ("spheremap_settings_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
+        fs::remove_all(dir_);
+        fs::create_directories(dir_);
+    }
+    void TearDown() override { fs::remove_all(dir_); }
+
+    fs::path write(const std::string& name, const std::string& text)
+    {
+        const fs::path path = dir_ / name;
+        std::ofstream(path) << text;
+        return path;
+    }
+
+    fs::path dir_;
+};
+
+// --- good files ------------------------------------------------------------------------
+
+TEST(LoadSettingsText, EveryKeySetsItsField)
+{
+    const std::string text = R"(display = "surfaceless"
+width = 1920
+height = 1080
+fps = 30
+
+[scene]
+mesh = "models/bunny.obj"
+rotation_speed = -12.5
+tilt = 10
+fov = 50.5
+camera = "orthographic"
+background = [0.25, 0.5, 1]
+assets = "maps"
+mask = "/abs/mask.png"
+environment = 2
+roughness = true
+
+[[environments]]
+name = "studio"
+image = "maps/studio.png"
+blurred = "maps/studio_blur.png"
+
+[[environments]]
+image = "/srv/maps/beach.png"
+)";
+    Settings s;
+    loadSettingsText(text, kOrigin, s);
+    EXPECT_EQ(s.display, "surfaceless");
+    EXPECT_EQ(s.width, 1920);
+    EXPECT_EQ(s.height, 1080);
+    EXPECT_DOUBLE_EQ(s.fps, 30.0);
+    EXPECT_EQ(fs::path(s.mesh), fs::path("/cfg/models/bunny.obj"));
+    EXPECT_DOUBLE_EQ(s.rotationSpeed, -12.5);
+    EXPECT_FLOAT_EQ(s.camera.tiltDegrees, 10.0f);
+    EXPECT_FLOAT_EQ(s.camera.fovDegrees, 50.5f);
+    EXPECT_TRUE(s.camera.orthographic);
+    EXPECT_FLOAT_EQ(s.background.r, 0.25f);
+    EXPECT_FLOAT_EQ(s.background.g, 0.5f);
+    EXPECT_FLOAT_EQ(s.background.b, 1.0f);
+    EXPECT_EQ(s.assets, fs::path("/cfg/maps"));
+    EXPECT_EQ(s.mask, fs::path("/abs/mask.png"));  // absolute stays absolute
+    EXPECT_EQ(s.startEnvironment, 2);
+    EXPECT_TRUE(s.startRoughness);
+
+    ASSERT_EQ(s.environments.size(), 2u);
+    EXPECT_EQ(s.environments[0].name, "studio");
+    EXPECT_EQ(s.environments[0].sharp, fs::path("/cfg/maps/studio.png"));
+    EXPECT_EQ(s.environments[0].blurred, fs::path("/cfg/maps/studio_blur.png"));
+    EXPECT_EQ(s.environments[1].name, "beach");  // no name: the image's stem
+    EXPECT_EQ(s.environments[1].sharp, fs::path("/srv/maps/beach.png"));
+    EXPECT_TRUE(s.environments[1].blurred.empty());
+}
+
+TEST(LoadSettingsText, OtherChoicesAndBuiltInMeshes)
+{
+    Settings s;
+    s.camera.orthographic = true;
+    loadSettingsText("display = \"osmesa\"\n[scene]\nmesh = \"sphere\"\ncamera = \"perspective\"\nroughness = false\n",
+                     kOrigin, s);
+    EXPECT_EQ(s.display, "osmesa");
+    EXPECT_EQ(s.mesh, "sphere");  // a built-in name is not a path
+    EXPECT_FALSE(s.camera.orthographic);
+    EXPECT_FALSE(s.startRoughness);
+
+    for (const char* mesh : {"torus", "torus-knot"}) {
+        Settings t;
+        loadSettingsText(std::string("[scene]\nmesh = \"") + mesh + "\"\n", kOrigin, t);
+        EXPECT_EQ(t.mesh, mesh);
+    }
+}
+
+TEST(LoadSettingsText, KeysNotGivenKeepTheirValues)
+{
+    Settings s;
+    s.width = 640;
+    s.mesh = "torus";
+    s.environments.push_back({"keep", "/a.png", ""});
+    loadSettingsText("height = 480\n", kOrigin, s);
+    EXPECT_EQ(s.width, 640);
+    EXPECT_EQ(s.height, 480);
+    EXPECT_EQ(s.mesh, "torus");
+    ASSERT_EQ(s.environments.size(), 1u);
+    EXPECT_EQ(s.environments[0].name, "keep");
+
+    // An empty file changes nothing at all.
+    Settings empty;
+    loadSettingsText("", kOrigin, empty);
+    expectBuiltIn(empty);
+}
+
+TEST(LoadSettingsText, EnvironmentsReplaceTheEarlierList)
+{
+    Settings s;
+    s.environments.push_back({"old", "/old.png", ""});
+    loadSettingsText("[[environments]]\nimage = \"new.png\"\n", kOrigin, s);
+    ASSERT_EQ(s.environments.size(), 1u);
+    EXPECT_EQ(s.environments[0].name, "new");
+    EXPECT_EQ(s.environments[0].sharp, fs::path("/cfg/new.png"));
+}
+
+TEST(LoadSettingsText, RelativePathsResolveAgainstTheFilesFolder)
+{
+    Settings s;
+    loadSettingsText("[scene]\nassets = \"../shared/maps\"\nmask = \"mask.png\"\nmesh = \"m/x.glb\"\n",
+                     "/etc/spheremap/site/kiosk.toml", s);
+    EXPECT_EQ(s.assets, fs::path("/etc/spheremap/site/../shared/maps"));
+    EXPECT_EQ(s.mask, fs::path("/etc/spheremap/site/mask.png"));
+    EXPECT_EQ(fs::path(s.mesh), fs::path("/etc/spheremap/site/m/x.glb"));
+
+    // A file named without a folder: paths stay relative to the working folder.
+    Settings t;
+    loadSettingsText("[scene]\nmask = \"mask.png\"\n", "kiosk.toml", t);
+    EXPECT_EQ(t.mask, fs::path("mask.png"));
+}
+
+TEST(LoadSettingsText, RangeEndsAreAccepted)
+{
+    Settings s;
+    loadSettingsText("width = 1\nheight = 16384\nfps = 1000\n[scene]\nrotation_speed = 3600\ntilt = -90\n"
+                     "fov = 5\nbackground = [0, 0, 0]\nenvironment = 1000\n",
+                     kOrigin, s);
+    EXPECT_EQ(s.width, 1);
+    EXPECT_EQ(s.height, 16384);
+    EXPECT_DOUBLE_EQ(s.fps, 1000.0);
+    EXPECT_DOUBLE_EQ(s.rotationSpeed, 3600.0);
+    EXPECT_FLOAT_EQ(s.camera.tiltDegrees, -90.0f);
+    EXPECT_FLOAT_EQ(s.camera.fovDegrees, 5.0f);
+    EXPECT_EQ(s.background, glm::vec3(0.0f));
+    EXPECT_EQ(s.startEnvironment, 1000);
+}
+
+// --- errors: one line, FILE:LINE: KEY: ... ---------------------------------------------
+
+TEST(LoadSettingsErrors, WrongType)
+{
+    const std::string e = errorFor("width = 800\n[scene]\nrotation_speed = \"fast\"\n");
+    expectOneLine(e);
+    EXPECT_EQ(e, "/cfg/kiosk.toml:3: scene.rotation_speed: expected a number, got a string");
+}
+
+TEST(LoadSettingsErrors, WrongTypesOfEachKind)
+{
+    EXPECT_EQ(errorFor("width = 12.5\n"), "/cfg/kiosk.toml:1: width: expected an integer, got a number");
+    EXPECT_EQ(errorFor("\n\ndisplay = 3\n"), "/cfg/kiosk.toml:3: display: expected a string, got an integer");
+    EXPECT_EQ(errorFor("[scene]\nroughness = 1\n"),
+              "/cfg/kiosk.toml:2: scene.roughness: expected true or false, got an integer");
+    EXPECT_EQ(errorFor("scene = 5\n"), "/cfg/kiosk.toml:1: scene: expected a table ([scene]), got an integer");
+    const std::string e = errorFor("environments = \"x.png\"\n");
+    EXPECT_TRUE(StartsWith(e, "/cfg/kiosk.toml:1: environments: expected [[environments]]"));
+    expectOneLine(e);
+}
+
+TEST(LoadSettingsErrors, OutOfRange)
+{
+    const std::string e = errorFor("# kiosk\nwidth = 0\n");
+    expectOneLine(e);
+    EXPECT_EQ(e, "/cfg/kiosk.toml:2: width: expected an integer from 1 to 16384, got 0");
+    EXPECT_EQ(errorFor("height = 16385\n"), "/cfg/kiosk.toml:1: height: expected an integer from 1 to 16384, got 16385");
+    EXPECT_EQ(errorFor("fps = 0.5\n"), "/cfg/kiosk.toml:1: fps: expected a number from 1 to 1000, got 0.5");
+    EXPECT_EQ(errorFor("[scene]\n\ntilt = 91\n"), "/cfg/kiosk.toml:3: scene.tilt: expected a number from -90 to 90, got 91");
+    EXPECT_EQ(errorFor("[scene]\nfov = 121\n"), "/cfg/kiosk.toml:2: scene.fov: expected a number from 5 to 120, got 121");
+    EXPECT_EQ(errorFor("[scene]\nenvironment = -1\n"),
+              "/cfg/kiosk.toml:2: scene.environment: expected an integer from 0 to 1000, got -1");
+    EXPECT_TRUE(StartsWith(errorFor("[scene]\nrotation_speed = -3601\n"), "/cfg/kiosk.toml:2: scene.rotation_speed: expected a number from"));
+    // A number far past int's range is still reported as itself, not wrapped.
+    EXPECT_EQ(errorFor("width = 4294967297\n"),
+              "/cfg/kiosk.toml:1: width: expected an integer from 1 to 16384, got 4294967297");
+}
+
+TEST(LoadSettingsErrors, NotANumberIsOutOfRange)
+{
+    // nan and inf are valid TOML floats; neither is a usable speed, size or rate.
+    EXPECT_TRUE(StartsWith(errorFor("[scene]\nrotation_speed = nan\n"), "/cfg/kiosk.toml:2: scene.rotation_speed: expected a number from"));
+    EXPECT_TRUE(StartsWith(errorFor("fps = nan\n"), "/cfg/kiosk.toml:1: fps: expected a number from 1 to 1000"));
+    EXPECT_TRUE(StartsWith(errorFor("[scene]\nfov = -nan\n"), "/cfg/kiosk.toml:2: scene.fov: expected a number from"));
+    EXPECT_TRUE(StartsWith(errorFor("fps = inf\n"), "/cfg/kiosk.toml:1: fps: expected a number from 1 to 1000"));
+    EXPECT_TRUE(StartsWith(errorFor("[scene]\nbackground = [nan, 0, 0]\n"), "/cfg/kiosk.toml:2: scene.background: expected colour values from 0 to 1"));
+}
+
+TEST(LoadSettingsErrors, BadChoice)
+{
+    const std::string e = errorFor("[scene]\ncamera = \"fisheye\"\n");
+    expectOneLine(e);
+    EXPECT_EQ(e, "/cfg/kiosk.toml:2: scene.camera: expected one of perspective, orthographic, got 'fisheye'");
+    EXPECT_EQ(errorFor("display = \"x11\"\n"),
+              "/cfg/kiosk.toml:1: display: expected one of auto, surfaceless, osmesa, got 'x11'");
+}
+
+TEST(LoadSettingsErrors, UnknownKeyListsTheKnownOnes)
+{
+    const std::string e = errorFor("[scene]\ntilt = 5\nrotaton_speed = 5\n");
+    expectOneLine(e);
+    EXPECT_TRUE(StartsWith(e, "/cfg/kiosk.toml:3: scene.rotaton_speed: unknown key (known here: "));
+    for (const char* key : {"mesh", "rotation_speed", "tilt", "fov", "camera", "background", "assets", "mask",
+                            "environment", "roughness"})
+        EXPECT_TRUE(HasSubstr(e, key));
+
+    const std::string top = errorFor("widht = 5\n");
+    EXPECT_TRUE(StartsWith(top, "/cfg/kiosk.toml:1: widht: unknown key (known here: "));
+    for (const char* key : {"display", "width", "height", "fps", "scene", "environments"})
+        EXPECT_TRUE(HasSubstr(top, key));
+
+    const std::string env = errorFor("[[environments]]\nimage = \"a.png\"\nblur = \"b.png\"\n");
+    EXPECT_TRUE(StartsWith(env, "/cfg/kiosk.toml:3: environments[0].blur: unknown key (known here: name, image, blurred)"));
+}
+
+TEST(LoadSettingsErrors, UnknownTopLevelTable)
+{
+    const std::string e = errorFor("width = 800\n\n[sceen]\nmesh = \"sphere\"\n");
+    expectOneLine(e);
+    EXPECT_TRUE(StartsWith(e, "/cfg/kiosk.toml:3: sceen: unknown key (known here: "));
+    EXPECT_TRUE(HasSubstr(e, "scene"));
+}
+
+TEST(LoadSettingsErrors, EnvironmentWithoutImage)
+{
+    const std::string e = errorFor("[[environments]]\nimage = \"a.png\"\n\n[[environments]]\nname = \"beach\"\n");
+    expectOneLine(e);
+    EXPECT_TRUE(StartsWith(e, "/cfg/kiosk.toml:4: environments[1].image: missing"));
+}
+
+TEST(LoadSettingsErrors, BackgroundNeedsThreeNumbers)
+{
+    const std::string e = errorFor("[scene]\nbackground = [0.1, 0.2]\n");
+    expectOneLine(e);
+    EXPECT_EQ(e, "/cfg/kiosk.toml:2: scene.background: expected [red, green, blue] with numbers from 0 to 1");
+    EXPECT_TRUE(StartsWith(errorFor("[scene]\nbackground = [0.1, 0.2, 0.3, 0.4]\n"), "/cfg/kiosk.toml:2: scene.background: expected [red"));
+    EXPECT_TRUE(StartsWith(errorFor("[scene]\nbackground = [0.1, \"x\", 0.3]\n"), "/cfg/kiosk.toml:2: scene.background: expected [red"));
+    EXPECT_TRUE(StartsWith(errorFor("[scene]\nbackground = 0.5\n"), "/cfg/kiosk.toml:2: scene.background: expected [red"));
+    EXPECT_EQ(errorFor("[scene]\nbackground = [0.1, 1.5, 0.3]\n"),
+              "/cfg/kiosk.toml:2: scene.background: expected colour values from 0 to 1");
+}
+
+TEST(LoadSettingsErrors, InvalidTomlSyntax)
+{
+    const std::string e = errorFor("width = 800\nheight = = 3\n");
+    expectOneLine(e);
+    EXPECT_TRUE(StartsWith(e, "/cfg/kiosk.toml:2: not valid TOML: "));
+
+    const std::string unclosed = errorFor("display = \"auto\"\n\n[scene\n");
+    expectOneLine(unclosed);
+    EXPECT_TRUE(StartsWith(unclosed, "/cfg/kiosk.toml:3: not valid TOML: "));
+
+    // A key given twice is invalid TOML too.
+    EXPECT_TRUE(StartsWith(errorFor("width = 1\nwidth = 2\n"), "/cfg/kiosk.toml:2: not valid TOML: "));
+}
+
+TEST_F(SettingsFiles, LoadSettingsFileReadsAndResolvesAgainstItsFolder)
+{
+    const fs::path file = write("kiosk.toml", "width = 800\n[scene]\nmask = \"m.png\"\n");
+    Settings s;
+    loadSettingsFile(file, s);
+    EXPECT_EQ(s.width, 800);
+    EXPECT_EQ(s.mask, dir_ / "m.png");
+
+    const fs::path bad = write("bad.toml", "\nfps = 0\n");
+    try {
+        Settings t;
+        loadSettingsFile(bad, t);
+        ADD_FAILURE() << "no InputError";
+    } catch (const InputError& e) {
+        EXPECT_EQ(std::string(e.what()), bad.string() + ":2: fps: expected a number from 1 to 1000, got 0");
+    }
+}
+
+// --- resolveSettings ------------------------------------------------------------------
+
+struct Warnings {
+    std::vector<std::string> lines;
+    Warn warn()
+    {
+        return [this](const std::string& line) { lines.push_back(line); };
+    }
+};
+
+TEST_F(SettingsFiles, FlagsWinOverTheFile)
+{
+    const fs::path file = write("kiosk.toml", R"(display = "surfaceless"
+width = 800
+height = 600
+fps = 30
+[scene]
+mesh = "sphere"
+rotation_speed = 5
+tilt = 12
+fov = 40
+camera = "orthographic"
+roughness = true
+assets = "maps"
+)");
+    // The file alone.
+    {
+        Overrides o;
+        o.config = file;
+        Warnings w;
+        const Settings s = resolveSettings(o, w.warn());
+        EXPECT_TRUE(w.lines.empty());
+        EXPECT_EQ(s.display, "surfaceless");
+        EXPECT_EQ(s.width, 800);
+        EXPECT_EQ(s.height, 600);
+        EXPECT_DOUBLE_EQ(s.fps, 30.0);
+        EXPECT_EQ(s.mesh, "sphere");
+        EXPECT_DOUBLE_EQ(s.rotationSpeed, 5.0);
+        EXPECT_FLOAT_EQ(s.camera.tiltDegrees, 12.0f);
+        EXPECT_FLOAT_EQ(s.camera.fovDegrees, 40.0f);
+        EXPECT_TRUE(s.camera.orthographic);
+        EXPECT_TRUE(s.startRoughness);
+        EXPECT_EQ(s.assets, dir_ / "maps");
+    }
+    // Every flag over it.
+    Overrides o;
+    o.config = file;
+    o.display = "osmesa";
+    o.mesh = "torus";
+    o.camera = "perspective";
+    o.size = "1024x768";
+    o.speed = -7.5;
+    o.fps = 24.0;
+    o.tilt = 3.0;
+    o.fov = 60.0;
+    o.roughness = false;
+    o.assets = fs::path("/elsewhere");
+    Warnings w;
+    const Settings s = resolveSettings(o, w.warn());
+    EXPECT_TRUE(w.lines.empty());
+    EXPECT_EQ(s.display, "osmesa");
+    EXPECT_EQ(s.mesh, "torus");
+    EXPECT_FALSE(s.camera.orthographic);
+    EXPECT_EQ(s.width, 1024);
+    EXPECT_EQ(s.height, 768);
+    EXPECT_DOUBLE_EQ(s.rotationSpeed, -7.5);
+    EXPECT_DOUBLE_EQ(s.fps, 24.0);
+    EXPECT_FLOAT_EQ(s.camera.tiltDegrees, 3.0f);
+    EXPECT_FLOAT_EQ(s.camera.fovDegrees, 60.0f);
+    EXPECT_FALSE(s.startRoughness);
+    EXPECT_EQ(s.assets, fs::path("/elsewhere"));
+}
+
+TEST_F(SettingsFiles, SomeFlagsLeaveTheRestOfTheFile)
+{
+    const fs::path file = write("kiosk.toml", "width = 800\nheight = 600\n[scene]\ncamera = \"orthographic\"\n");
+    Overrides o;
+    o.config = file;
+    o.speed = 0.0;
+    Warnings w;
+    const Settings s = resolveSettings(o, w.warn());
+    EXPECT_TRUE(w.lines.empty());
+    EXPECT_EQ(s.width, 800);
+    EXPECT_EQ(s.height, 600);
+    EXPECT_TRUE(s.camera.orthographic);
+    EXPECT_DOUBLE_EQ(s.rotationSpeed, 0.0);
+    EXPECT_DOUBLE_EQ(s.fps, Settings{}.fps);
+}
+
+TEST(ResolveSettings, NoFileNoFlagsIsBuiltIn)
+{
+    Warnings w;
+    const Settings s = resolveSettings(Overrides{}, w.warn());
+    EXPECT_TRUE(w.lines.empty());
+    expectBuiltIn(s);
+}
+
+TEST_F(SettingsFiles, MissingFileWarnsOnceAndUsesBuiltIn)
+{
+    Overrides o;
+    o.config = dir_ / "nowhere.toml";
+    Warnings w;
+    const Settings s = resolveSettings(o, w.warn());
+    ASSERT_EQ(w.lines.size(), 1u);
+    expectOneLine(w.lines[0]);
+    EXPECT_TRUE(HasSubstr(w.lines[0], o.config.string()));
+    EXPECT_TRUE(HasSubstr(w.lines[0], "built-in"));
+    expectBuiltIn(s);
+}
+
+TEST_F(SettingsFiles, FolderGivenAsFileWarnsOnceAndUsesBuiltIn)
+{
+    Overrides o;
+    o.config = dir_;
+    Warnings w;
+    const Settings s = resolveSettings(o, w.warn());
+    ASSERT_EQ(w.lines.size(), 1u);
+    expectOneLine(w.lines[0]);
+    EXPECT_TRUE(HasSubstr(w.lines[0], dir_.string()));
+    expectBuiltIn(s);
+}
+
+TEST_F(SettingsFiles, BadFileWarnsOnceAndUsesBuiltIn)
+{
+    // Width and the scene are read before height fails: none of them may leak through.
+    const fs::path file = write("kiosk.toml", "width = 800\n[scene]\nmesh = \"sphere\"\n[[environments]]\nname = \"x\"\n");
+    const fs::path file2 = write("kiosk2.toml", "width = 800\nheight = 0\n");
+    for (const fs::path& f : {file, file2}) {
+        Overrides o;
+        o.config = f;
+        Warnings w;
+        const Settings s = resolveSettings(o, w.warn());
+        ASSERT_EQ(w.lines.size(), 1u) << f;
+        expectOneLine(w.lines[0]);
+        EXPECT_TRUE(StartsWith(w.lines[0], f.string() + ":"));
+        EXPECT_TRUE(HasSubstr(w.lines[0], "built-in"));
+        expectBuiltIn(s);
+    }
+}
+
+TEST_F(SettingsFiles, BadFileStillTakesTheFlags)
+{
+    const fs::path file = write("kiosk.toml", "width = = 1\n");
+    Overrides o;
+    o.config = file;
+    o.size = "320x200";
+    o.mesh = "sphere";
+    Warnings w;
+    const Settings s = resolveSettings(o, w.warn());
+    ASSERT_EQ(w.lines.size(), 1u);
+    EXPECT_TRUE(HasSubstr(w.lines[0], "not valid TOML"));
+    EXPECT_EQ(s.width, 320);
+    EXPECT_EQ(s.height, 200);
+    EXPECT_EQ(s.mesh, "sphere");
+    EXPECT_DOUBLE_EQ(s.rotationSpeed, Settings{}.rotationSpeed);
+}
+
+TEST(ResolveSettings, BadFlagsThrow)
+{
+    Warnings w;
+    Overrides camera;
+    camera.camera = "fisheye";
+    EXPECT_THROW(resolveSettings(camera, w.warn()), InputError);
+    Overrides size;
+    size.size = "big";
+    EXPECT_THROW(resolveSettings(size, w.warn()), InputError);
+    EXPECT_TRUE(w.lines.empty());
+}
+
+// --- parseSize ------------------------------------------------------------------------
+
+TEST(ParseSize, Good)
+{
+    EXPECT_EQ(parseSize("1920x1080"), glm::ivec2(1920, 1080));
+    EXPECT_EQ(parseSize("1x1"), glm::ivec2(1, 1));
+    EXPECT_EQ(parseSize("16384x16384"), glm::ivec2(16384, 16384));
+    EXPECT_EQ(parseSize("640x480"), glm::ivec2(640, 480));
+}
+
+TEST(ParseSize, Bad)
+{
+    for (const char* text : {"0x5", "5x0", "abc", "1920x", "x1080", "99999x10", "10x99999", "16385x1", "", "x",
+                             "1920", "1920*1080", "-5x5", "5x-5", " 5x5", "5x5 ", "5x5x5", "1.5x2", "1920X1080",
+                             "99999999999999999999x10"}) {
+        try {
+            parseSize(text);
+            ADD_FAILURE() << "accepted '" << text << "'";
+        } catch (const InputError& e) {
+            const std::string message = e.what();
+            EXPECT_EQ(message, "--size '" + std::string(text) + "': expected WIDTHxHEIGHT, e.g. 1920x1080");
+        }
+    }
+}
+
+}  // namespace
+}  // namespace spheremap
