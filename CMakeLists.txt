@@ -77,8 +77,21 @@ target_compile_definitions(spheremap_app PUBLIC
   SPHEREMAP_SOURCE_ASSETS="${CMAKE_SOURCE_DIR}/assets"
   SPHEREMAP_INSTALLED_ASSETS="${CMAKE_INSTALL_PREFIX}/share/spheremap/assets")
 target_link_libraries(spheremap_app PUBLIC
-  glm::glm PkgConfig::OIIO tomlplusplus::tomlplusplus CLI11::CLI11
-  tinyobjloader::tinyobjloader TinyGLTF::TinyGLTF Threads::Threads)
+  glm::glm tomlplusplus::tomlplusplus CLI11::CLI11
+  tinyobjloader::tinyobjloader TinyGLTF::TinyGLTF Threads::Threads ${CMAKE_DL_LIBS})
+
+# OpenImageIO lives in a module loaded on first use (app/image_codec.hpp says why).
+include(GNUInstallDirs)
+add_library(spheremap_oiio MODULE app/image_oiio.cpp)
+set_target_properties(spheremap_oiio PROPERTIES PREFIX "lib"
+  LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+target_include_directories(spheremap_oiio PRIVATE app)
+target_link_libraries(spheremap_oiio PRIVATE PkgConfig::OIIO glm::glm)
+target_compile_definitions(spheremap_app PRIVATE
+  SPHEREMAP_CODEC_NAME="libspheremap_oiio.so"
+  SPHEREMAP_CODEC_BUILT="${CMAKE_BINARY_DIR}"
+  SPHEREMAP_CODEC_INSTALLED="${CMAKE_INSTALL_FULL_LIBDIR}/spheremap")
+add_dependencies(spheremap_app spheremap_oiio)
 
 # platform/: one small file per backend behind app/display.hpp.
 add_library(spheremap_platform STATIC
@@ -89,14 +102,16 @@ target_link_libraries(spheremap_platform PUBLIC spheremap_app PkgConfig::EGL)
 if(HAVE_OSMESA)
   target_sources(spheremap_platform PRIVATE platform/display_osmesa.cpp)
   target_compile_definitions(spheremap_platform PUBLIC SPHEREMAP_HAVE_OSMESA=1)
-  target_link_libraries(spheremap_platform PUBLIC PkgConfig::OSMESA)
+  # Only the header: libOSMesa is opened at run time when this display is chosen.
+  target_include_directories(spheremap_platform PRIVATE ${OSMESA_INCLUDE_DIRS})
+  target_link_libraries(spheremap_platform PUBLIC ${CMAKE_DL_LIBS})
 endif()
 
 add_executable(spheremap app/main.cpp)
 target_link_libraries(spheremap PRIVATE spheremap_platform)
 
-include(GNUInstallDirs)
 install(TARGETS spheremap RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(TARGETS spheremap_oiio LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/spheremap)
 install(DIRECTORY assets/ DESTINATION ${CMAKE_INSTALL_DATADIR}/spheremap/assets)
 
 enable_testing()

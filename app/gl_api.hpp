@@ -44,7 +44,6 @@ namespace spheremap {
     X(GenFramebuffers, PFNGLGENFRAMEBUFFERSPROC)                         \
     X(GenRenderbuffers, PFNGLGENRENDERBUFFERSPROC)                       \
     X(GenTextures, PFNGLGENTEXTURESPROC)                                 \
-    X(GenerateMipmap, PFNGLGENERATEMIPMAPPROC)                           \
     X(GetError, PFNGLGETERRORPROC)                                       \
     X(GetIntegerv, PFNGLGETINTEGERVPROC)                                 \
     X(GetProgramInfoLog, PFNGLGETPROGRAMINFOLOGPROC)                     \

@@ -57,7 +57,10 @@ using Program = GlName<DeleteProgram>;
 
 enum class TextureUse {
     SphereMap,  // linear, no mipmaps, clamp: any size works in ES 2.0, no blur at silhouettes
-    Tiled,      // repeat + mipmaps: resized to a power of two first (ES 2.0 requires it)
+    // Repeat, linear, no mipmaps: resized to a power of two first (ES 2.0 requires it for
+    // repeat). No mipmaps: the mask's blobs are large, and llvmpipe's first
+    // glGenerateMipmap compiles a blit shader, ~90 ms of start-up.
+    Tiled,
 };
 
 // Uploads image (rows bottom-up) as RGBA8; resizes maps larger than the GPU allows.

@@ -1,17 +1,19 @@
+// Image API for the app: decoding and writing go to the OpenImageIO module, loaded on
+// first use (image_codec.hpp says why); decoded maps are kept in a texture cache so a
+// restart shows its first frame without loading that module at all.
 #include "image.hpp"
 
 #include <algorithm>
-#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <functional>
 
-#include <OpenImageIO/imagebuf.h>
-#include <OpenImageIO/imagebufalgo.h>
-#include <OpenImageIO/imageio.h>
-#include <sys/mman.h>
+#include <dlfcn.h>
 #include <unistd.h>
 
-namespace spheremap {
+#include "image_codec.hpp"
 
-namespace OIIO = OIIO_NAMESPACE;
+namespace spheremap {
 
 glm::vec4 Image::sample(glm::vec2 st) const
 {
@@ -30,123 +32,162 @@ glm::vec4 Image::sample(glm::vec2 st) const
 
 namespace {
 
-// OpenImageIO 2.4's PNG reader leaves libpng's default error handler in place, which
-// prints "libpng error: ..." to stderr on a bad file; our own one-line message says it
-// better. While an image is read, stderr goes to a scratch memfd that is then dropped.
-class QuietStderr {
-public:
-    QuietStderr() : saved_(dup(STDERR_FILENO)), scratch_(memfd_create("spheremap-stderr", MFD_CLOEXEC))
-    {
-        if (saved_ >= 0 && scratch_ >= 0) dup2(scratch_, STDERR_FILENO);
-    }
-    ~QuietStderr()
-    {
-        if (saved_ >= 0 && scratch_ >= 0) dup2(saved_, STDERR_FILENO);
-        if (saved_ >= 0) close(saved_);
-        if (scratch_ >= 0) close(scratch_);
-    }
-    QuietStderr(const QuietStderr&) = delete;
-    QuietStderr& operator=(const QuietStderr&) = delete;
+namespace fs = std::filesystem;
 
-private:
-    int saved_;
-    int scratch_;
-};
-
-std::string firstLine(std::string text)
+fs::path executableFolder()
 {
-    const auto end = text.find('\n');
-    if (end != std::string::npos) text.resize(end);
-    return text.empty() ? "unknown error" : text;
+    std::error_code error;
+    const auto self = fs::read_symlink("/proc/self/exe", error);
+    return error ? fs::path{} : self.parent_path();
 }
 
-// ImageBuf (top-down, any channel count) -> Image (RGBA8, bottom-up).
-Image toImage(const OIIO::ImageBuf& source)
+// The OpenImageIO module, process-wide like the library it wraps: opened once, on
+// first use, and kept.
+struct CodecModule {
+    const ImageCodec* codec = nullptr;
+    std::string error;
+    int threads = 2;
+
+    static CodecModule& get()
+    {
+        static CodecModule module;
+        return module;
+    }
+
+    const ImageCodec& require()
+    {
+        if (codec) return *codec;
+        const fs::path candidates[] = {
+            executableFolder() / SPHEREMAP_CODEC_NAME,
+            executableFolder() / "../lib/spheremap" / SPHEREMAP_CODEC_NAME,
+            fs::path(SPHEREMAP_CODEC_INSTALLED) / SPHEREMAP_CODEC_NAME,
+            fs::path(SPHEREMAP_CODEC_BUILT) / SPHEREMAP_CODEC_NAME,
+        };
+        for (const auto& candidate : candidates) {
+            void* handle = dlopen(candidate.c_str(), RTLD_NOW | RTLD_LOCAL);
+            if (!handle) continue;
+            auto entry = reinterpret_cast<const ImageCodec* (*)()>(dlsym(handle, "spheremap_image_codec"));
+            if (entry && (codec = entry())) {
+                codec->setThreads(threads);
+                return *codec;
+            }
+        }
+        throw std::runtime_error(std::string("cannot load the image module " SPHEREMAP_CODEC_NAME
+                                             " (reinstall spheremap): ") + (dlerror() ? dlerror() : "not found"));
+    }
+};
+
+// Texture cache: decoded RGBA, keyed by the file's absolute path, size and mtime.
+fs::path cacheFolder()
 {
-    const OIIO::ImageSpec& spec = source.spec();
-    OIIO::ImageBuf rgba;
-    if (spec.nchannels >= 3) {
-        const int order[] = {0, 1, 2, spec.nchannels >= 4 ? 3 : -1};
-        const float fill[] = {0, 0, 0, 1};
-        rgba = OIIO::ImageBufAlgo::channels(source, 4, order, fill);
-    } else {  // gray or gray + alpha
-        const int order[] = {0, 0, 0, spec.nchannels == 2 ? 1 : -1};
-        const float fill[] = {0, 0, 0, 1};
-        rgba = OIIO::ImageBufAlgo::channels(source, 4, order, fill);
+    for (const char* variable : {"SPHEREMAP_CACHE", "CACHE_DIRECTORY"})  // the latter: systemd's CacheDirectory=
+        if (const char* value = std::getenv(variable); value && *value)
+            return std::string(value) == "off" ? fs::path{} : fs::path(value);
+    if (const char* xdg = std::getenv("XDG_CACHE_HOME"); xdg && *xdg) return fs::path(xdg) / "spheremap";
+    if (const char* home = std::getenv("HOME"); home && *home) return fs::path(home) / ".cache/spheremap";
+    return {};
+}
+
+constexpr char kCacheMagic[8] = {'S', 'M', 'R', 'G', 'B', 'A', '0', '1'};
+
+std::string cacheKey(const fs::path& path)
+{
+    std::error_code error;
+    const auto absolute = fs::absolute(path, error).lexically_normal().string();
+    const auto size = fs::file_size(path, error);
+    const auto stamp = fs::last_write_time(path, error).time_since_epoch().count();
+    return absolute + "|" + std::to_string(size) + "|" + std::to_string(stamp);
+}
+
+fs::path cachePath(const fs::path& folder, const std::string& key)
+{
+    char name[32];
+    std::snprintf(name, sizeof name, "%016zx.rgba", std::hash<std::string>{}(key));
+    return folder / name;
+}
+
+// Reads a cache entry; any mismatch (another file with the same hash, a torn write) is a miss.
+bool readCache(const fs::path& file, const std::string& key, Image& image)
+{
+    std::ifstream in(file, std::ios::binary);
+    char magic[8];
+    std::uint32_t keyLength = 0, width = 0, height = 0;
+    if (!in.read(magic, 8) || !std::equal(magic, magic + 8, kCacheMagic)) return false;
+    in.read(reinterpret_cast<char*>(&keyLength), 4);
+    std::string storedKey(keyLength < 4096 ? keyLength : 0, '\0');
+    in.read(storedKey.data(), std::streamsize(storedKey.size()));
+    in.read(reinterpret_cast<char*>(&width), 4).read(reinterpret_cast<char*>(&height), 4);
+    if (!in || storedKey != key || width == 0 || height == 0 || width > 65536 || height > 65536) return false;
+    Image loaded{int(width), int(height)};
+    if (!in.read(reinterpret_cast<char*>(loaded.rgba.data()), std::streamsize(loaded.rgba.size()))) return false;
+    image = std::move(loaded);
+    return true;
+}
+
+// Best effort: a cache that cannot be written only costs speed.
+void writeCache(const fs::path& folder, const fs::path& file, const std::string& key, const Image& image)
+{
+    std::error_code error;
+    fs::create_directories(folder, error);
+    const fs::path temporary = file.string() + "." + std::to_string(getpid());
+    {
+        std::ofstream out(temporary, std::ios::binary);
+        const auto keyLength = std::uint32_t(key.size());
+        const auto width = std::uint32_t(image.width), height = std::uint32_t(image.height);
+        out.write(kCacheMagic, 8).write(reinterpret_cast<const char*>(&keyLength), 4).write(key.data(), keyLength);
+        out.write(reinterpret_cast<const char*>(&width), 4).write(reinterpret_cast<const char*>(&height), 4);
+        out.write(reinterpret_cast<const char*>(image.rgba.data()), std::streamsize(image.rgba.size()));
+        if (!out) {
+            fs::remove(temporary, error);
+            return;
+        }
     }
-    if (spec.format.is_floating_point()) {
-        // HDR and EXR are linear light: clamp, then encode to sRGB like the 8-bit maps.
-        rgba = OIIO::ImageBufAlgo::clamp(rgba, 0.0f, 1.0f);
-        OIIO::ImageBufAlgo::colorconvert(rgba, rgba, "linear", "sRGB");
-    }
-    Image image(spec.width, spec.height);
-    const auto rowBytes = OIIO::stride_t(image.width) * 4;
-    // Negative y stride: write the last row first, so rows come out bottom-up.
-    rgba.get_pixels(OIIO::ROI(0, image.width, 0, image.height, 0, 1, 0, 4), OIIO::TypeDesc::UINT8,
-                    image.pixel(0, image.height - 1), OIIO::AutoStride, -rowBytes);
-    return image;
+    fs::rename(temporary, file, error);  // atomic: readers see all or nothing
 }
 
 }  // namespace
 
-Image loadImage(const std::filesystem::path& path)
+Image loadImage(const fs::path& path)
 {
     const std::string name = path.string();
-    if (!std::filesystem::exists(path))
-        throw InputError(name + ": no such file (check the path in the settings)");
-    const QuietStderr quiet;
-    auto input = OIIO::ImageInput::open(name);
-    if (!input)
-        throw InputError(name + ": cannot read image: " + firstLine(OIIO::geterror()) +
-                         " (use a PNG, JPEG, EXR, HDR or TIFF file)");
-    const OIIO::ImageSpec spec = input->spec();
-    if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0)
-        throw InputError(name + ": image has no pixels (" + std::to_string(spec.width) + "x" +
-                         std::to_string(spec.height) + ")");
-    const bool isFloat = spec.format.is_floating_point();
-    OIIO::ImageBuf buffer(OIIO::ImageSpec(spec.width, spec.height, spec.nchannels,
-                                          isFloat ? OIIO::TypeDesc::FLOAT : OIIO::TypeDesc::UINT8));
-    if (!input->read_image(0, 0, 0, spec.nchannels, buffer.spec().format, buffer.localpixels()))
-        throw InputError(name + ": image data is damaged or truncated: " +
-                         firstLine(input->geterror()) + " (re-export the file)");
-    return toImage(buffer);
+    std::error_code error;
+    if (!fs::is_regular_file(path, error))
+        throw InputError(name + (fs::exists(path, error) ? ": not a file" : ": no such file") +
+                         " (check the path in the settings)");
+    const fs::path folder = cacheFolder();
+    const std::string key = cacheKey(path);
+    Image image;
+    if (!folder.empty() && readCache(cachePath(folder, key), key, image)) return image;
+    std::string failure;
+    if (!CodecModule::get().require().load(name, image, failure)) throw InputError(failure);
+    if (!folder.empty()) writeCache(folder, cachePath(folder, key), key, image);
+    return image;
 }
 
 Image resizeImage(const Image& image, int width, int height)
 {
-    const OIIO::ImageSpec spec(image.width, image.height, 4, OIIO::TypeDesc::UINT8);
-    OIIO::ImageBuf source(spec, const_cast<std::uint8_t*>(image.rgba.data()));
-    OIIO::ImageBuf resized = OIIO::ImageBufAlgo::resize(
-        source, "", 0.0f, OIIO::ROI(0, width, 0, height, 0, 1, 0, 4));
-    Image out(width, height);
-    resized.get_pixels(OIIO::ROI(0, width, 0, height, 0, 1, 0, 4), OIIO::TypeDesc::UINT8,
-                       out.rgba.data());
+    Image out;
+    std::string failure;
+    if (!CodecModule::get().require().resize(image, width, height, out, failure)) throw InputError(failure);
     return out;
 }
 
-void writePng(const std::filesystem::path& path, const Image& image)
+void writePng(const fs::path& path, const Image& image)
 {
-    const std::string name = path.string();
+    if (image.empty()) throw InputError(path.string() + ": nothing to write (the image is empty)");
     if (path.has_parent_path()) {
         std::error_code ignored;
-        std::filesystem::create_directories(path.parent_path(), ignored);
+        fs::create_directories(path.parent_path(), ignored);
     }
-    auto output = OIIO::ImageOutput::create(name);
-    const OIIO::ImageSpec spec(image.width, image.height, 4, OIIO::TypeDesc::UINT8);
-    if (!output || !output->open(name, spec))
-        throw InputError(name + ": cannot write image: " + firstLine(OIIO::geterror()) +
-                         " (check the folder exists and is writable)");
-    const auto rowBytes = OIIO::stride_t(image.width) * 4;
-    const bool ok = output->write_image(OIIO::TypeDesc::UINT8, image.pixel(0, image.height - 1),
-                                        OIIO::AutoStride, -rowBytes);
-    if (!ok || !output->close())
-        throw InputError(name + ": cannot write image: " + firstLine(output->geterror()));
+    std::string failure;
+    if (!CodecModule::get().require().write(path.string(), image, failure)) throw InputError(failure);
 }
 
 void configureImageLibrary(int threads)
 {
-    OIIO::attribute("threads", threads);
-    OIIO::attribute("exr_threads", threads);
+    CodecModule& module = CodecModule::get();
+    module.threads = threads;
+    if (module.codec) module.codec->setThreads(threads);
 }
 
 }  // namespace spheremap

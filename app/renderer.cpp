@@ -23,20 +23,8 @@ bool fragmentHighpAvailable(const GlApi& gl)
 }  // namespace
 
 Renderer::Renderer(const GlApi& gl)
-    : gl_(gl),
-      highPrecision_(fragmentHighpAvailable(gl)),
-      mirror_(makeObjectProgram(false)),
-      rough_(makeObjectProgram(true)),
-      quad_(buildProgram(gl, "quad.vert", "quad.frag"))
+    : gl_(gl), highPrecision_(fragmentHighpAvailable(gl))
 {
-    gl.UseProgram(quad_.get());
-    gl.Uniform1i(gl.GetUniformLocation(quad_.get(), "u_texture"), kQuadUnit);
-    const float corners[] = {-1, -1, 1, -1, -1, 1, 1, 1};
-    GLuint name = 0;
-    gl.GenBuffers(1, &name);
-    quadVertices_ = Buffer(gl, name);
-    gl.BindBuffer(GL_ARRAY_BUFFER, name);
-    gl.BufferData(GL_ARRAY_BUFFER, sizeof corners, corners, GL_STATIC_DRAW);
     setMask(Image(1, 1));  // no mask yet: all polished
 }
 
@@ -104,7 +92,7 @@ void Renderer::bindMesh() const
 }
 
 void Renderer::draw(const View& view, const GpuEnvironment& environment, bool roughness,
-                    glm::ivec2 viewport, glm::vec3 background) const
+                    glm::ivec2 viewport, glm::vec3 background)
 {
     gl_.Viewport(0, 0, viewport.x, viewport.y);
     gl_.ClearColor(background.r, background.g, background.b, 1.0f);
@@ -117,7 +105,9 @@ void Renderer::draw(const View& view, const GpuEnvironment& environment, bool ro
     gl_.CullFace(GL_BACK);
     if (cullBackFaces_) gl_.Enable(GL_CULL_FACE); else gl_.Disable(GL_CULL_FACE);
 
-    const ObjectProgram& p = roughness ? rough_ : mirror_;
+    std::optional<ObjectProgram>& program = roughness ? rough_ : mirror_;
+    if (!program) program = makeObjectProgram(roughness);
+    const ObjectProgram& p = *program;
     gl_.UseProgram(p.program.get());
     gl_.UniformMatrix4fv(p.modelView, 1, GL_FALSE, glm::value_ptr(view.modelView));
     gl_.UniformMatrix4fv(p.projection, 1, GL_FALSE, glm::value_ptr(view.projection));
@@ -138,8 +128,19 @@ void Renderer::draw(const View& view, const GpuEnvironment& environment, bool ro
         gl_.DrawElements(GL_TRIANGLES, indexCount_, indexType_, nullptr);
 }
 
-void Renderer::drawQuad(const Texture& texture, glm::ivec2 viewport) const
+void Renderer::drawQuad(const Texture& texture, glm::ivec2 viewport)
 {
+    if (!quad_) {
+        quad_ = buildProgram(gl_, "quad.vert", "quad.frag");
+        gl_.UseProgram(quad_.get());
+        gl_.Uniform1i(gl_.GetUniformLocation(quad_.get(), "u_texture"), kQuadUnit);
+        const float corners[] = {-1, -1, 1, -1, -1, 1, 1, 1};
+        GLuint name = 0;
+        gl_.GenBuffers(1, &name);
+        quadVertices_ = Buffer(gl_, name);
+        gl_.BindBuffer(GL_ARRAY_BUFFER, name);
+        gl_.BufferData(GL_ARRAY_BUFFER, sizeof corners, corners, GL_STATIC_DRAW);
+    }
     gl_.Viewport(0, 0, viewport.x, viewport.y);
     gl_.Disable(GL_DEPTH_TEST);
     gl_.Disable(GL_CULL_FACE);

@@ -1,6 +1,7 @@
 // Draws the scene with GLES2: the turning object, sphere-mapped per fragment.
 #pragma once
 
+#include <optional>
 #include <string>
 
 #include <glm/glm.hpp>
@@ -25,9 +26,9 @@ public:
     void setMesh(const Mesh& mesh);
     void setMask(const Image& mask);  // the roughness mask, mapped through the mesh UVs
     void draw(const View& view, const GpuEnvironment& environment, bool roughness,
-              glm::ivec2 viewport, glm::vec3 background) const;
+              glm::ivec2 viewport, glm::vec3 background);
     // A fullscreen textured quad: the benchmark's floor.
-    void drawQuad(const Texture& texture, glm::ivec2 viewport) const;
+    void drawQuad(const Texture& texture, glm::ivec2 viewport);
 
     const GlApi& gl() const { return gl_; }
     bool highPrecision() const { return highPrecision_; }
@@ -43,8 +44,9 @@ private:
 
     const GlApi& gl_;
     bool highPrecision_ = false;
-    ObjectProgram mirror_;  // one fetch: the common case
-    ObjectProgram rough_;   // sharp + blurred + mask
+    // Programs are built on first use: each costs start-up time on a software rasteriser.
+    std::optional<ObjectProgram> mirror_;  // one fetch: the common case
+    std::optional<ObjectProgram> rough_;   // sharp + blurred + mask
     Program quad_;
     Buffer quadVertices_;
     Buffer vertices_;

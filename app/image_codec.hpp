@@ -1,0 +1,25 @@
+// The seam between the app and app/image_oiio.cpp, which is built as a module of its
+// own and loaded on first use. Debian's OpenImageIO pulls in ~270 libraries (OpenCV,
+// FFmpeg, GDAL, ...): linking it costs every start ~0.35 s and ~130 MB before main()
+// runs. Loaded only when an image must really be decoded or written, a kiosk with a warm
+// texture cache never maps it at all.
+#pragma once
+
+#include <string>
+
+#include "image.hpp"
+
+namespace spheremap {
+
+struct ImageCodec {
+    // Each returns false and sets `error` (one line naming the file) on failure.
+    bool (*load)(const std::string& path, Image& out, std::string& error);
+    bool (*write)(const std::string& path, const Image& image, std::string& error);
+    bool (*resize)(const Image& in, int width, int height, Image& out, std::string& error);
+    void (*setThreads)(int threads);
+};
+
+}  // namespace spheremap
+
+// The module's one export.
+extern "C" const spheremap::ImageCodec* spheremap_image_codec();
