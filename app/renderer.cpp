@@ -22,15 +22,16 @@ bool fragmentHighpAvailable(const GlApi& gl)
 
 }  // namespace
 
-Renderer::Renderer(const GlApi& gl)
-    : gl_(gl), highPrecision_(fragmentHighpAvailable(gl))
+Renderer::Renderer(const GlApi& gl, bool forceMediump)
+    : gl_(gl), highPrecision_(fragmentHighpAvailable(gl) && !forceMediump),
+      defines_(forceMediump ? "#define FORCE_MEDIUMP 1\n" : "")
 {
     setMask(Image(1, 1));  // no mask yet: all polished
 }
 
 Renderer::ObjectProgram Renderer::makeObjectProgram(bool roughness) const
 {
-    ObjectProgram p{buildProgram(gl_, "object.vert", "object.frag", roughness ? "#define ROUGHNESS 1\n" : ""),
+    ObjectProgram p{buildProgram(gl_, "object.vert", "object.frag", defines_ + (roughness ? "#define ROUGHNESS 1\n" : "")),
                     0, 0, 0, 0};
     const GLuint id = p.program.get();
     p.modelView = gl_.GetUniformLocation(id, "u_modelView");

@@ -21,7 +21,8 @@ struct GpuEnvironment {
 
 class Renderer {
 public:
-    explicit Renderer(const GlApi& gl);
+    // forceMediump: use the fallback a GPU without fragment highp gets (for tests).
+    explicit Renderer(const GlApi& gl, bool forceMediump = false);
 
     void setMesh(const Mesh& mesh);
     void setMask(const Image& mask);  // the roughness mask, mapped through the mesh UVs
@@ -44,6 +45,7 @@ private:
 
     const GlApi& gl_;
     bool highPrecision_ = false;
+    std::string defines_;  // prepended to every object program
     // Programs are built on first use: each costs start-up time on a software rasteriser.
     std::optional<ObjectProgram> mirror_;  // one fetch: the common case
     std::optional<ObjectProgram> rough_;   // sharp + blurred + mask

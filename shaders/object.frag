@@ -2,7 +2,7 @@
 // Per-fragment sphere mapping (FACTS.md §1, app/sphere_map.hpp is the CPU twin).
 // Built twice: plain (one fetch), and with ROUGHNESS defined, where a mask mapped
 // through the mesh UVs mixes the sharp and the blurred layer per pixel.
-#ifdef GL_FRAGMENT_PRECISION_HIGH
+#if defined(GL_FRAGMENT_PRECISION_HIGH) && !defined(FORCE_MEDIUMP)
 precision highp float;
 #define SINGULAR_M2 1e-8
 #else

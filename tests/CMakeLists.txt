@@ -8,7 +8,7 @@ function(spheremap_test name label)
   target_link_libraries(${name} PRIVATE spheremap_platform GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE
-    SPHEREMAP_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
+    SPHEREMAP_TESTS="${CMAKE_CURRENT_SOURCE_DIR}"
     SPHEREMAP_BINARY="$<TARGET_FILE:spheremap>")
   gtest_discover_tests(${name} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 120)
 endfunction()
@@ -23,3 +23,4 @@ spheremap_test(test_bad_input render test_bad_input.cpp)
 spheremap_test(test_settings unit test_settings.cpp)
 spheremap_test(test_show unit test_show.cpp)
 spheremap_test(test_assets unit test_assets.cpp)
+spheremap_test(test_image unit test_image.cpp)

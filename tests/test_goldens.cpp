@@ -14,7 +14,7 @@ namespace {
 
 constexpr glm::ivec2 kSize{320, 240};
 constexpr long kFrame = 30;
-const std::filesystem::path kGoldens = SPHEREMAP_TEST_DATA "/../golden";
+const std::filesystem::path kGoldens = SPHEREMAP_TESTS "/golden";
 
 Settings goldenSettings(const std::string& display)
 {

@@ -136,3 +136,57 @@ TEST(RenderFormula, FlippedMapIsDetected)
     });
     EXPECT_GT(diff.overFraction(), 0.3);
 }
+
+// The singular direction on the GPU: a plane whose normal turns one pixel's eye ray
+// into exactly -z. The shader must give the defined rim point, (1/2, 0) — not NaN.
+TEST(RenderFormula, SingularDirectionGivesTheRimColour)
+{
+    constexpr int kSize = 64;
+    Headless headless("surfaceless", {kSize, kSize});
+    SPHEREMAP_REQUIRE(headless);
+    Renderer renderer(*headless.gl);
+    View view = makeView(CameraSettings{}, 1.0f, 0.0f);
+    view.modelView = glm::mat4(1.0f);  // the plane is given in eye space
+    view.normalMatrix = glm::mat3(1.0f);
+    const int px = 3 * kSize / 4, py = kSize / 2;
+    const glm::vec4 far = glm::inverse(view.projection) *
+                          glm::vec4(2.0f * (px + 0.5f) / kSize - 1.0f, 2.0f * (py + 0.5f) / kSize - 1.0f, 1.0f, 1.0f);
+    const glm::vec3 u = glm::normalize(glm::vec3(far) / far.w);
+    const glm::vec3 n = glm::normalize(u + glm::vec3(0, 0, 1));  // reflect(u, n) = -z
+    ASSERT_LT(glm::length(reflectEye(u, n) - glm::vec3(0, 0, -1)), 1e-5f);
+    const glm::vec3 centre = u * view.distance;
+    const glm::vec3 a = glm::normalize(glm::cross(n, glm::vec3(0, 1, 0))), b = glm::cross(n, a);
+    Mesh plane;
+    for (const glm::vec2 corner : {glm::vec2(-1, -1), glm::vec2(1, -1), glm::vec2(1, 1), glm::vec2(-1, 1)})
+        plane.vertices.push_back({centre + 0.5f * (corner.x * a + corner.y * b), n, {0, 0}});
+    plane.indices = {0, 1, 2, 0, 2, 3};
+    renderer.setMesh(plane);
+    const Image map = bakeSphereMap(lightsWorld(), 64, 1);
+    renderer.draw(view, upload(*headless.gl, map), false, {kSize, kSize}, {0, 0, 0});
+    const glm::vec4 rim = map.sample(sphereMapUV({0, 0, -1})) * 255.0f;
+    const std::uint8_t* got = headless.read().pixel(px, py);
+    ASSERT_GT(rim.r + rim.g + rim.b, 10.0f);  // the rim colour is not black itself
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(got[c], rim[c], 1.0f) << "channel " << c;
+}
+
+// The mediump fallback (GPUs without fragment highp) compiles, runs, and still
+// reproduces the map, with a looser stated tolerance: per channel <= 4 for 98 %.
+TEST(RenderFormula, MediumpFallbackReproducesTheMap)
+{
+    constexpr int kSize = 128;
+    Headless headless("surfaceless", {kSize, kSize});
+    SPHEREMAP_REQUIRE(headless);
+    Renderer renderer(*headless.gl, /*forceMediump=*/true);
+    EXPECT_FALSE(renderer.highPrecision());
+    renderer.setMesh(makeSphere(128, 64));
+    const Image map = bakeSphereMap(mountainWorld(), kSize, 1);
+    CameraSettings camera;
+    camera.orthographic = true;
+    camera.tiltDegrees = 0.0f;
+    renderer.draw(makeView(camera, 1.0f, 0.0f), upload(*headless.gl, map), false, {kSize, kSize}, {0, 0, 0});
+    const ImageDiff diff = compareImages(headless.read(), map, 4, [&](int x, int y) {
+        const float fx = 2.0f * (x + 0.5f) / kSize - 1.0f, fy = 2.0f * (y + 0.5f) / kSize - 1.0f;
+        return fx * fx + fy * fy < 0.9f;
+    });
+    EXPECT_LT(diff.overFraction(), 0.02) << "max channel difference " << diff.maxChannel;
+}
