@@ -94,11 +94,19 @@ target_compile_definitions(spheremap_app PRIVATE
 add_dependencies(spheremap_app spheremap_oiio)
 
 # platform/: one small file per backend behind app/display.hpp.
+pkg_check_modules(DRM REQUIRED IMPORTED_TARGET libdrm)
+pkg_check_modules(GBM REQUIRED IMPORTED_TARGET gbm)
+pkg_check_modules(UDEV REQUIRED IMPORTED_TARGET libudev)
 add_library(spheremap_platform STATIC
   platform/displays.cpp
-  platform/display_surfaceless.cpp)
+  platform/display_surfaceless.cpp
+  platform/display_kms.cpp
+  platform/kms_device.cpp
+  platform/kms_modeset.cpp
+  platform/kms_select.cpp
+  platform/console.cpp)
 target_include_directories(spheremap_platform PUBLIC platform)
-target_link_libraries(spheremap_platform PUBLIC spheremap_app PkgConfig::EGL)
+target_link_libraries(spheremap_platform PUBLIC spheremap_app PkgConfig::EGL PkgConfig::DRM PkgConfig::GBM PkgConfig::UDEV)
 if(HAVE_OSMESA)
   target_sources(spheremap_platform PRIVATE platform/display_osmesa.cpp)
   target_compile_definitions(spheremap_platform PUBLIC SPHEREMAP_HAVE_OSMESA=1)

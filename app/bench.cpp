@@ -104,7 +104,8 @@ int benchOneCase(const Overrides& overrides, const BenchOptions& options, const 
     Overrides o = overrides;
     if (!o.size) o.size = "1920x1080";
     WarningLog log;
-    const Settings settings = resolveSettings(o, log.warn());
+    Settings settings = resolveSettings(o, log.warn());
+    if (settings.display == "auto") settings.display = "surfaceless";
     Session session(settings, openDisplay, log.warn(), o.environment);
     const GlApi& gl = *session.gl;
     Renderer& renderer = session.stage->renderer();

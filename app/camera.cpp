@@ -35,4 +35,20 @@ View makeView(const CameraSettings& camera, float aspect, float angleDegrees)
     return view;
 }
 
+View makeTurnedView(const CameraSettings& camera, glm::ivec2 framebuffer, float angleDegrees, int rotationDegrees)
+{
+    const bool sideways = rotationDegrees == 90 || rotationDegrees == 270;
+    const float aspect = sideways ? float(framebuffer.y) / float(framebuffer.x) : float(framebuffer.x) / float(framebuffer.y);
+    View view = makeView(camera, aspect, angleDegrees);
+    // Clockwise on screen is a negative turn of clip space about z (winding is kept);
+    // exact quarter turns, so 90 is a true transpose of the pixels, not nearly one.
+    const int quarter = ((rotationDegrees / 90) % 4 + 4) % 4;
+    const float cosines[] = {1, 0, -1, 0}, sines[] = {0, -1, 0, 1};
+    glm::mat4 turn(1.0f);
+    turn[0] = glm::vec4(cosines[quarter], sines[quarter], 0, 0);
+    turn[1] = glm::vec4(-sines[quarter], cosines[quarter], 0, 0);
+    view.projection = turn * view.projection;
+    return view;
+}
+
 }  // namespace spheremap

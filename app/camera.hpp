@@ -24,4 +24,9 @@ struct View {
 // aspect = width / height; angleDegrees = the object's turn about its y axis.
 View makeView(const CameraSettings& camera, float aspect, float angleDegrees);
 
+// The same picture turned clockwise on the screen by 0, 90, 180 or 270 degrees, for
+// portrait kiosks: done in rendering, so it works on every display driver.
+// `framebuffer` is the physical size; the picture is composed for the turned one.
+View makeTurnedView(const CameraSettings& camera, glm::ivec2 framebuffer, float angleDegrees, int rotationDegrees);
+
 }  // namespace spheremap

@@ -17,7 +17,8 @@ namespace {
 void addSceneOptions(CLI::App& command, Overrides& o)
 {
     command.add_option("-c,--config", o.config, "Settings file (TOML); flags win over it")->check(CLI::ExistingFile);
-    command.add_option("--display", o.display, "Display backend: auto, surfaceless, osmesa");
+    command.add_option("--display", o.display, "Display backend: auto, kms, surfaceless, osmesa");
+    command.add_option("--rotation", o.rotation, "Turn the picture clockwise: 0, 90, 180, 270");
     command.add_option("--size", o.size, "Offscreen size WIDTHxHEIGHT (default 1280x720)");
     command.add_option("--mesh", o.mesh, "sphere, torus, torus-knot, or a .obj/.gltf/.glb file");
     command.add_option("--environment", o.environment, "Environment to start with: name or index");
@@ -44,7 +45,8 @@ struct RenderOptions {
 int render(const Overrides& overrides, const RenderOptions& r, const OpenDisplay& openDisplay)
 {
     WarningLog log;
-    const Settings settings = resolveSettings(overrides, log.warn());
+    Settings settings = resolveSettings(overrides, log.warn());
+    if (settings.display == "auto") settings.display = "surfaceless";  // render is headless by nature
     const auto script = parseScript(r.script, settings.fps);  // refuse a bad script before any work
     Session session(settings, openDisplay, log.warn(), overrides.environment);
     if (!session.offscreen) throw InputError("render needs an offscreen display (--display surfaceless)");
@@ -94,6 +96,7 @@ int run(const Overrides& overrides, const std::string& outputFolder, const OpenD
     LoopOptions options;
     options.fixedTimestep = false;
     options.fps = settings.fps;
+    options.statsInterval = settings.kms.statsInterval;
     Loop loop(*session.display, *session.stage, show, options);
     loop.run();
     return 0;
@@ -111,8 +114,9 @@ int bake(const std::string& folder)
 
 }  // namespace
 
-int runCommandLine(int argc, char** argv, const OpenDisplay& openDisplay)
+int runCommandLine(int argc, char** argv, const Platform& platform)
 {
+    const OpenDisplay& openDisplay = platform.openDisplay;
     CLI::App app{"spheremap: a sphere-mapped object for kiosk displays"};
     app.require_subcommand(0, 1);
     Overrides overrides;
@@ -121,6 +125,15 @@ int runCommandLine(int argc, char** argv, const OpenDisplay& openDisplay)
     CLI::App* runCommand = app.add_subcommand("run", "Show the turning object (the default command)");
     addSceneOptions(*runCommand, overrides);
     runCommand->add_option("--output-dir", runOutput, "Where the headless pictures go when there is no display");
+    runCommand->add_option("--card", overrides.card, "DRM card: /dev/dri/cardN, cardN, N or a driver name");
+    runCommand->add_option("--connector", overrides.connector, "Connector by name, e.g. HDMI-A-1 (default: first connected)");
+    runCommand->add_option("--mode", overrides.mode, "Mode WIDTHxHEIGHT[@HZ] (default: the preferred one)");
+    runCommand->add_option("--samples", overrides.samples, "Multisampling when offered; 0 = off (default 4)");
+    runCommand->add_option("--stats-interval", overrides.statsInterval, "Print frame pacing every N seconds");
+
+    bool probeJson = false;
+    CLI::App* probeCommand = app.add_subcommand("probe", "List DRM cards, connectors and modes, and the display auto picks");
+    probeCommand->add_flag("--json", probeJson, "As JSON");
 
     RenderOptions r;
     CLI::App* renderCommand = app.add_subcommand("render", "Render frames headless to PNG");
@@ -151,6 +164,10 @@ int runCommandLine(int argc, char** argv, const OpenDisplay& openDisplay)
     try {
         if (*renderCommand) return render(overrides, r, openDisplay);
         if (*bakeCommand) return bake(bakeOutput);
+        if (*probeCommand) {
+            std::cout << platform.probe(probeJson);
+            return 0;
+        }
         if (*benchCommand) {
             // Each case gets bench's own flags: everything after the subcommand name.
             for (int i = 2; i < argc; ++i) b.forwarded.emplace_back(argv[i]);

@@ -8,14 +8,23 @@
 #include <glm/glm.hpp>
 
 #include "display.hpp"
+#include "errors.hpp"
 
 namespace spheremap {
 
-// Opens a display backend by name; main() passes platform/'s openDisplay, so app/ never
-// sees a platform header.
-using OpenDisplay = std::function<std::unique_ptr<Display>(const std::string& backend, glm::ivec2 size)>;
+struct Settings;
+
+// Opens the display the settings name ("auto": the kiosk display if there is one, else
+// headless, saying so through the Warn).
+using OpenDisplay = std::function<std::unique_ptr<Display>(const Settings& settings, const Warn& note)>;
+
+// What only platform/ can do; main() fills it in, so app/ never sees a platform header.
+struct Platform {
+    OpenDisplay openDisplay;
+    std::function<std::string(bool json)> probe;  // the displays found, for people or as JSON
+};
 
 // Parses argv and runs the chosen command; returns the process exit status.
-int runCommandLine(int argc, char** argv, const OpenDisplay& openDisplay);
+int runCommandLine(int argc, char** argv, const Platform& platform);
 
 }  // namespace spheremap

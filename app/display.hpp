@@ -24,11 +24,18 @@ public:
 
     // Shows the frame just drawn (a page flip on KMS; nothing to do offscreen).
     virtual void present() {}
-    // False while a shown frame is still pending (a flip not yet done).
+    // False while a shown frame is still pending (a flip not yet done), or while there
+    // is nothing to show on (the cable is out).
     virtual bool readyForFrame() const { return true; }
     // File descriptors for the main loop's poll(), and what to do when one is readable.
     virtual std::vector<int> pollFds() const { return {}; }
     virtual void handleReadable(int /*fd*/) {}
+    // How long poll() may wait with nothing readable (-1: forever), and what to do then:
+    // a display with no hotplug events re-probes on a timer.
+    virtual int pollTimeoutMs() const { return -1; }
+    virtual void handleTimeout() {}
+    // Frame-pacing figures, one line; empty where there are none.
+    virtual std::string stats() const { return {}; }
 };
 
 }  // namespace spheremap

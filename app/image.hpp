@@ -3,19 +3,14 @@
 
 #include <cstdint>
 #include <filesystem>
-#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include <glm/glm.hpp>
 
-namespace spheremap {
+#include "errors.hpp"
 
-// Bad user input (file, mesh, config, flag). what() is one line that names the thing and
-// says what to do; callers log it and fall back to something built in.
-struct InputError : std::runtime_error {
-    using std::runtime_error::runtime_error;
-};
+namespace spheremap {
 
 // 8-bit RGBA, rows bottom-up (row 0 is t = 0, the first row given to GL).
 struct Image {

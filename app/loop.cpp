@@ -1,7 +1,9 @@
 #include "loop.hpp"
 
 #include <chrono>
+#include <algorithm>
 #include <csignal>
+#include <iostream>
 #include <stdexcept>
 
 #include <poll.h>
@@ -74,6 +76,7 @@ long Loop::run()
     const double start = steadySeconds();
     long frame = 0;
     bool preloading = true;
+    double nextStats = start + options_.statsInterval;
     std::vector<pollfd> fds;
     while (options_.maxFrames < 0 || frame < options_.maxFrames) {
         fds.assign(1, pollfd{signals.fd(), POLLIN, 0});
@@ -81,10 +84,20 @@ long Loop::run()
         const std::size_t firstSource = fds.size();
         for (const ActionSource* source : sources_) fds.push_back({source->fd(), POLLIN, 0});
 
-        // Ready for a frame: don't block. Otherwise wait for a flip, a key or a signal.
-        const int timeout = display_.readyForFrame() ? 0 : -1;
-        if (poll(fds.data(), nfds_t(fds.size()), timeout) < 0 && errno != EINTR)
-            throw std::runtime_error("poll failed");
+        // Ready for a frame: don't block. Otherwise wait for a flip, a key, a signal, or
+        // the display's or the stats line's timer.
+        int timeout = display_.readyForFrame() ? 0 : display_.pollTimeoutMs();
+        if (options_.statsInterval > 0) {
+            const int untilStats = int(std::max(0.0, nextStats - steadySeconds()) * 1000.0) + 1;
+            timeout = timeout < 0 ? untilStats : std::min(timeout, untilStats);
+        }
+        const int ready = poll(fds.data(), nfds_t(fds.size()), timeout);
+        if (ready < 0 && errno != EINTR) throw std::runtime_error("poll failed");
+        if (ready == 0 && !display_.readyForFrame()) display_.handleTimeout();
+        if (options_.statsInterval > 0 && steadySeconds() >= nextStats) {
+            if (const auto line = display_.stats(); !line.empty()) std::cout << "spheremap: " << line << std::endl;
+            nextStats += options_.statsInterval;
+        }
         if (fds[0].revents & POLLIN) {
             stoppedBySignal_ = true;
             break;

@@ -26,6 +26,7 @@ struct LoopOptions {
     bool fixedTimestep = true; // frame N happens at N / fps: the same picture every run
     double fps = 60.0;
     std::vector<ScriptedAction> script;
+    double statsInterval = 0.0;  // seconds between the display's stats lines; 0 = none
 };
 
 class Loop {

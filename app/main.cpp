@@ -2,4 +2,7 @@
 #include "commands.hpp"
 #include "displays.hpp"
 
-int main(int argc, char** argv) { return spheremap::runCommandLine(argc, argv, spheremap::openDisplay); }
+int main(int argc, char** argv)
+{
+    return spheremap::runCommandLine(argc, argv, {spheremap::openDisplay, spheremap::probeDisplays});
+}

@@ -134,7 +134,7 @@ bool Stage::preloadOne()
 
 void Stage::draw(const ShowState& state, glm::ivec2 viewport)
 {
-    const View view = makeView(settings_.camera, aspect(viewport), float(state.angleDegrees));
+    const View view = makeTurnedView(settings_.camera, viewport, float(state.angleDegrees), settings_.rotation);
     renderer_.draw(view, environment(state.environment), state.roughness, viewport, settings_.background);
 }
 

@@ -17,8 +17,6 @@
 
 namespace spheremap {
 
-using Warn = std::function<void(const std::string& line)>;
-
 // The default maps' folder: settings.assets, else $SPHEREMAP_ASSETS, else the installed
 // share/spheremap/assets beside the binary, else the source tree's assets/. Empty if none.
 std::filesystem::path findAssets(const std::filesystem::path& configured);
@@ -50,7 +48,6 @@ public:
     int environmentCount() const { return int(sources_.size()); }
     const std::string& environmentName(int index) const { return sources_.at(std::size_t(index)).name; }
     Renderer& renderer() { return renderer_; }
-    float aspect(glm::ivec2 viewport) const { return float(viewport.x) / float(viewport.y); }
 
 private:
     const GpuEnvironment& environment(int index);

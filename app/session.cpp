@@ -61,6 +61,16 @@ Settings resolveSettings(const Overrides& o, const Warn& warn)
     if (o.tilt) settings.camera.tiltDegrees = float(ranged(o.tilt, "--tilt", -90, 90));
     if (o.fov) settings.camera.fovDegrees = float(ranged(o.fov, "--fov", 5, 120));
     if (o.roughness) settings.startRoughness = *o.roughness;
+    if (o.rotation) {
+        if (*o.rotation != 0 && *o.rotation != 90 && *o.rotation != 180 && *o.rotation != 270)
+            throw InputError("--rotation " + std::to_string(*o.rotation) + ": expected 0, 90, 180 or 270");
+        settings.rotation = *o.rotation;
+    }
+    if (o.card) settings.kms.card = *o.card;
+    if (o.connector) settings.kms.connector = *o.connector;
+    if (o.mode) settings.kms.mode = *o.mode;
+    if (o.statsInterval) settings.kms.statsInterval = ranged(o.statsInterval, "--stats-interval", 0, 86400);
+    if (o.samples) settings.kms.samples = int(ranged(double(*o.samples), "--samples", 0, 16));
     if (o.assets) settings.assets = *o.assets;
     return settings;
 }
@@ -69,7 +79,7 @@ Session::Session(const Settings& s, const OpenDisplay& openDisplay, const Warn& 
                  const std::optional<std::string>& environment)
     : settings(s)
 {
-    display = openDisplay(settings.display, {settings.width, settings.height});
+    display = openDisplay(settings, warn);
     gl = std::make_unique<GlApi>(display->procAddress());
     if (display->offscreen()) {
         offscreen = std::make_unique<Framebuffer>(*gl, display->size());

@@ -19,6 +19,10 @@ struct Overrides {
     std::optional<std::string> display, mesh, camera, environment, size;
     std::optional<double> speed, fps, tilt, fov;
     std::optional<bool> roughness;
+    std::optional<int> rotation;
+    std::optional<std::string> card, connector, mode;
+    std::optional<double> statsInterval;
+    std::optional<int> samples;
     std::optional<std::filesystem::path> assets;
 };
 

@@ -186,7 +186,10 @@ void loadSettingsText(const std::string& text, const std::filesystem::path& orig
                          ": not valid TOML: " + std::string(e.description()));
     }
     Reader top(root, "", origin);
-    top.string("display", settings.display, {"auto", "surfaceless", "osmesa"});
+    top.string("display", settings.display, {"auto", "kms", "surfaceless", "osmesa"});
+    top.integer("rotation", settings.rotation, 0, 270);
+    if (settings.rotation % 90 != 0)
+        throw top.error(*root.get("rotation"), "rotation", "expected 0, 90, 180 or 270, got " + std::to_string(settings.rotation));
     top.integer("width", settings.width, 1, 16384);
     top.integer("height", settings.height, 1, 16384);
     top.number("fps", settings.fps, 1.0, 1000.0);
@@ -207,6 +210,15 @@ void loadSettingsText(const std::string& text, const std::filesystem::path& orig
         reader.path("mask", settings.mask);
         reader.integer("environment", settings.startEnvironment, 0, 1000);
         reader.boolean("roughness", settings.startRoughness);
+        reader.rejectUnknown();
+    }
+    if (const toml::table* kms = subTable(top, "kms")) {
+        Reader reader(*kms, "kms.", origin);
+        reader.string("card", settings.kms.card);
+        reader.string("connector", settings.kms.connector);
+        reader.string("mode", settings.kms.mode);
+        reader.number("stats_interval", settings.kms.statsInterval, 0.0, 86400.0);
+        reader.integer("samples", settings.kms.samples, 0, 16);
         reader.rejectUnknown();
     }
     readEnvironments(top, origin, settings);

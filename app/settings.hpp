@@ -20,8 +20,17 @@ struct EnvironmentSource {
     std::filesystem::path blurred;
 };
 
+// The kiosk display (KMS): which card, connector and mode; empty = the first that works.
+struct KmsSettings {
+    std::string card;       // "/dev/dri/card1", "card1", "1" or a driver name ("vc4")
+    std::string connector;  // "HDMI-A-1", "DSI-1", ...
+    std::string mode;       // "1920x1080" or "1920x1080@60"
+    double statsInterval = 0.0;  // seconds between frame-pacing lines; 0 = only at exit
+    int samples = 4;             // multisampling when the EGL config offers it; 0 = off
+};
+
 struct Settings {
-    std::string display = "auto";  // auto | surfaceless | osmesa
+    std::string display = "auto";  // auto | kms | surfaceless | osmesa
     int width = 1280;              // offscreen size
     int height = 720;
 
@@ -34,6 +43,9 @@ struct Settings {
     std::filesystem::path mask;       // empty = assets/mask.png
     int startEnvironment = 0;
     bool startRoughness = false;
+
+    int rotation = 0;   // 0, 90, 180, 270: the picture turned clockwise on the panel
+    KmsSettings kms;
 
     double fps = 60.0;  // the fixed timestep of headless rendering
 };

@@ -1,10 +1,17 @@
 #include "displays.hpp"
 
+#include <fcntl.h>
+#include <sstream>
 #include <stdexcept>
+#include <unistd.h>
+
+#include "kms_device.hpp"
 
 namespace spheremap {
 
-std::vector<std::string> availableDisplays()
+namespace {
+
+std::vector<std::string> offscreenBackends()
 {
     std::vector<std::string> names{"surfaceless"};
 #ifdef SPHEREMAP_HAVE_OSMESA
@@ -13,23 +20,125 @@ std::vector<std::string> availableDisplays()
     return names;
 }
 
-std::unique_ptr<Display> openDisplay(const std::string& backend, glm::ivec2 size)
+std::string jsonString(const std::string& text)
+{
+    std::string out = "\"";
+    for (const char c : text) {
+        if (c == '"' || c == '\\') out += '\\';
+        if (static_cast<unsigned char>(c) >= 0x20) out += c;
+    }
+    return out + "\"";
+}
+
+}  // namespace
+
+std::unique_ptr<Display> openOffscreenDisplay(const std::string& backend, glm::ivec2 size)
 {
     if (size.x <= 0 || size.y <= 0)
-        throw std::runtime_error("display size " + std::to_string(size.x) + "x" +
-                                 std::to_string(size.y) + " is empty (give a width and height > 0)");
-    if (backend == "surfaceless" || backend == "auto") return openSurfacelessDisplay(size);
+        throw std::runtime_error("display size " + std::to_string(size.x) + "x" + std::to_string(size.y) +
+                                 " is empty (give a width and height > 0)");
+    if (backend == "surfaceless") return openSurfacelessDisplay(size);
     if (backend == "osmesa") {
 #ifdef SPHEREMAP_HAVE_OSMESA
         return openOsmesaDisplay(size);
 #else
-        throw std::runtime_error("display 'osmesa' is not in this build (install libosmesa6-dev and "
-                                 "rebuild, or use --display surfaceless)");
+        throw std::runtime_error("display 'osmesa' is not in this build (install libosmesa6-dev and rebuild, "
+                                 "or use --display surfaceless)");
 #endif
     }
-    std::string known;
-    for (const auto& name : availableDisplays()) known += " " + name;
-    throw std::runtime_error("unknown display '" + backend + "' (choose auto or one of:" + known + ")");
+    throw std::runtime_error("display '" + backend + "' is not a headless one (choose surfaceless or osmesa)");
+}
+
+std::unique_ptr<Display> openDisplay(const Settings& settings, const Warn& note)
+{
+    const glm::ivec2 size{settings.width, settings.height};
+    if (settings.display == "kms") return openKmsDisplay(settings.kms, note);
+    if (settings.display != "auto") {
+        for (const auto& name : offscreenBackends())
+            if (name == settings.display) return openOffscreenDisplay(name, size);
+        std::string known = "auto, kms";
+        for (const auto& name : offscreenBackends()) known += ", " + name;
+        throw std::runtime_error("unknown display '" + settings.display + "' (choose " + known + ")");
+    }
+    // auto: the kiosk display when there is one to show on, else headless.
+    try {
+        return openKmsDisplay(settings.kms, note);
+    } catch (const NoKmsDisplay& e) {
+        note(std::string("no kiosk display: ") + e.what() + "; rendering headless (choose with --display kms|surfaceless)");
+    }
+    return openOffscreenDisplay("surfaceless", size);
+}
+
+std::string probeDisplays(bool json)
+{
+    std::vector<std::string> problems;
+    const std::vector<CardResources> cards = readAllCards(problems);
+    std::vector<KmsCard> plain;
+    for (const auto& c : cards) plain.push_back(c.card);
+    std::string choice;
+    try {
+        const KmsChoice chosen = chooseOutput(plain, {});
+        if (chosen.card < 0) {
+            choice = "headless (surfaceless): no DRM card with connectors";
+        } else {
+            const auto& card = plain[std::size_t(chosen.card)];
+            const auto& connector = card.connectors[std::size_t(chosen.connector)];
+            choice = "kms on " + card.path + " " + connector.name +
+                     (chosen.waiting ? " (nothing plugged in yet: it would wait)"
+                                     : " " + describe(connector.modes[std::size_t(chosen.mode)]) + " (" +
+                                           describe(connector.status) + ", preferred mode)");
+        }
+    } catch (const std::exception& e) {
+        choice = e.what();
+    }
+    std::ostringstream out;
+    if (json) out << "{\"cards\":[";
+    for (std::size_t i = 0; i < cards.size(); ++i) {
+        const KmsCard& card = cards[i].card;
+        std::vector<std::string> rotations;
+        if (const int fd = open(card.path.c_str(), O_RDWR | O_CLOEXEC); fd >= 0) {
+            rotations = planeRotations(fd);
+            close(fd);
+        }
+        if (json) {
+            out << (i ? "," : "") << "{\"path\":" << jsonString(card.path) << ",\"driver\":" << jsonString(card.driver)
+                << ",\"connectors\":[";
+            for (std::size_t k = 0; k < card.connectors.size(); ++k) {
+                const KmsConnector& c = card.connectors[k];
+                out << (k ? "," : "") << "{\"name\":" << jsonString(c.name) << ",\"status\":" << jsonString(describe(c.status))
+                    << ",\"modes\":[";
+                for (std::size_t m = 0; m < c.modes.size(); ++m)
+                    out << (m ? "," : "") << "{\"width\":" << c.modes[m].width << ",\"height\":" << c.modes[m].height
+                        << ",\"refresh\":" << c.modes[m].refreshHz << ",\"preferred\":" << (c.modes[m].preferred ? "true" : "false") << "}";
+                out << "]}";
+            }
+            out << "],\"planes\":[";
+            for (std::size_t p = 0; p < rotations.size(); ++p) out << (p ? "," : "") << jsonString(rotations[p]);
+            out << "]}";
+        } else {
+            out << card.path << " (" << card.driver << ")" << (card.connectors.empty() ? ": no connectors (render-only)" : "") << "\n";
+            for (const KmsConnector& c : card.connectors) {
+                out << "  " << c.name << ": " << describe(c.status) << "\n";
+                for (const KmsMode& m : c.modes) out << "    " << describe(m) << (m.preferred ? " (preferred)" : "") << "\n";
+            }
+            for (const auto& line : rotations) out << "  " << line << "\n";
+        }
+    }
+    if (json) {
+        out << "],\"problems\":[";
+        for (std::size_t p = 0; p < problems.size(); ++p) out << (p ? "," : "") << jsonString(problems[p]);
+        out << "],\"headless\":[";
+        const auto backends = offscreenBackends();
+        for (std::size_t b = 0; b < backends.size(); ++b) out << (b ? "," : "") << jsonString(backends[b]);
+        out << "],\"auto\":" << jsonString(choice) << "}\n";
+    } else {
+        if (cards.empty()) out << "No DRM cards (/dev/dri/card*): there is no display to show on here.\n";
+        for (const auto& p : problems) out << "problem: " << p << "\n";
+        out << "headless displays in this build:";
+        for (const auto& b : offscreenBackends()) out << " " << b;
+        out << "\n--display auto would use: " << choice << "\n";
+    }
+    return out.str();
 }
 
 }  // namespace spheremap

@@ -8,18 +8,32 @@
 #include <glm/glm.hpp>
 
 #include "display.hpp"
+#include "errors.hpp"
+#include "settings.hpp"
 
 namespace spheremap {
 
-// The backends this build has, in the order "auto" tries them.
-std::vector<std::string> availableDisplays();
+// The backend settings.display names. "auto" is the kiosk display (KMS) when a card
+// with a connector can be opened, else the headless one, with a `note` that says what
+// was found and how to choose. Throws std::runtime_error (one line) when the named
+// backend cannot be opened.
+std::unique_ptr<Display> openDisplay(const Settings& settings, const Warn& note);
 
-// Opens the named backend ("auto", "surfaceless", "osmesa"); size is the offscreen size.
-// Throws std::runtime_error with one line that says what was tried and what to do.
-std::unique_ptr<Display> openDisplay(const std::string& backend, glm::ivec2 size);
+// A headless display ("surfaceless" or "osmesa") of the given size.
+std::unique_ptr<Display> openOffscreenDisplay(const std::string& backend, glm::ivec2 size);
+
+// The cards, connectors and modes found, and which backend "auto" would pick and why.
+std::string probeDisplays(bool json);
 
 // The backends, one file each.
 std::unique_ptr<Display> openSurfacelessDisplay(glm::ivec2 size);
 std::unique_ptr<Display> openOsmesaDisplay(glm::ivec2 size);
+std::unique_ptr<Display> openKmsDisplay(const KmsSettings& settings, const Warn& note);
+
+// Thrown by openKmsDisplay when there is no card to show on at all (as opposed to one
+// that failed): "auto" then falls back to headless.
+struct NoKmsDisplay : std::runtime_error {
+    using std::runtime_error::runtime_error;
+};
 
 }  // namespace spheremap

@@ -21,7 +21,7 @@ struct Headless {
     Headless(const std::string& backend, glm::ivec2 size)
     {
         try {
-            display = openDisplay(backend, size);
+            display = openOffscreenDisplay(backend, size);
             gl = std::make_unique<GlApi>(display->procAddress());
             target = std::make_unique<Framebuffer>(*gl, size);
             target->bind();

@@ -108,7 +108,8 @@ TEST_F(BadInput, TruncatedPng)
 TEST_F(BadInput, ZeroSizeImage)
 {
     // A PNG signature and an IHDR chunk claiming 0x0 pixels.
-    const std::string png("\x89PNG\r\n\x1a\n\0\0\0\x0dIHDR\0\0\0\0\0\0\0\0\x08\x06\0\0\0\0\0\0\0\0\0\0\0\0IEND\xae\x42\x60\x82", 53);
+    static const char bytes[] = "\x89PNG\r\n\x1a\n\0\0\0\x0dIHDR\0\0\0\0\0\0\0\0\x08\x06\0\0\0\0\0\0\0\0\0\0\0\0IEND\xae\x42\x60\x82";
+    const std::string png(bytes, sizeof bytes - 1);
     spit(dir / "empty.png", png);
     spit(dir / "config.toml", environmentConfig("empty.png"));
     const Result r = render("--config " + (dir / "config.toml").string());

@@ -44,6 +44,7 @@ TEST(Goldens, DefaultSceneInEveryEnvironment)
     std::vector<std::string> warnings;
     Session session(goldenSettings("surfaceless"), openDisplay,
                     [&](const std::string& w) { warnings.push_back(w); }, std::nullopt);
+    ASSERT_EQ(session.display->name(), "surfaceless");
     const auto paths = renderGallery(session, folder, kFrame);
     ASSERT_EQ(paths.size(), 8u);
     EXPECT_TRUE(warnings.empty()) << warnings.front();

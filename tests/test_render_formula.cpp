@@ -164,7 +164,8 @@ TEST(RenderFormula, SingularDirectionGivesTheRimColour)
     const Image map = bakeSphereMap(lightsWorld(), 64, 1);
     renderer.draw(view, upload(*headless.gl, map), false, {kSize, kSize}, {0, 0, 0});
     const glm::vec4 rim = map.sample(sphereMapUV({0, 0, -1})) * 255.0f;
-    const std::uint8_t* got = headless.read().pixel(px, py);
+    const Image picture = headless.read();
+    const std::uint8_t* got = picture.pixel(px, py);
     ASSERT_GT(rim.r + rim.g + rim.b, 10.0f);  // the rim colour is not black itself
     for (int c = 0; c < 3; ++c) EXPECT_NEAR(got[c], rim[c], 1.0f) << "channel " << c;
 }

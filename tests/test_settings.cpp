@@ -284,7 +284,7 @@ TEST(LoadSettingsErrors, BadChoice)
     expectOneLine(e);
     EXPECT_EQ(e, "/cfg/kiosk.toml:2: scene.camera: expected one of perspective, orthographic, got 'fisheye'");
     EXPECT_EQ(errorFor("display = \"x11\"\n"),
-              "/cfg/kiosk.toml:1: display: expected one of auto, surfaceless, osmesa, got 'x11'");
+              "/cfg/kiosk.toml:1: display: expected one of auto, kms, surfaceless, osmesa, got 'x11'");
 }
 
 TEST(LoadSettingsErrors, UnknownKeyListsTheKnownOnes)
