@@ -54,3 +54,37 @@ TEST(ScriptedRun, ActionsGiveTheExpectedStatesAndPictures)
     EXPECT_GT(switching, 0.05);
     EXPECT_GT(roughening, 0.02);
 }
+
+// Rotation for portrait kiosks is done in rendering: the picture turned 90 degrees
+// clockwise in a landscape framebuffer is the upright portrait picture, transposed.
+TEST(Rotation, NinetyDegreesIsTheUprightPictureTurnedClockwise)
+{
+    constexpr int kLong = 160, kShort = 120;
+    Settings settings;
+    settings.assets = SPHEREMAP_SOURCE_ASSETS;
+    std::vector<Image> pictures;
+    for (const int rotation : {0, 90}) {
+        const glm::ivec2 size = rotation ? glm::ivec2(kLong, kShort) : glm::ivec2(kShort, kLong);
+        Headless headless("surfaceless", size);
+        SPHEREMAP_REQUIRE(headless);
+        settings.rotation = rotation;
+        Stage stage(*headless.gl, settings, [](const std::string&) {});
+        stage.draw(ShowState{0, false, false, 25.0}, size);
+        pictures.push_back(headless.read());
+    }
+    const Image& upright = pictures[0];  // kShort x kLong
+    const Image& turned = pictures[1];   // kLong x kShort
+    // Turned clockwise: the upright picture's top-left corner lands at the top-right.
+    long compared = 0, off = 0;
+    for (int y = 0; y < kLong; ++y)
+        for (int x = 0; x < kShort; ++x) {
+            const std::uint8_t* a = upright.pixel(x, y);
+            const std::uint8_t* b = turned.pixel(y, kShort - 1 - x);
+            int worst = 0;
+            for (int c = 0; c < 3; ++c) worst = std::max(worst, std::abs(a[c] - b[c]));
+            off += worst > 2;
+            ++compared;
+        }
+    // Edge pixels may fall the other way under the rasteriser's fill rule.
+    EXPECT_LT(double(off) / compared, 0.01) << off << " of " << compared << " differ";
+}
