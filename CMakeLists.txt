@@ -104,7 +104,8 @@ add_library(spheremap_platform STATIC
   platform/kms_device.cpp
   platform/kms_modeset.cpp
   platform/kms_select.cpp
-  platform/console.cpp)
+  platform/console.cpp
+  platform/service_notify.cpp)
 target_include_directories(spheremap_platform PUBLIC platform)
 target_link_libraries(spheremap_platform PUBLIC spheremap_app PkgConfig::EGL PkgConfig::DRM PkgConfig::GBM PkgConfig::UDEV)
 if(HAVE_OSMESA)

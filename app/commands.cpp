@@ -16,7 +16,9 @@ namespace {
 
 void addSceneOptions(CLI::App& command, Overrides& o)
 {
-    command.add_option("-c,--config", o.config, "Settings file (TOML); flags win over it")->check(CLI::ExistingFile);
+    // No existence check here: a kiosk whose settings file is missing must still show
+    // something, so that is reported in one line and the built-in settings are used.
+    command.add_option("-c,--config", o.config, "Settings file (TOML); flags win over it");
     command.add_option("--display", o.display, "Display backend: auto, kms, surfaceless, osmesa");
     command.add_option("--rotation", o.rotation, "Turn the picture clockwise: 0, 90, 180, 270");
     command.add_option("--size", o.size, "Offscreen size WIDTHxHEIGHT (default 1280x720)");

@@ -2,6 +2,7 @@
 // Frames are page flips on vsync, driven by the DRM fd in the main loop; framebuffers
 // are cached per GBM buffer; the previous CRTC and the console come back on exit; a
 // pulled cable is waited out (udev hotplug events, or a re-probe timer without udev).
+#include <algorithm>
 #include <chrono>
 #include <cstring>
 #include <iostream>
@@ -22,6 +23,7 @@
 #include "kms_device.hpp"
 #include "kms_modeset.hpp"
 #include "kms_pacing.hpp"
+#include "service_notify.hpp"
 
 namespace spheremap {
 
@@ -57,8 +59,19 @@ public:
         return fds;
     }
     void handleReadable(int fd) override;
-    int pollTimeoutMs() const override { return connected_ || monitor_ ? -1 : 1000; }
-    void handleTimeout() override { reprobe(); }
+    int pollTimeoutMs() const override
+    {
+        // Waiting for a display: re-probe every second without udev, and keep systemd's
+        // watchdog fed (waiting is not hanging).
+        const int probe = connected_ || monitor_ ? -1 : 1000;
+        const int watchdog = connected_ ? -1 : notifier_.intervalMs();
+        return probe < 0 ? watchdog : watchdog < 0 ? probe : std::min(probe, watchdog);
+    }
+    void handleTimeout() override
+    {
+        notifier_.alive();
+        if (!monitor_) reprobe();
+    }
     std::string stats() const override { return pacing_.describe(); }
 
 private:
@@ -93,6 +106,7 @@ private:
     udev* udev_ = nullptr;
     udev_monitor* monitor_ = nullptr;
     FramePacing pacing_;
+    ServiceNotifier notifier_;
 };
 
 KmsDisplay::KmsDisplay(const KmsSettings& settings, const Warn& note) : settings_(settings), note_(note)
@@ -169,6 +183,7 @@ KmsDisplay::KmsDisplay(const KmsSettings& settings, const Warn& note) : settings
         ", hotplug " + (monitor_ ? "by udev" : "by re-probing every second"));
     if (choice.waiting) {
         say("kms: " + connectorName_ + " has nothing plugged in; waiting for a display");
+        notifier_.ready("waiting for a display on " + connectorName_);
     } else {
         connected_ = true;
         useMode(card.modes[std::size_t(choice.connector)][std::size_t(choice.mode)]);
@@ -261,7 +276,10 @@ void KmsDisplay::present()
         shown_ = bo;
         needsModeset_ = false;
         pacing_.shown(std::chrono::steady_clock::now());
-        if (!firstShown_) say("first frame shown");
+        if (!firstShown_) {
+            say("first frame shown");
+            notifier_.ready("showing on " + connectorName_);
+        }
         firstShown_ = true;
         return;
     }
@@ -282,6 +300,7 @@ void KmsDisplay::onFlip(int, unsigned, unsigned seconds, unsigned microseconds, 
     self->shown_ = self->pending_;
     self->pending_ = nullptr;
     self->pacing_.flipped(double(seconds) + double(microseconds) * 1e-6);
+    self->notifier_.alive();  // frames are flipping: we are not hung
 }
 
 void KmsDisplay::handleReadable(int fd)

@@ -1,0 +1,48 @@
+#include "service_notify.hpp"
+
+#include <cstdlib>
+#include <cstring>
+
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <unistd.h>
+
+namespace spheremap {
+
+ServiceNotifier::ServiceNotifier()
+{
+    const char* socket = std::getenv("NOTIFY_SOCKET");
+    if (!socket || !*socket) return;
+    socket_ = socket;
+    fd_ = ::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+    if (const char* usec = std::getenv("WATCHDOG_USEC")) watchdogMs_ = int(std::strtoll(usec, nullptr, 10) / 1000);
+}
+
+ServiceNotifier::~ServiceNotifier()
+{
+    if (fd_ >= 0) close(fd_);
+}
+
+void ServiceNotifier::send(const std::string& message) const
+{
+    if (fd_ < 0 || socket_.size() >= sizeof(sockaddr_un::sun_path)) return;
+    sockaddr_un address{};
+    address.sun_family = AF_UNIX;
+    std::memcpy(address.sun_path, socket_.data(), socket_.size());
+    if (address.sun_path[0] == '@') address.sun_path[0] = '\0';  // abstract namespace
+    const auto length = socklen_t(offsetof(sockaddr_un, sun_path) + socket_.size());
+    sendto(fd_, message.data(), message.size(), MSG_NOSIGNAL, reinterpret_cast<const sockaddr*>(&address), length);
+}
+
+void ServiceNotifier::ready(const std::string& status) { send("READY=1\nSTATUS=" + status); }
+
+void ServiceNotifier::alive()
+{
+    if (watchdogMs_ <= 0) return;
+    const auto now = std::chrono::steady_clock::now();
+    if (now - lastPing_ < std::chrono::milliseconds(intervalMs())) return;
+    lastPing_ = now;
+    send("WATCHDOG=1");
+}
+
+}  // namespace spheremap
