@@ -20,6 +20,7 @@
 
 #include "console.hpp"
 #include "displays.hpp"
+#include "egl_error.hpp"
 #include "kms_device.hpp"
 #include "kms_modeset.hpp"
 #include "kms_pacing.hpp"
@@ -30,13 +31,6 @@ namespace spheremap {
 namespace {
 
 void say(const std::string& line) { std::cout << "spheremap: " << line << std::endl; }
-
-std::string eglError(const char* what)
-{
-    char code[16];
-    std::snprintf(code, sizeof code, "0x%04x", eglGetError());
-    return std::string(what) + " failed (EGL error " + code + ")";
-}
 
 class KmsDisplay final : public Display {
 public:
@@ -143,7 +137,7 @@ KmsDisplay::KmsDisplay(const KmsSettings& settings, const Warn& note) : settings
     if (!gbm_) throw std::runtime_error(path_ + ": gbm_create_device failed");
     auto getPlatformDisplay = reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(eglGetProcAddress("eglGetPlatformDisplayEXT"));
     egl_ = getPlatformDisplay ? getPlatformDisplay(EGL_PLATFORM_GBM_KHR, gbm_, nullptr) : EGL_NO_DISPLAY;
-    if (egl_ == EGL_NO_DISPLAY || !eglInitialize(egl_, nullptr, nullptr)) throw std::runtime_error(eglError("eglInitialize on GBM"));
+    if (egl_ == EGL_NO_DISPLAY || !eglInitialize(egl_, nullptr, nullptr)) throw std::runtime_error(eglErrorText("eglInitialize on GBM"));
     eglBindAPI(EGL_OPENGL_ES_API);
 
     // A config whose native format is the scanout format; with multisampling if offered.
@@ -165,7 +159,7 @@ KmsDisplay::KmsDisplay(const KmsSettings& settings, const Warn& note) : settings
     if (!config_) throw std::runtime_error("no EGL config for GBM XRGB8888 with GLES 2");
     const EGLint contextAttributes[] = {EGL_CONTEXT_CLIENT_VERSION, 2, EGL_NONE};
     context_ = eglCreateContext(egl_, config_, EGL_NO_CONTEXT, contextAttributes);
-    if (context_ == EGL_NO_CONTEXT) throw std::runtime_error(eglError("eglCreateContext (GLES 2)"));
+    if (context_ == EGL_NO_CONTEXT) throw std::runtime_error(eglErrorText("eglCreateContext (GLES 2)"));
     // Current with no surface until there is a mode: textures can load meanwhile.
     eglMakeCurrent(egl_, EGL_NO_SURFACE, EGL_NO_SURFACE, context_);
 
@@ -234,8 +228,8 @@ void KmsDisplay::useMode(const drmModeModeInfo& mode)
                                      GBM_BO_USE_SCANOUT | GBM_BO_USE_RENDERING);
     if (!gbmSurface_) throw std::runtime_error(path_ + ": gbm_surface_create failed");
     surface_ = eglCreateWindowSurface(egl_, config_, reinterpret_cast<EGLNativeWindowType>(gbmSurface_), nullptr);
-    if (surface_ == EGL_NO_SURFACE) throw std::runtime_error(eglError("eglCreateWindowSurface on GBM"));
-    if (!eglMakeCurrent(egl_, surface_, surface_, context_)) throw std::runtime_error(eglError("eglMakeCurrent"));
+    if (surface_ == EGL_NO_SURFACE) throw std::runtime_error(eglErrorText("eglCreateWindowSurface on GBM"));
+    if (!eglMakeCurrent(egl_, surface_, surface_, context_)) throw std::runtime_error(eglErrorText("eglMakeCurrent"));
     surfaceSize_ = {mode.hdisplay, mode.vdisplay};
     pacing_.setRefresh(mode.vrefresh);
     needsModeset_ = true;
@@ -259,7 +253,7 @@ std::uint32_t KmsDisplay::framebufferFor(gbm_bo* bo)
 
 void KmsDisplay::present()
 {
-    if (!eglSwapBuffers(egl_, surface_)) throw std::runtime_error(eglError("eglSwapBuffers"));
+    if (!eglSwapBuffers(egl_, surface_)) throw std::runtime_error(eglErrorText("eglSwapBuffers"));
     gbm_bo* bo = gbm_surface_lock_front_buffer(gbmSurface_);
     if (!bo) throw std::runtime_error("gbm_surface_lock_front_buffer failed");
     const std::uint32_t fb = framebufferFor(bo);

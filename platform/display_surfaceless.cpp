@@ -9,17 +9,11 @@
 #include <EGL/eglext.h>
 
 #include "displays.hpp"
+#include "egl_error.hpp"
 
 namespace spheremap {
 
 namespace {
-
-std::string eglErrorText(const char* what)
-{
-    char code[16];
-    std::snprintf(code, sizeof code, "0x%04x", eglGetError());
-    return std::string(what) + " failed (EGL error " + code + ")";
-}
 
 class SurfacelessDisplay final : public Display {
 public:

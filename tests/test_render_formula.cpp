@@ -37,6 +37,24 @@ GpuEnvironment upload(const GlApi& gl, const Image& map)
     return {uploadTexture(gl, map, TextureUse::SphereMap), uploadTexture(gl, map, TextureUse::SphereMap)};
 }
 
+// A unit sphere seen orthographically along -z, with `shown` as its environment,
+// compared with `expected` inside `radius` of the disc (the tessellated silhouette is
+// not the true circle).
+ImageDiff orthographicSphereAgainst(Headless& headless, Renderer& renderer, const Image& shown, const Image& expected,
+                                    float radius, int tolerance)
+{
+    const int size = headless.display->size().x;
+    renderer.setMesh(makeSphere(2 * size, size));
+    CameraSettings camera;
+    camera.orthographic = true;
+    camera.tiltDegrees = 0.0f;
+    renderer.draw(makeView(camera, 1.0f, 0.0f), upload(*headless.gl, shown), false, {size, size}, {0, 0, 0});
+    return compareImages(headless.read(), expected, tolerance, [&](int x, int y) {
+        const float px = 2.0f * (x + 0.5f) / size - 1.0f, py = 2.0f * (y + 0.5f) / size - 1.0f;
+        return px * px + py * py < radius * radius;
+    });
+}
+
 }  // namespace
 
 // A unit sphere seen orthographically along -z shows (s,t) = (x/2 + 1/2, y/2 + 1/2): the
@@ -47,22 +65,10 @@ TEST(RenderFormula, OrthographicSphereReproducesTheMap)
     Headless headless("surfaceless", {kSize, kSize});
     SPHEREMAP_REQUIRE(headless);
     Renderer renderer(*headless.gl);
-    renderer.setMesh(makeSphere(256, 128));
     const Image map = bakeSphereMap(lightsWorld(), kSize, 2);
-    const GpuEnvironment environment = upload(*headless.gl, map);
-    CameraSettings camera;
-    camera.orthographic = true;
-    camera.tiltDegrees = 0.0f;
-    renderer.draw(makeView(camera, 1.0f, 0.0f), environment, false, {kSize, kSize}, {0, 0, 0});
-    const Image picture = headless.read();
-
-    // Inside 97 % of the radius: the tessellated silhouette is not the true circle.
-    const ImageDiff diff = compareImages(picture, map, 2, [&](int x, int y) {
-        const float px = 2.0f * (x + 0.5f) / kSize - 1.0f, py = 2.0f * (y + 0.5f) / kSize - 1.0f;
-        return px * px + py * py < 0.97f * 0.97f;
-    });
+    const ImageDiff diff = orthographicSphereAgainst(headless, renderer, map, map, 0.97f, 2);
     // Stated tolerance: per channel <= 2 (bilinear rounding, interpolated normals of a
-    // 256x128 tessellation) for all but 0.5 % of the disc.
+    // 512x256 tessellation) for all but 0.5 % of the disc.
     EXPECT_GT(diff.compared, 40000);
     EXPECT_LT(diff.overFraction(), 0.005) << "max channel difference " << diff.maxChannel;
     EXPECT_LE(diff.maxChannel, 16);
@@ -121,20 +127,10 @@ TEST(RenderFormula, FlippedMapIsDetected)
     Headless headless("surfaceless", {kSize, kSize});
     SPHEREMAP_REQUIRE(headless);
     Renderer renderer(*headless.gl);
-    renderer.setMesh(makeSphere(128, 64));
     const Image map = bakeSphereMap(mountainWorld(), kSize, 1);
     Image flipped(kSize, kSize);
-    for (int y = 0; y < kSize; ++y)
-        std::copy_n(map.pixel(0, y), kSize * 4, flipped.pixel(0, kSize - 1 - y));
-    CameraSettings camera;
-    camera.orthographic = true;
-    camera.tiltDegrees = 0.0f;
-    renderer.draw(makeView(camera, 1.0f, 0.0f), upload(*headless.gl, flipped), false, {kSize, kSize}, {0, 0, 0});
-    const ImageDiff diff = compareImages(headless.read(), map, 2, [&](int x, int y) {
-        const float px = 2.0f * (x + 0.5f) / kSize - 1.0f, py = 2.0f * (y + 0.5f) / kSize - 1.0f;
-        return px * px + py * py < 0.9f;
-    });
-    EXPECT_GT(diff.overFraction(), 0.3);
+    for (int y = 0; y < kSize; ++y) std::copy_n(map.pixel(0, y), kSize * 4, flipped.pixel(0, kSize - 1 - y));
+    EXPECT_GT(orthographicSphereAgainst(headless, renderer, flipped, map, 0.95f, 2).overFraction(), 0.3);
 }
 
 // The singular direction on the GPU: a plane whose normal turns one pixel's eye ray
@@ -179,15 +175,7 @@ TEST(RenderFormula, MediumpFallbackReproducesTheMap)
     SPHEREMAP_REQUIRE(headless);
     Renderer renderer(*headless.gl, /*forceMediump=*/true);
     EXPECT_FALSE(renderer.highPrecision());
-    renderer.setMesh(makeSphere(128, 64));
     const Image map = bakeSphereMap(mountainWorld(), kSize, 1);
-    CameraSettings camera;
-    camera.orthographic = true;
-    camera.tiltDegrees = 0.0f;
-    renderer.draw(makeView(camera, 1.0f, 0.0f), upload(*headless.gl, map), false, {kSize, kSize}, {0, 0, 0});
-    const ImageDiff diff = compareImages(headless.read(), map, 4, [&](int x, int y) {
-        const float fx = 2.0f * (x + 0.5f) / kSize - 1.0f, fy = 2.0f * (y + 0.5f) / kSize - 1.0f;
-        return fx * fx + fy * fy < 0.9f;
-    });
+    const ImageDiff diff = orthographicSphereAgainst(headless, renderer, map, map, 0.95f, 4);
     EXPECT_LT(diff.overFraction(), 0.02) << "max channel difference " << diff.maxChannel;
 }
