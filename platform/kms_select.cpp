@@ -1,6 +1,7 @@
 #include "kms_select.hpp"
 
 #include <charconv>
+#include <cstdlib>
 
 #include "errors.hpp"
 
