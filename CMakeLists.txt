@@ -59,6 +59,7 @@ add_library(spheremap_app STATIC
   app/mesh_io.cpp
   app/bake.cpp
   app/show.cpp
+  app/buttons.cpp
   app/script.cpp
   app/settings.cpp
   app/gl_api.cpp

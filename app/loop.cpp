@@ -1,8 +1,10 @@
 #include "loop.hpp"
 
-#include <chrono>
 #include <algorithm>
+#include <chrono>
+#include <cmath>
 #include <csignal>
+#include <cstring>
 #include <iostream>
 #include <stdexcept>
 
@@ -48,8 +50,9 @@ double steadySeconds()
 
 }  // namespace
 
-Loop::Loop(Display& display, Stage& stage, Show& show, LoopOptions options)
-    : display_(display), stage_(stage), show_(show), options_(std::move(options))
+Loop::Loop(Display& display, Stage& stage, Show& show, LoopOptions options, std::vector<ButtonConfig> buttons)
+    : display_(display), stage_(stage), show_(show), options_(std::move(options)), buttons_(std::move(buttons)),
+      attract_(options_.attractAfter, options_.attractInterval)
 {
 }
 
@@ -70,45 +73,64 @@ void Loop::drawFrame(long frame, double now)
     display_.present();
 }
 
+// Ready for a frame: don't block. Otherwise until the nearest timer.
+int Loop::timeoutMs(double now, double nextStats) const
+{
+    if (display_.readyForFrame()) return 0;
+    int timeout = display_.pollTimeoutMs();
+    auto until = [&](std::optional<double> deadline) {
+        if (!deadline) return;
+        const int ms = int(std::ceil(std::max(0.0, *deadline - now) * 1000.0));
+        timeout = timeout < 0 ? ms : std::min(timeout, ms);
+    };
+    until(buttons_.nextDeadline());
+    until(attract_.nextDeadline());
+    if (options_.statsInterval > 0) until(nextStats);
+    return timeout;
+}
+
 long Loop::run()
 {
     const SignalFd signals;
     const double start = steadySeconds();
+    auto clock = [&](long frame) { return options_.fixedTimestep ? double(frame) / options_.fps : steadySeconds() - start; };
     long frame = 0;
     bool preloading = true;
-    double nextStats = start + options_.statsInterval;
+    double nextStats = options_.statsInterval;
     std::vector<pollfd> fds;
+    std::vector<InputSource*> owners;  // the source of each input fd
     while (options_.maxFrames < 0 || frame < options_.maxFrames) {
         fds.assign(1, pollfd{signals.fd(), POLLIN, 0});
         for (const int fd : display_.pollFds()) fds.push_back({fd, POLLIN, 0});
-        const std::size_t firstSource = fds.size();
-        for (const ActionSource* source : sources_) fds.push_back({source->fd(), POLLIN, 0});
+        const std::size_t firstInput = fds.size();
+        owners.clear();
+        for (InputSource* source : sources_)
+            for (const int fd : source->pollFds()) {
+                fds.push_back({fd, POLLIN, 0});
+                owners.push_back(source);
+            }
 
-        // Ready for a frame: don't block. Otherwise wait for a flip, a key, a signal, or
-        // the display's or the stats line's timer.
-        int timeout = display_.readyForFrame() ? 0 : display_.pollTimeoutMs();
-        if (options_.statsInterval > 0) {
-            const int untilStats = int(std::max(0.0, nextStats - steadySeconds()) * 1000.0) + 1;
-            timeout = timeout < 0 ? untilStats : std::min(timeout, untilStats);
-        }
-        const int ready = poll(fds.data(), nfds_t(fds.size()), timeout);
-        if (ready < 0 && errno != EINTR) throw std::runtime_error("poll failed");
-        if (ready == 0 && !display_.readyForFrame()) display_.handleTimeout();
-        if (options_.statsInterval > 0 && steadySeconds() >= nextStats) {
-            if (const auto line = display_.stats(); !line.empty()) std::cout << "spheremap: " << line << std::endl;
-            nextStats += options_.statsInterval;
-        }
+        const int ready = poll(fds.data(), nfds_t(fds.size()), timeoutMs(clock(frame), nextStats));
+        if (ready < 0 && errno != EINTR) throw std::runtime_error(std::string("poll failed: ") + std::strerror(errno));
         if (fds[0].revents & POLLIN) {
             stoppedBySignal_ = true;
             break;
         }
-        const double now = options_.fixedTimestep ? double(frame) / options_.fps : steadySeconds() - start;
-        for (std::size_t i = 1; i < firstSource; ++i)
+        const double now = clock(frame);
+        if (ready == 0 && !display_.readyForFrame()) display_.handleTimeout();
+        for (std::size_t i = 1; i < firstInput; ++i)
             if (fds[i].revents & POLLIN) display_.handleReadable(fds[i].fd);
-        std::vector<Action> actions;
-        for (std::size_t i = firstSource; i < fds.size(); ++i)
-            if (fds[i].revents & (POLLIN | POLLHUP | POLLERR)) sources_[i - firstSource]->read(now, actions);
-        for (const Action action : actions) apply(action, frame);
+        std::vector<ButtonEdge> edges;
+        for (std::size_t i = firstInput; i < fds.size(); ++i)
+            if (fds[i].revents & (POLLIN | POLLHUP | POLLERR)) owners[i - firstInput]->handleReadable(fds[i].fd, now, edges);
+        for (const ButtonEdge& edge : edges) buttons_.edge(edge);
+        for (const Action action : buttons_.advance(now)) apply(action, frame);
+        for (int steps = attract_.advance(now, buttons_.lastPress().value_or(0.0)); steps > 0; --steps)
+            apply(Action::NextEnvironment, frame);
+        if (options_.statsInterval > 0 && now >= nextStats) {
+            if (const auto line = display_.stats(); !line.empty()) std::cout << "spheremap: " << line << std::endl;
+            nextStats += options_.statsInterval;
+        }
 
         if (display_.readyForFrame()) {
             drawFrame(frame, now);

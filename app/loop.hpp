@@ -1,44 +1,43 @@
-// The one loop: poll() over the display's descriptors, input sources and a signal fd;
-// it turns what arrives into actions, and readiness into frames. Nothing else sleeps.
+// The one loop: poll() over the display's descriptors, the input sources and a signal
+// fd; it turns edges into actions through the buttons, and readiness into frames. Every
+// timer (debounce, hold, attract mode, stats, the display's re-probe) is a poll timeout.
+// Nothing else sleeps.
 #pragma once
 
 #include <functional>
 #include <vector>
 
+#include "attract.hpp"
+#include "buttons.hpp"
 #include "display.hpp"
+#include "input.hpp"
 #include "scene.hpp"
 #include "script.hpp"
 #include "show.hpp"
 
 namespace spheremap {
 
-// Something the loop watches that yields actions (keys, buttons: the input issue adds them).
-class ActionSource {
-public:
-    virtual ~ActionSource() = default;
-    virtual int fd() const = 0;
-    // Called when fd() is readable; appends what happened at time `now` (seconds).
-    virtual void read(double now, std::vector<Action>& actions) = 0;
-};
-
 struct LoopOptions {
-    long maxFrames = -1;       // stop after this many frames; -1 = until a signal
-    bool fixedTimestep = true; // frame N happens at N / fps: the same picture every run
+    long maxFrames = -1;        // stop after this many frames; -1 = until a signal
+    bool fixedTimestep = true;  // frame N happens at N / fps: the same picture every run
     double fps = 60.0;
     std::vector<ScriptedAction> script;
-    double statsInterval = 0.0;  // seconds between the display's stats lines; 0 = none
+    double statsInterval = 0.0;    // seconds between the display's stats lines; 0 = none
+    double attractAfter = 0.0;     // attract mode: seconds with no press; 0 = off
+    double attractInterval = 8.0;  // seconds between its environment changes
 };
 
 class Loop {
 public:
-    // Called after each frame is drawn, before it is shown: offscreen readback goes here.
+    // Called after each frame is drawn, before it is shown: readback goes here.
     using FrameDone = std::function<void(long frame, const ShowState& state)>;
-    // Called for actions the show does not handle itself (Screenshot).
+    // Called for every action applied, after the show took it (Screenshot is the
+    // caller's to carry out).
     using OnAction = std::function<void(Action action, long frame)>;
 
-    Loop(Display& display, Stage& stage, Show& show, LoopOptions options);
+    Loop(Display& display, Stage& stage, Show& show, LoopOptions options, std::vector<ButtonConfig> buttons = {});
 
-    void addSource(ActionSource& source) { sources_.push_back(&source); }
+    void addSource(InputSource& source) { sources_.push_back(&source); }
     void onFrameDone(FrameDone callback) { frameDone_ = std::move(callback); }
     void onAction(OnAction callback) { onAction_ = std::move(callback); }
 
@@ -49,12 +48,15 @@ public:
 private:
     void apply(Action action, long frame);
     void drawFrame(long frame, double now);
+    int timeoutMs(double now, double nextStats) const;
 
     Display& display_;
     Stage& stage_;
     Show& show_;
     LoopOptions options_;
-    std::vector<ActionSource*> sources_;
+    Buttons buttons_;
+    AttractMode attract_;
+    std::vector<InputSource*> sources_;
     FrameDone frameDone_;
     OnAction onAction_;
     std::size_t nextScripted_ = 0;

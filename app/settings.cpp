@@ -144,12 +144,88 @@ private:
     std::vector<std::string> known_;
 };
 
+// Reads `key` as an array of strings, if present.
+void stringList(Reader& reader, const std::string& key, std::vector<std::string>& out)
+{
+    const toml::node* node = reader.find(key);
+    if (!node) return;
+    const toml::array* array = node->as_array();
+    if (!array || (!array->empty() && !array->is_homogeneous(toml::node_type::string)))
+        throw reader.error(*node, key, "expected an array of strings");
+    out.clear();
+    for (const auto& e : *array) out.push_back(e.value<std::string>().value_or(""));
+}
+
 const toml::table* subTable(Reader& reader, const std::string& key)
 {
     const toml::node* node = reader.find(key);
     if (!node) return nullptr;
     if (!node->is_table()) throw reader.error(*node, key, "expected a table ([" + key + "]), got " + typeName(*node));
     return node->as_table();
+}
+
+void readButtons(Reader& top, const std::filesystem::path& origin, Settings& settings)
+{
+    const toml::node* node = top.find("buttons");
+    if (!node) return;
+    const toml::array* array = node->as_array();
+    if (!array || !array->is_array_of_tables())
+        throw top.error(*node, "buttons", "expected [[buttons]] tables with input and press or hold");
+    settings.input.buttons.clear();
+    for (std::size_t i = 0; i < array->size(); ++i) {
+        const toml::table& table = *(*array)[i].as_table();
+        Reader reader(table, "buttons[" + std::to_string(i) + "].", origin);
+        ButtonConfig button;
+        std::string press, hold;
+        reader.string("input", button.input);
+        reader.string("press", press);
+        reader.string("hold", hold);
+        reader.number("debounce", button.debounce, 0.0, 1.0);
+        reader.number("hold_time", button.holdTime, 0.05, 60.0);
+        reader.number("repeat", button.repeat, 0.0, 60.0);
+        reader.rejectUnknown();
+        const bool known = button.input.rfind("KEY_", 0) == 0 || button.input.rfind("BTN_", 0) == 0 ||
+                           (button.input.rfind("gpio:", 0) == 0 && button.input.size() > 5) ||
+                           (button.input.rfind("tty:", 0) == 0 && button.input.size() == 5);
+        if (!known)
+            throw reader.error(table, "input", "expected KEY_... (evdev), gpio:LINE or tty:KEY, got '" + button.input + "'");
+        for (auto [text, slot] : {std::pair{&press, &button.press}, std::pair{&hold, &button.hold}}) {
+            if (text->empty()) continue;
+            *slot = parseAction(*text);
+            if (!*slot) throw reader.error(table, text == &press ? "press" : "hold", "unknown action '" + *text + "' (choose " + actionNames() + ")");
+        }
+        if (!button.press && !button.hold) throw reader.error(table, "press", "missing (give press, hold or both)");
+        if (button.repeat > 0.0 && button.repeat < 0.01)
+            throw reader.error(table, "repeat", "expected 0 (no repeat) or at least 0.01 seconds");
+        if (button.input.rfind("tty:", 0) == 0) button.debounce = 0.0;  // a terminal has no contacts to bounce
+        settings.input.buttons.push_back(button);
+    }
+}
+
+void readInput(Reader& top, const std::filesystem::path& origin, Settings& settings)
+{
+    InputSettings& input = settings.input;
+    if (const toml::table* table = subTable(top, "input")) {
+        Reader reader(*table, "input.", origin);
+        reader.number("attract_after", input.attractAfter, 0.0, 86400.0);
+        reader.number("attract_interval", input.attractInterval, 0.5, 3600.0);
+        reader.path("screenshots", input.screenshots);
+        reader.rejectUnknown();
+    }
+    if (const toml::table* table = subTable(top, "evdev")) {
+        Reader reader(*table, "evdev.", origin);
+        stringList(reader, "devices", input.evdevDevices);
+        reader.boolean("grab", input.evdevGrab);
+        reader.rejectUnknown();
+    }
+    if (const toml::table* table = subTable(top, "gpio")) {
+        Reader reader(*table, "gpio.", origin);
+        reader.string("chip", input.gpioChip);
+        reader.boolean("active_low", input.gpioActiveLow);
+        reader.string("bias", input.gpioBias, {"pull-up", "pull-down", "none", "as-is"});
+        reader.rejectUnknown();
+    }
+    readButtons(top, origin, settings);
 }
 
 void readEnvironments(Reader& top, const std::filesystem::path& origin, Settings& settings)
@@ -222,7 +298,22 @@ void loadSettingsText(const std::string& text, const std::filesystem::path& orig
         reader.rejectUnknown();
     }
     readEnvironments(top, origin, settings);
+    readInput(top, origin, settings);
     top.rejectUnknown();
+}
+
+std::vector<ButtonConfig> InputSettings::defaultButtons()
+{
+    std::vector<ButtonConfig> buttons;
+    for (const auto& [input, action] : {std::pair{"KEY_E", Action::NextEnvironment}, std::pair{"KEY_D", Action::ToggleRoughness},
+                                        std::pair{"tty:e", Action::NextEnvironment}, std::pair{"tty:d", Action::ToggleRoughness}}) {
+        ButtonConfig button;
+        button.input = input;
+        button.press = action;
+        if (button.input.rfind("tty:", 0) == 0) button.debounce = 0.0;
+        buttons.push_back(button);
+    }
+    return buttons;
 }
 
 void loadSettingsFile(const std::filesystem::path& file, Settings& settings)

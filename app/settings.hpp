@@ -8,6 +8,7 @@
 
 #include <glm/glm.hpp>
 
+#include "buttons.hpp"
 #include "camera.hpp"
 
 namespace spheremap {
@@ -29,6 +30,23 @@ struct KmsSettings {
     int samples = 4;             // multisampling when the EGL config offers it; 0 = off
 };
 
+// Buttons and what they do. Inputs are named "KEY_E" (an evdev key code), "gpio:17" or
+// "gpio:GPIO17" (a GPIO line by offset or name) and "tty:e" (a key on the terminal).
+struct InputSettings {
+    std::vector<ButtonConfig> buttons = defaultButtons();
+    std::vector<std::string> evdevDevices;  // names or /dev/input paths; empty = any with our keys
+    bool evdevGrab = false;                 // keep our keys from other readers
+    std::string gpioChip = "gpiochip0";     // name, label, path or number
+    bool gpioActiveLow = true;              // buttons to ground, with pull-ups
+    std::string gpioBias = "pull-up";       // pull-up | pull-down | none | as-is
+    double attractAfter = 0.0;              // seconds with no press before cycling; 0 = off
+    double attractInterval = 8.0;
+    std::filesystem::path screenshots = "/tmp";  // where the Screenshot action writes
+
+    // KEY_E / E -> NextEnvironment, KEY_D / D -> ToggleRoughness (the seed's keys).
+    static std::vector<ButtonConfig> defaultButtons();
+};
+
 struct Settings {
     std::string display = "auto";  // auto | kms | surfaceless | osmesa
     int width = 1280;              // offscreen size
@@ -46,6 +64,7 @@ struct Settings {
 
     int rotation = 0;   // 0, 90, 180, 270: the picture turned clockwise on the panel
     KmsSettings kms;
+    InputSettings input;
 
     double fps = 60.0;  // the fixed timestep of headless rendering
 };
