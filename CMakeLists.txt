@@ -98,6 +98,8 @@ add_dependencies(spheremap_app spheremap_oiio)
 pkg_check_modules(DRM REQUIRED IMPORTED_TARGET libdrm)
 pkg_check_modules(GBM REQUIRED IMPORTED_TARGET gbm)
 pkg_check_modules(UDEV REQUIRED IMPORTED_TARGET libudev)
+pkg_check_modules(EVDEV REQUIRED IMPORTED_TARGET libevdev)
+pkg_check_modules(GPIOD REQUIRED IMPORTED_TARGET libgpiod)
 add_library(spheremap_platform STATIC
   platform/displays.cpp
   platform/display_surfaceless.cpp
@@ -106,9 +108,14 @@ add_library(spheremap_platform STATIC
   platform/kms_modeset.cpp
   platform/kms_select.cpp
   platform/console.cpp
-  platform/service_notify.cpp)
+  platform/service_notify.cpp
+  platform/input_evdev.cpp
+  platform/input_gpio.cpp
+  platform/input_terminal.cpp
+  platform/inputs.cpp)
 target_include_directories(spheremap_platform PUBLIC platform)
-target_link_libraries(spheremap_platform PUBLIC spheremap_app PkgConfig::EGL PkgConfig::DRM PkgConfig::GBM PkgConfig::UDEV)
+target_link_libraries(spheremap_platform PUBLIC spheremap_app PkgConfig::EGL PkgConfig::DRM PkgConfig::GBM PkgConfig::UDEV
+  PkgConfig::EVDEV PkgConfig::GPIOD)
 if(HAVE_OSMESA)
   target_sources(spheremap_platform PRIVATE platform/display_osmesa.cpp)
   target_compile_definitions(spheremap_platform PUBLIC SPHEREMAP_HAVE_OSMESA=1)

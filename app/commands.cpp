@@ -1,5 +1,6 @@
 #include "commands.hpp"
 
+#include <chrono>
 #include <iostream>
 
 #include <CLI/CLI.hpp>
@@ -79,11 +80,11 @@ int render(const Overrides& overrides, const RenderOptions& r, const OpenDisplay
 
 // The kiosk's main job. With no display to show on, it renders every state headless and
 // says where the pictures are.
-int run(const Overrides& overrides, const std::string& outputFolder, const OpenDisplay& openDisplay)
+int run(const Overrides& overrides, const std::string& outputFolder, const Platform& platform)
 {
     WarningLog log;
     const Settings settings = resolveSettings(overrides, log.warn());
-    Session session(settings, openDisplay, log.warn(), overrides.environment);
+    Session session(settings, platform.openDisplay, log.warn(), overrides.environment);
     if (session.offscreen) {
         std::cout << "No display to show on (display '" << session.display->name()
                   << "' is offscreen): rendering every environment headless.\n";
@@ -99,7 +100,26 @@ int run(const Overrides& overrides, const std::string& outputFolder, const OpenD
     options.fixedTimestep = false;
     options.fps = settings.fps;
     options.statsInterval = settings.kms.statsInterval;
-    Loop loop(*session.display, *session.stage, show, options);
+    options.attractAfter = settings.input.attractAfter;
+    options.attractInterval = settings.input.attractInterval;
+    Loop loop(*session.display, *session.stage, show, options, settings.input.buttons);
+    const auto inputs = platform.openInputs(settings, log.warn());
+    for (const auto& input : inputs) loop.addSource(*input);
+    // Screenshot: the next frame's pixels, read before it is shown.
+    bool screenshot = false;
+    loop.onAction([&](Action action, long) { screenshot = screenshot || action == Action::Screenshot; });
+    loop.onFrameDone([&](long, const ShowState&) {
+        if (!screenshot) return;
+        screenshot = false;
+        const auto stamp = std::chrono::system_clock::now().time_since_epoch() / std::chrono::milliseconds(1);
+        const auto path = settings.input.screenshots / ("spheremap-" + std::to_string(stamp) + ".png");
+        try {
+            writePng(path, readPixels(*session.gl, session.size()));
+            std::cout << "spheremap: screenshot " << path.string() << std::endl;
+        } catch (const InputError& e) {
+            log.warn()(std::string(e.what()) + "; no screenshot");
+        }
+    });
     loop.run();
     return 0;
 }
@@ -132,6 +152,7 @@ int runCommandLine(int argc, char** argv, const Platform& platform)
     runCommand->add_option("--mode", overrides.mode, "Mode WIDTHxHEIGHT[@HZ] (default: the preferred one)");
     runCommand->add_option("--samples", overrides.samples, "Multisampling when offered; 0 = off (default 4)");
     runCommand->add_option("--stats-interval", overrides.statsInterval, "Print frame pacing every N seconds");
+    runCommand->add_option("--attract-after", overrides.attractAfter, "Cycle environments after N seconds with no press");
 
     bool probeJson = false;
     CLI::App* probeCommand = app.add_subcommand("probe", "List DRM cards, connectors and modes, and the display auto picks");
@@ -176,7 +197,7 @@ int runCommandLine(int argc, char** argv, const Platform& platform)
             return bench(argv[0], b);
         }
         if (*benchCase) return benchOneCase(overrides, b, openDisplay);
-        return run(overrides, runOutput, openDisplay);
+        return run(overrides, runOutput, platform);
     } catch (const InputError& e) {
         std::cerr << "spheremap: " << e.what() << "\n";
         return 2;

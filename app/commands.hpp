@@ -9,6 +9,7 @@
 
 #include "display.hpp"
 #include "errors.hpp"
+#include "input.hpp"
 
 namespace spheremap {
 
@@ -19,9 +20,14 @@ struct Settings;
 using OpenDisplay = std::function<std::unique_ptr<Display>(const Settings& settings, const Warn& note)>;
 
 // What only platform/ can do; main() fills it in, so app/ never sees a platform header.
+// Opens the input sources the keymap needs (evdev, GPIO, terminal); one that fails is
+// reported through the Warn and the others still open.
+using OpenInputs = std::function<std::vector<std::unique_ptr<InputSource>>(const Settings& settings, const Warn& warn)>;
+
 struct Platform {
     OpenDisplay openDisplay;
     std::function<std::string(bool json)> probe;  // the displays found, for people or as JSON
+    OpenInputs openInputs;
 };
 
 // Parses argv and runs the chosen command; returns the process exit status.

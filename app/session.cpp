@@ -70,6 +70,7 @@ Settings resolveSettings(const Overrides& o, const Warn& warn)
     if (o.connector) settings.kms.connector = *o.connector;
     if (o.mode) settings.kms.mode = *o.mode;
     if (o.statsInterval) settings.kms.statsInterval = ranged(o.statsInterval, "--stats-interval", 0, 86400);
+    if (o.attractAfter) settings.input.attractAfter = ranged(o.attractAfter, "--attract-after", 0, 86400);
     if (o.samples) settings.kms.samples = int(ranged(double(*o.samples), "--samples", 0, 16));
     if (o.assets) settings.assets = *o.assets;
     return settings;

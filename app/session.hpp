@@ -23,6 +23,7 @@ struct Overrides {
     std::optional<std::string> card, connector, mode;
     std::optional<double> statsInterval;
     std::optional<int> samples;
+    std::optional<double> attractAfter;
     std::optional<std::filesystem::path> assets;
 };
 

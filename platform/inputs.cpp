@@ -1,0 +1,36 @@
+// Which input sources to open, from the keymap: in one place, like the display choice.
+#include <iostream>
+
+#include "inputs.hpp"
+#include "settings.hpp"
+
+namespace spheremap {
+
+std::vector<std::unique_ptr<InputSource>> openInputSources(const Settings& settings, const Warn& warn)
+{
+    std::vector<std::string> keys, lines;
+    std::vector<char> terminalKeys;
+    for (const ButtonConfig& button : settings.input.buttons) {
+        const std::string& input = button.input;
+        if (input.rfind("gpio:", 0) == 0) lines.push_back(input.substr(5));
+        else if (input.rfind("tty:", 0) == 0) terminalKeys.push_back(input[4]);
+        else keys.push_back(input);
+    }
+    std::vector<std::unique_ptr<InputSource>> sources;
+    // A source that cannot open is reported and skipped: the show goes on with the rest.
+    auto add = [&](const char* what, auto&& open) {
+        try {
+            if (auto source = open()) sources.push_back(std::move(source));
+        } catch (const InputError& e) {
+            warn(std::string(e.what()) + "; " + what + " buttons are off, the others still work");
+        }
+    };
+    add("evdev", [&] { return openEvdevSource({settings.input.evdevDevices, settings.input.evdevGrab}, keys, warn); });
+    add("GPIO", [&] {
+        return openGpioSource({settings.input.gpioChip, settings.input.gpioActiveLow, settings.input.gpioBias}, lines, warn);
+    });
+    add("terminal", [&] { return openTerminalSource(terminalKeys, warn); });
+    return sources;
+}
+
+}  // namespace spheremap
