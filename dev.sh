@@ -40,7 +40,7 @@ sanitize)
     # LeakSanitizer: OSMesa leaks a little at teardown by itself (FACTS.md §3).
     ASAN_OPTIONS=detect_leaks=1 LSAN_OPTIONS=suppressions=$(pwd)/tests/lsan.supp \
     UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-        exec ctest --test-dir build-asan --output-on-failure -j "$jobs" "$@"
+        exec ctest --test-dir build-asan --output-on-failure -j "$jobs" -LE vm "$@"  # the VM test runs in ./dev.sh test
     ;;
 bench)
     setup

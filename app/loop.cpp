@@ -113,6 +113,10 @@ long Loop::run()
         const int ready = poll(fds.data(), nfds_t(fds.size()), timeoutMs(clock(frame), nextStats));
         if (ready < 0 && errno != EINTR) throw std::runtime_error(std::string("poll failed: ") + std::strerror(errno));
         if (fds[0].revents & POLLIN) {
+            // Take the signal off the fd: left pending, it would be delivered (and kill
+            // us) the moment the old mask comes back, before the displays clean up.
+            signalfd_siginfo info{};
+            [[maybe_unused]] const auto bytes = read(signals.fd(), &info, sizeof info);
             stoppedBySignal_ = true;
             break;
         }

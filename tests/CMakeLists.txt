@@ -29,5 +29,14 @@ spheremap_test(test_kms_pacing unit test_kms_pacing.cpp)
 spheremap_test(test_service_notify unit test_service_notify.cpp)
 spheremap_test(test_attract unit test_attract.cpp)
 spheremap_test(test_buttons unit test_buttons.cpp)
-spheremap_test(test_settings_input unit test_settings_input.cpp)
 spheremap_test(test_inputs unit test_inputs.cpp)
+spheremap_test(test_settings_input unit test_settings_input.cpp)
+
+# The KMS display in a QEMU guest (TCG, bochs display, Debian's kernel): tests/vm/README.md.
+# Skips (77) without qemu-system-x86_64, busybox-static or a kernel from the package registry.
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND)
+  add_test(NAME vm_kms COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/vm/kms_test.py
+           --binary $<TARGET_FILE:spheremap> --source ${CMAKE_SOURCE_DIR})
+  set_tests_properties(vm_kms PROPERTIES LABELS vm SKIP_RETURN_CODE 77 TIMEOUT 900 RUN_SERIAL TRUE)
+endif()

@@ -1,0 +1,316 @@
+#!/usr/bin/env python3
+"""The KMS display path end to end: boots Debian's kernel in QEMU (TCG, bochs display),
+runs a program fullscreen on /dev/dri/card0 through GBM + EGL (Mesa kms_swrast), and
+checks QMP screendumps from the host.
+
+Scenarios: spheremap (default; compares with a headless render of the same frame, then
+with --rotation 90, and checks that SIGTERM ends it cleanly and the console comes back)
+and kmscube (Debian's kmscube on the same GBM + EGL path: proves the harness).
+Exit status: 0 pass, 1 fail, 77 skip. Run folder: <cache>/run-<scenario>/ (serial.log,
+qemu.log, screendumps and references as PPM/PNG)."""
+import argparse
+import glob
+import hashlib
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+import time
+
+sys.dont_write_bytecode = True  # no __pycache__ in the source tree
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import guest  # noqa: E402
+import images  # noqa: E402
+from machine import VM, Failure  # noqa: E402
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+MODULES = ["bochs"]  # + drm_vram_helper, drm_ttm_helper, ttm, drm_kms_helper, drm via modules.dep
+MESA = ["libEGL.so.1", "libEGL_mesa.so.0", "libGLESv2.so.2", "libgbm.so.1", "libglapi.so.0",
+        "libdrm.so.2", "libexpat.so.1", "libz.so.1"]
+GUEST_ENV = "/usr/lib/x86_64-linux-gnu:/lib/x86_64-linux-gnu"  # no ld.so.cache in the guest
+
+# The KMS frame is rendered into the window system's (multisampled) framebuffer, the
+# reference into an FBO. Measured on the default scene (Mesa 22.3.6): 7.8 % of pixels differ
+# at all, 0.76 % by more than 1, 0.25 % by more than 2 (up to 87, along the silhouette:
+# the 4x multisample resolve differs); 0.26 % by more than 2 with --rotation 90. The
+# reference shifted by one pixel is 1.3 % off by more than 2, rotated 29 %. Pass: at most
+# 0.5 % of the pixels have a channel off by more than 2 (guest and host run the same Mesa).
+TOLERANCE, MAX_BAD = 2, 0.005
+
+
+def mesa_files():
+    libs = [guest.soname_path(s) for s in MESA]
+    dri = os.path.join(os.path.dirname(os.path.realpath(guest.soname_path("libgbm.so.1"))), "dri")
+    drivers = [os.path.join(dri, n) for n in ("kms_swrast_dri.so", "swrast_dri.so")]
+    vendor = "/usr/share/glvnd/egl_vendor.d/50_mesa.json"
+    for path in drivers + [vendor]:
+        if not os.path.exists(path):
+            raise guest.Skip(f"{path} is missing (install libgl1-mesa-dri libegl-mesa0)")
+    return libs + drivers, [vendor]
+
+
+def build_initramfs(cache, modules, program, extra_files, env):
+    """The guest's root: busybox, program, its and Mesa's libraries, the DRM modules and
+    init.sh; cached by a hash of its inputs."""
+    busybox = shutil.which("busybox")
+    if not busybox or guest.ldd([busybox]):  # it must run with no libraries
+        raise guest.Skip("no static busybox (install busybox-static)")
+    elfs, data = mesa_files()
+    root = guest.Initramfs()
+    tops = [d for d in ("/bin", "/sbin", "/lib", "/lib64") if os.path.islink(d)]  # merged /usr
+    for path in tops + [busybox] + sorted(guest.ldd([program] + elfs) | set(elfs)) + data + extra_files:
+        root.mirror(path)
+    bin_dir = os.path.realpath("/bin")
+    root.file(f"{bin_dir}/busybox", busybox)  # init.sh runs /bin/busybox
+    root.file(f"{bin_dir}/{os.path.basename(program)}", program)
+    for d in ("/proc", "/sys", "/dev", "/tmp", "/root"):
+        root.dir(d)
+    root.node("/dev/console", 5, 1)  # the kernel opens it for init before devtmpfs is mounted
+    order = guest.module_order(modules, MODULES)
+    for i, ko in enumerate(order):
+        root.file(f"/modules/{i:02d}-{os.path.basename(ko)}", ko)
+    root.data("/modules/order", "".join(f"{i:02d}-{os.path.basename(k)}\n" for i, k in enumerate(order)))
+    with open(os.path.join(HERE, "init.sh")) as f:
+        root.data("/init", f.read(), 0o755)
+    env = dict(env, LD_LIBRARY_PATH=GUEST_ENV, HOME="/root")
+    root.data("/etc/vm.env", "".join(f"export {k}='{v}'\n" for k, v in sorted(env.items())))
+    path = os.path.join(cache, f"initramfs-{os.path.basename(program)}-{root.key()}.cpio")
+    if not os.path.exists(path):
+        for old in glob.glob(os.path.join(cache, f"initramfs-{os.path.basename(program)}-*.cpio")):
+            os.remove(old)
+        root.write(path)
+    return path
+
+
+def check_image(shot, reference, what):
+    bad, worst = images.compare(shot, reference, TOLERANCE)
+    print(f"vm: {what}: {bad * 100:.3f} % of pixels off by > {TOLERANCE} (largest difference {worst})")
+    if bad > MAX_BAD:
+        raise Failure(f"{what}: {bad * 100:.2f} % of pixels differ by more than {TOLERANCE} (allowed {MAX_BAD * 100} %)")
+
+
+def stop_and_check_console(vm, console, expect_status, name, start, gone):
+    if gone in vm.log(start):
+        raise Failure(f"{name} ended by itself before SIGTERM:\n{vm.log(start).strip()[-2000:]}")
+    status = vm.run("stop", timeout=90)
+    print(f"vm: {name} exit status {status}")
+    if status not in expect_status:
+        why = " = killed by the signal: SIGTERM not handled" if status == 143 else ""
+        raise Failure(f"{name} exited with status {status}{why} (expected {expect_status})")
+    # The kernel restores fbcon's mode when the last DRM master closes: poll for it (a
+    # shot or two may still show the program's last frame).
+    deadline = time.monotonic() + 15
+    while True:
+        bad, _ = images.compare(vm.screendump(f"console-after-{name}"), console, TOLERANCE)
+        if bad <= MAX_BAD or time.monotonic() > deadline:
+            break
+        time.sleep(0.5)
+    check_image(images.read(os.path.join(vm.folder, f"console-after-{name}.ppm")), console,
+                f"console after {name} vs before")
+
+
+# --- scenarios ---------------------------------------------------------------------------
+
+def prepare_spheremap(args, cache, folder):
+    """Assets with fixed mtimes at a host path the guest mirrors, and a texture cache warmed
+    on the host, so the guest never needs the OpenImageIO module (~270 libraries): the
+    cache key is the asset's absolute path + size + mtime."""
+    assets = os.path.join(cache, "assets")
+    texcache = os.path.join(cache, "texcache")
+    os.makedirs(assets, exist_ok=True)
+    changed = False
+    for src in sorted(glob.glob(os.path.join(args.source, "assets", "*.png"))):
+        dst = os.path.join(assets, os.path.basename(src))
+        with open(src, "rb") as f:
+            content = f.read()
+        # mtime from the content (whole seconds: cpio keeps seconds): a changed map of the
+        # same size gets another key, an unchanged one keeps its cache entry.
+        mtime = 1_600_000_000 + int(hashlib.sha256(content).hexdigest()[:7], 16)
+        if not os.path.exists(dst) or os.stat(dst).st_mtime_ns != mtime * 10**9:
+            with open(dst, "wb") as f:
+                f.write(content)
+            os.utime(dst, ns=(mtime * 10**9, mtime * 10**9))
+            changed = True
+    if changed:
+        shutil.rmtree(texcache, ignore_errors=True)
+    env = dict(os.environ, SPHEREMAP_ASSETS=assets, SPHEREMAP_CACHE=texcache)
+    # Every environment once, so the cache holds all maps the guest may load.
+    for name in ("lights", "matte", "silver", "mountain"):
+        subprocess.run([args.binary, "render", "--display", "surfaceless", "--size", "64x64", "--environment",
+                        name, "--output", os.path.join(folder, "warm.png")], env=env, check=True, capture_output=True)
+    references = {}
+    for rotation in (0, 90):
+        out = os.path.join(folder, f"reference-rot{rotation}.png")
+        cmd = [args.binary, "render", "--display", "surfaceless", "--size", f"{VM.WIDTH}x{VM.HEIGHT}",
+               "--speed", "0", "--strict", "--output", out] + (["--rotation", str(rotation)] if rotation else [])
+        r = subprocess.run(cmd, env=env, capture_output=True, text=True)
+        # A failed reference fails the test when it is needed, after the guest had its say.
+        references[rotation] = images.read(out) if r.returncode == 0 else Failure(
+            f"host reference render failed ({r.returncode}): {' '.join(cmd[1:])}: {(r.stderr or r.stdout).strip()}")
+    files = sorted(glob.glob(os.path.join(assets, "*"))) + sorted(glob.glob(os.path.join(texcache, "*")))
+    env = {"SPHEREMAP_ASSETS": assets, "SPHEREMAP_CACHE": texcache}
+    return files, env, references
+
+
+def scenario_spheremap(vm, console, references, assets):
+    # The texture cache only hits if the guest sees the host's mtimes.
+    start = vm.log_size()
+    vm.run(f"stat -c '@@ mtime %Y %n' {assets}/*.png")
+    seen = re.findall(r"@@ mtime (\d+) (\S+)", vm.log(start))
+    if len(seen) != len(glob.glob(os.path.join(assets, "*.png"))):
+        raise Failure(f"the guest lists {len(seen)} assets in {assets}")
+    for mtime, path in seen:
+        if int(mtime) != int(os.stat(path).st_mtime):
+            raise Failure(f"{path}: mtime {mtime} in the guest, {int(os.stat(path).st_mtime)} on the host")
+    vm.run("spheremap probe")
+    start = vm.log_size()
+    vm.run("echo @@ json; spheremap probe --json; echo @@ end")
+    try:
+        probe = json.loads(re.search(r"@@ json\n(.*)@@ end", vm.log(start), re.S).group(1))
+    except (AttributeError, ValueError) as e:
+        raise Failure(f"spheremap probe --json printed no JSON ({e})")
+    print(f"vm: probe --json: {len(probe.get('cards', []))} card(s); auto: {probe.get('auto')}")
+    pacing = []
+    for rotation in (0, 90):
+        name = f"spheremap-rot{rotation}"
+        start = vm.log_size()
+        began = time.monotonic()
+        gone = vm.start("spheremap run --display kms --speed 0" + (f" --rotation {rotation}" if rotation else ""))
+        m = vm.wait_for(r"spheremap: first frame shown|" + gone, 180, start)
+        if m.group(0).startswith("@@"):
+            raise Failure(f"{name} ended before its first frame:\n{vm.log(start).strip()}")
+        print(f"vm: {name}: first frame {time.monotonic() - began:.1f} s after start")
+        kms = re.search(r"spheremap: kms:.*", vm.log(start))
+        if not kms:
+            raise Failure(f"{name}: no 'spheremap: kms:' line")
+        print("vm: " + kms.group(0).strip())
+        shot = vm.screendump(name)
+        if "cannot load the image module" in vm.log(start):
+            raise Failure(f"{name}: the guest tried to decode images (texture cache missed)")
+        if isinstance(references[rotation], Failure):
+            raise references[rotation]
+        check_image(shot, references[rotation], f"{name} vs headless reference")
+        stop_and_check_console(vm, console, {0}, name, start, gone)
+        line = re.search(r"spheremap: frames.*", vm.log(start))
+        if not line:
+            raise Failure(f"{name}: no 'spheremap: frames' line at exit")
+        pacing.append(f"{name}: {line.group(0).strip()}")
+
+    # A turning object for a while on the virtual console: frames must keep flipping,
+    # the console must be taken (graphics mode, keys off) and given back.
+    name = "spheremap-pacing"
+    start = vm.log_size()
+    gone = vm.start("spheremap run --display kms --speed 30 --samples 0 --stats-interval 2", on_tty1=True)
+    m = vm.wait_for(r"spheremap: first frame shown|" + gone, 180, start)
+    if m.group(0).startswith("@@"):
+        raise Failure(f"{name} ended before its first frame:\n{vm.log(start).strip()}")
+    if "console: graphics mode, keyboard off" not in vm.log(start):
+        raise Failure(f"{name}: the virtual console was not taken:\n{vm.log(start).strip()}")
+    time.sleep(8)
+    stop_and_check_console(vm, console, {0}, name, start, gone)
+    line = re.search(r"spheremap: frames: frames (\d+).*", vm.log(start))
+    if not line or int(line.group(1)) < 3:
+        raise Failure(f"{name}: frames stopped flipping: {line.group(0) if line else 'no frames line'}")
+    pacing.append(f"{name}: {line.group(0).strip()}")
+    return pacing
+
+
+def scenario_kmscube(vm, console):
+    start = vm.log_size()
+    began = time.monotonic()
+    gone = vm.start('env LD_PRELOAD="$KMSCUBE_PRELOAD" kmscube -D /dev/dri/card0')
+    deadline = time.monotonic() + 180
+    while True:  # kmscube says nothing when its first frame is up: watch the screen
+        shot = vm.screendump("kmscube")
+        # kmscube's first frame is only a grey clear: wait for the cube.
+        if shot.lit_fraction() > 0.01 and shot.rgb != console.rgb and shot.varied_fraction() > 0.01:
+            break
+        if gone in vm.log(start):
+            raise Failure(f"kmscube ended before showing anything:\n{vm.log(start).strip()}")
+        if time.monotonic() > deadline:
+            raise Failure("kmscube showed nothing within 180 s")
+        time.sleep(0.5)
+    print(f"vm: kmscube: first picture {time.monotonic() - began:.1f} s after start, "
+          f"{shot.varied_fraction() * 100:.0f} % of pixels unlike the background")
+    time.sleep(3)
+    stop_and_check_console(vm, console, {0, 143}, "kmscube", start, gone)  # no SIGTERM handler: 143
+    return []
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--binary", help="the spheremap binary (host build)")
+    p.add_argument("--source", default=os.path.normpath(os.path.join(HERE, "../..")), help="source tree")
+    p.add_argument("--scenario", choices=("spheremap", "kmscube"), default="spheremap")
+    p.add_argument("--cache", help="default: <source>/.cache/vm")
+    args = p.parse_args()
+    began = time.monotonic()
+    cache = os.path.abspath(args.cache or os.path.join(args.source, ".cache/vm"))
+    folder = os.path.join(cache, f"run-{args.scenario}")
+    shutil.rmtree(folder, ignore_errors=True)
+    os.makedirs(folder)
+    vm = None
+    try:
+        qemu = shutil.which("qemu-system-x86_64")
+        if not qemu:
+            raise guest.Skip("qemu-system-x86_64 not found (install qemu-system-x86: scripts/install-deps)")
+        if args.scenario == "kmscube":
+            program = shutil.which("kmscube")
+            if not program:
+                raise guest.Skip("kmscube not found (apt-get install kmscube)")
+            shim, source = os.path.join(cache, "gbm_linear.so"), os.path.join(HERE, "gbm_linear.c")
+            if not os.path.exists(shim) or os.path.getmtime(shim) < os.path.getmtime(source):
+                if not shutil.which("cc"):
+                    raise guest.Skip("no C compiler for the kmscube shim (gbm_linear.c)")
+                subprocess.run(["cc", "-shared", "-fPIC", "-O2", "-o", shim, source, "-ldl"],
+                               check=True, capture_output=True, text=True)
+            files, env = [shim], {"KMSCUBE_PRELOAD": shim}
+        else:
+            if not args.binary or not os.access(args.binary, os.X_OK):
+                raise guest.Skip(f"no spheremap binary at {args.binary} (give --binary)")
+            program = os.path.abspath(args.binary)
+            t = time.monotonic()
+            files, env, references = prepare_spheremap(args, cache, folder)
+            print(f"vm: texture cache and headless references on the host: {time.monotonic() - t:.1f} s")
+        kernel, modules = guest.fetch_kernel(cache)
+        t = time.monotonic()
+        initrd = build_initramfs(cache, modules, program, files, env)
+        print(f"vm: kernel {os.path.basename(kernel)}; initramfs {os.path.getsize(initrd) / 2**20:.0f} MiB "
+              f"({time.monotonic() - t:.1f} s)")
+
+        t = time.monotonic()
+        vm = VM(qemu, kernel, initrd, folder)
+        ready = vm.wait_for(r"@@ ready uptime=(\S+)", 240)
+        boot = time.monotonic() - t
+        print(f"vm: boot {boot:.1f} s (QEMU start to modules loaded; guest uptime {ready.group(1)} s)")
+        console = vm.settled_screen("console-before")
+        if console.lit_fraction() == 0:
+            raise Failure("the console screendump is all black: no fbcon on the bochs card")
+        if args.scenario == "kmscube":
+            pacing = scenario_kmscube(vm, console)
+        else:
+            pacing = scenario_spheremap(vm, console, references, os.path.join(cache, "assets"))
+        vm.poweroff()
+        for line in pacing:
+            print("vm: pacing " + line)
+        print(f"vm: PASS {args.scenario}: boot {boot:.1f} s, whole test {time.monotonic() - began:.1f} s")
+        return 0
+    except guest.Skip as e:
+        print(f"vm: SKIP: {e}")
+        return 77
+    except (Failure, subprocess.CalledProcessError, OSError, ValueError) as e:
+        detail = getattr(e, "stderr", None)
+        print(f"vm: FAIL {args.scenario}: {e}" + (f"\n{detail}" if detail else ""))
+        if vm:
+            print("vm: console log tail:\n" + vm.log()[-3000:])
+        print(f"vm: run folder {folder}; whole test {time.monotonic() - began:.1f} s")
+        return 1
+    finally:
+        if vm:
+            vm.kill()
+
+
+if __name__ == "__main__":
+    sys.exit(main())

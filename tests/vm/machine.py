@@ -1,0 +1,190 @@
+"""One QEMU guest (TCG, bochs display) driven from the host: its console log (ttyS0 to a
+file), a command channel (ttyS1 over a unix socket, read by the guest's init.sh) and QMP.
+QEMU is killed however the harness ends: explicitly, at exit, on SIGTERM/SIGINT/SIGHUP,
+and by the kernel if the harness itself is SIGKILLed (PR_SET_PDEATHSIG)."""
+import atexit
+import ctypes
+import json
+import os
+import re
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+
+import images
+
+_live = set()
+_libc = ctypes.CDLL(None, use_errno=True)
+
+
+def _kill_all():
+    for vm in list(_live):
+        vm.kill()
+
+
+def _on_signal(number, _frame):
+    _kill_all()
+    sys.exit(128 + number)
+
+
+atexit.register(_kill_all)
+for _s in (signal.SIGTERM, signal.SIGINT, signal.SIGHUP):
+    signal.signal(_s, _on_signal)
+
+
+def _die_with_parent():
+    _libc.prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+
+
+class Failure(Exception):
+    pass
+
+
+class VM:
+    WIDTH, HEIGHT = 1024, 768
+
+    def __init__(self, qemu, kernel, initrd, folder, append=""):
+        self.folder = folder
+        self.log_path = os.path.join(folder, "serial.log")
+        # Unix socket paths are limited to 108 bytes: a short temp folder if the run's is long.
+        self.sockets = folder if len(folder) < 90 else tempfile.mkdtemp(prefix="spheremap-vm-")
+        qmp, control = os.path.join(self.sockets, "qmp"), os.path.join(self.sockets, "control")
+        self.command = [
+            qemu, "-machine", "pc", "-accel", "tcg,thread=multi", "-smp", "2", "-m", "1024",
+            "-nodefaults", "-no-user-config", "-display", "none", "-vga", "none",
+            "-device", f"bochs-display,xres={self.WIDTH},yres={self.HEIGHT}",
+            "-kernel", kernel, "-initrd", initrd,
+            # panic=1 + -no-reboot: a dead init ends QEMU instead of hanging until the timeout.
+            "-append", "console=ttyS0 panic=1 vt.global_cursor_default=0 consoleblank=0 " + append,
+            "-serial", "file:" + self.log_path,
+            "-chardev", f"socket,id=control,path={control},server=on,wait=off", "-serial", "chardev:control",
+            "-qmp", f"unix:{qmp},server=on,wait=off", "-no-reboot",
+        ]
+        self.proc = self.qmp_file = self.control = None
+        self.sequence = 0
+        self.started = time.monotonic()
+        _live.add(self)
+        with open(os.path.join(folder, "qemu.log"), "w") as out:
+            self.proc = subprocess.Popen(self.command, stdin=subprocess.DEVNULL, stdout=out,
+                                         stderr=subprocess.STDOUT, preexec_fn=_die_with_parent)
+        self.qmp_file = self._connect(qmp).makefile("rwb")
+        self._qmp_read()  # greeting
+        self.qmp("qmp_capabilities")
+        self.control = self._connect(control)
+
+    def _connect(self, path):
+        deadline = time.monotonic() + 30
+        while True:
+            if self.proc.poll() is not None:
+                raise Failure(f"QEMU exited with {self.proc.returncode}: {self.qemu_log()}")
+            try:
+                s = socket.socket(socket.AF_UNIX)
+                s.connect(path)
+                return s
+            except OSError:
+                s.close()
+                if time.monotonic() > deadline:
+                    raise Failure(f"no socket {path} from QEMU")
+                time.sleep(0.05)
+
+    def kill(self):
+        if self.proc and self.proc.poll() is None:
+            self.proc.kill()
+            self.proc.wait()
+        for f in (self.qmp_file, self.control):
+            if f:
+                f.close()
+        self.qmp_file = self.control = None
+        if self.sockets != self.folder:
+            shutil.rmtree(self.sockets, ignore_errors=True)
+        _live.discard(self)
+
+    def qemu_log(self):
+        with open(os.path.join(self.folder, "qemu.log"), errors="replace") as f:
+            return f.read().strip()[-2000:]
+
+    # --- QMP ---
+    def _qmp_read(self):
+        while True:
+            line = self.qmp_file.readline()
+            if not line:
+                raise Failure("QMP closed: " + self.qemu_log())
+            message = json.loads(line)
+            if "event" not in message:
+                return message
+
+    def qmp(self, execute, **arguments):
+        self.qmp_file.write(json.dumps({"execute": execute, "arguments": arguments}).encode() + b"\n")
+        self.qmp_file.flush()
+        reply = self._qmp_read()
+        if "error" in reply:
+            raise Failure(f"QMP {execute}: {reply['error']}")
+        return reply["return"]
+
+    def screendump(self, name):
+        """What the display shows now, saved as name.ppm in the run folder."""
+        path = os.path.join(self.folder, name + ".ppm")
+        self.qmp("screendump", filename=path)
+        return images.read(path)
+
+    def settled_screen(self, name, timeout=20):
+        """A screendump once two in a row agree: fbcon draws through a deferred worker."""
+        previous, deadline = None, time.monotonic() + timeout
+        while True:
+            shot = self.screendump(name)
+            if previous is not None and shot.rgb == previous.rgb:
+                return shot
+            if time.monotonic() > deadline:
+                raise Failure(f"the screen did not settle within {timeout} s ({name})")
+            previous = shot
+            time.sleep(0.5)
+
+    # --- console log and commands ---
+    def log(self, start=0):
+        with open(self.log_path, "rb") as f:
+            f.seek(start)
+            return f.read().decode("utf-8", "replace").replace("\r\n", "\n")  # the tty's ONLCR
+
+    def log_size(self):
+        return os.path.getsize(self.log_path)
+
+    def wait_for(self, pattern, timeout, start=0):
+        """The first match of the regex in the console log after byte `start`; fails on
+        timeout, or when QEMU ends first."""
+        regex, deadline = re.compile(pattern, re.M), time.monotonic() + timeout
+        while True:
+            m = regex.search(self.log(start))
+            if m:
+                return m
+            if self.proc.poll() is not None:
+                raise Failure(f"QEMU ended (status {self.proc.returncode}) while waiting for {pattern!r}")
+            if time.monotonic() > deadline:
+                raise Failure(f"no {pattern!r} on the console within {timeout} s")
+            time.sleep(0.05)
+
+    def run(self, line, timeout=60):
+        """Runs a shell line in the guest's init (see init.sh); returns its exit status."""
+        self.sequence += 1
+        start = self.log_size()
+        self.control.sendall(f"{self.sequence} {line}\n".encode())
+        return int(self.wait_for(rf"@@ done {self.sequence} (\d+)", timeout, start).group(1))
+
+    def start(self, line, on_tty1=False):
+        """Starts a program in the background in the guest (init.sh's start, or
+        start_on_tty1 with the virtual console as stdin); returns the marker that init.sh
+        prints when it has ended."""
+        start = self.log_size()
+        self.run(("start_on_tty1 " if on_tty1 else "start ") + line)
+        return "@@ gone " + self.wait_for(r"@@ started (\d+)", 10, start).group(1) + "\n"
+
+    def poweroff(self, timeout=30):
+        self.control.sendall(b"0 poweroff -f\n")
+        try:
+            self.proc.wait(timeout)
+        except subprocess.TimeoutExpired:
+            pass
+        self.kill()
