@@ -37,8 +37,13 @@ test)
 sanitize)
     setup
     build build-asan -DSPHEREMAP_SANITIZE=ON -DCMAKE_BUILD_TYPE=Debug
-    # LeakSanitizer: OSMesa leaks a little at teardown by itself (FACTS.md §3).
-    ASAN_OPTIONS=detect_leaks=1 LSAN_OPTIONS=suppressions=$(pwd)/tests/lsan.supp \
+    # LeakSanitizer: OSMesa and OpenImageIO leak a little by themselves (tests/lsan.supp);
+    # print_suppressions=0 keeps the tests' one-line stderr checks meaningful.
+    # LP_NUM_THREADS=0: llvmpipe rasterises on the calling thread (images are bit-identical,
+    # FACTS.md §3); with its worker threads LeakSanitizer's stop-the-world tracer crashed
+    # at exit now and then.
+    LP_NUM_THREADS=0 ASAN_OPTIONS=detect_leaks=1 \
+    LSAN_OPTIONS=suppressions=$(pwd)/tests/lsan.supp:print_suppressions=0 \
     UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
         exec ctest --test-dir build-asan --output-on-failure -j "$jobs" -LE vm "$@"  # the VM test runs in ./dev.sh test
     ;;

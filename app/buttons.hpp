@@ -23,7 +23,8 @@ struct ButtonConfig {
     std::string input;
     std::optional<Action> press;  // fires on a press, or on release when there is a hold action
     std::optional<Action> hold;   // fires once held for holdTime
-    double debounce = 0.020;      // a level counts once it has held this long (stabilisation)
+    double debounce = 0.020;      // a level counts once it has held this long (stabilisation);
+                                  // the settings default it to 0 for evdev and terminal keys
     double holdTime = 1.0;
     double repeat = 0.0;          // > 0: the hold action repeats at this interval while held
 };

@@ -107,7 +107,12 @@ int run(const Overrides& overrides, const std::string& outputFolder, const Platf
     for (const auto& input : inputs) loop.addSource(*input);
     // Screenshot: the next frame's pixels, read before it is shown.
     bool screenshot = false;
-    loop.onAction([&](Action action, long) { screenshot = screenshot || action == Action::Screenshot; });
+    loop.onAction([&](Action action, long) {
+        screenshot = screenshot || action == Action::Screenshot;
+        const ShowState& state = show.state();  // one line per action: the kiosk's journal
+        std::cout << "spheremap: " << actionName(action) << ": environment " << session.stage->environmentName(state.environment)
+                  << ", roughness " << (state.roughness ? "on" : "off") << (state.paused ? ", paused" : "") << std::endl;
+    });
     loop.onFrameDone([&](long, const ShowState&) {
         if (!screenshot) return;
         screenshot = false;

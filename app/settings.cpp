@@ -164,6 +164,11 @@ const toml::table* subTable(Reader& reader, const std::string& key)
     return node->as_table();
 }
 
+// Raw GPIO contacts bounce (~20 ms on cheap buttons); evdev keys come debounced already
+// (by the keyboard's firmware or gpio-keys), so a second stabilisation would only eat
+// quick taps; a terminal has no contacts at all.
+double defaultDebounce(const std::string& input) { return input.rfind("gpio:", 0) == 0 ? 0.020 : 0.0; }
+
 void readButtons(Reader& top, const std::filesystem::path& origin, Settings& settings)
 {
     const toml::node* node = top.find("buttons");
@@ -180,6 +185,7 @@ void readButtons(Reader& top, const std::filesystem::path& origin, Settings& set
         reader.string("input", button.input);
         reader.string("press", press);
         reader.string("hold", hold);
+        button.debounce = defaultDebounce(button.input);
         reader.number("debounce", button.debounce, 0.0, 1.0);
         reader.number("hold_time", button.holdTime, 0.05, 60.0);
         reader.number("repeat", button.repeat, 0.0, 60.0);
@@ -197,7 +203,6 @@ void readButtons(Reader& top, const std::filesystem::path& origin, Settings& set
         if (!button.press && !button.hold) throw reader.error(table, "press", "missing (give press, hold or both)");
         if (button.repeat > 0.0 && button.repeat < 0.01)
             throw reader.error(table, "repeat", "expected 0 (no repeat) or at least 0.01 seconds");
-        if (button.input.rfind("tty:", 0) == 0) button.debounce = 0.0;  // a terminal has no contacts to bounce
         settings.input.buttons.push_back(button);
     }
 }
@@ -310,7 +315,7 @@ std::vector<ButtonConfig> InputSettings::defaultButtons()
         ButtonConfig button;
         button.input = input;
         button.press = action;
-        if (button.input.rfind("tty:", 0) == 0) button.debounce = 0.0;
+        button.debounce = defaultDebounce(button.input);
         buttons.push_back(button);
     }
     return buttons;

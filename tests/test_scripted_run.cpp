@@ -1,6 +1,9 @@
 // A scripted headless run through the real loop: timed actions give the expected
 // sequence of states, and each frame is exactly the picture of its state.
+#include <cstring>
 #include <vector>
+
+#include <unistd.h>
 
 #include "headless.hpp"
 #include "loop.hpp"
@@ -87,4 +90,62 @@ TEST(Rotation, NinetyDegreesIsTheUprightPictureTurnedClockwise)
         }
     // Edge pixels may fall the other way under the rasteriser's fill rule.
     EXPECT_LT(double(off) / compared, 0.01) << off << " of " << compared << " differ";
+}
+
+namespace {
+
+// An input source fed through a pipe: each byte written is one edge of "KEY_E"
+// ('1' pressed, '0' released).
+class PipeSource final : public InputSource {
+public:
+    PipeSource() { EXPECT_EQ(pipe(fds_), 0); }
+    ~PipeSource() override
+    {
+        close(fds_[0]);
+        close(fds_[1]);
+    }
+    void send(const char* bytes) { EXPECT_GT(write(fds_[1], bytes, std::strlen(bytes)), 0); }
+    std::string name() const override { return "pipe"; }
+    std::vector<int> pollFds() const override { return {fds_[0]}; }
+    void handleReadable(int fd, double now, std::vector<ButtonEdge>& edges) override
+    {
+        char byte = 0;
+        if (read(fd, &byte, 1) == 1) edges.push_back({"KEY_E", byte == '1', now});
+    }
+
+private:
+    int fds_[2] = {-1, -1};
+};
+
+}  // namespace
+
+// Edges from a source become actions through the buttons, with the debounce timer
+// running as the loop's poll timeout.
+TEST(ScriptedRun, InputEdgesBecomeActions)
+{
+    Headless headless("surfaceless", {32, 32});
+    SPHEREMAP_REQUIRE(headless);
+    Settings settings;
+    settings.assets = SPHEREMAP_SOURCE_ASSETS;
+    Stage stage(*headless.gl, settings, [](const std::string&) {});
+    Show show(stage.environmentCount(), 0.0);
+    LoopOptions options;
+    options.fixedTimestep = false;
+    options.maxFrames = 40;
+    Loop loop(*headless.display, stage, show, options, settings.input.buttons);
+    PipeSource source;
+    loop.addSource(source);
+    std::vector<Action> actions;
+    loop.onAction([&](Action action, long) { actions.push_back(action); });
+    long frames = 0;
+    loop.onFrameDone([&](long frame, const ShowState&) {
+        frames = frame;
+        if (frame == 2) source.send("1");
+        if (frame == 30) source.send("0");
+        usleep(2000);  // 40 frames take ~80 ms: longer than the 20 ms debounce
+    });
+    loop.run();
+    ASSERT_EQ(actions.size(), 1u);
+    EXPECT_EQ(actions[0], Action::NextEnvironment);
+    EXPECT_EQ(show.state().environment, 1);
 }

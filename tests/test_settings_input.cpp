@@ -36,6 +36,7 @@ TEST(InputSettings, DefaultKeymapIsTheSeedsKeys)
     EXPECT_EQ(settings.input.buttons[1].input, "KEY_D");
     EXPECT_EQ(settings.input.buttons[1].press, Action::ToggleRoughness);
     EXPECT_EQ(settings.input.buttons[2].input, "tty:e");
+    EXPECT_EQ(settings.input.buttons[0].debounce, 0.0);  // evdev keys come debounced
     EXPECT_EQ(settings.input.buttons[2].debounce, 0.0);  // terminals do not bounce
     EXPECT_EQ(settings.input.attractAfter, 0.0);         // attract mode off by default
 }
@@ -77,6 +78,7 @@ attract_interval = 5
     EXPECT_DOUBLE_EQ(gpio.repeat, 0.5);
     EXPECT_DOUBLE_EQ(gpio.debounce, 0.03);
     EXPECT_EQ(settings.input.buttons[1].press, Action::Screenshot);
+    EXPECT_EQ(settings.input.buttons[1].debounce, 0.0);  // evdev keys come debounced
     EXPECT_FALSE(settings.input.buttons[1].hold);
     EXPECT_EQ(settings.input.gpioChip, "pinctrl-bcm2711");
     EXPECT_FALSE(settings.input.gpioActiveLow);

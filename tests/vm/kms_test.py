@@ -26,7 +26,9 @@ import images  # noqa: E402
 from machine import VM, Failure  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-MODULES = ["bochs"]  # + drm_vram_helper, drm_ttm_helper, ttm, drm_kms_helper, drm via modules.dep
+# bochs (+ drm_vram_helper, drm_ttm_helper, ttm, drm_kms_helper, drm via modules.dep); evdev
+# for the AT keyboard (built in); virtio_pci + virtio_input for the keyboard plugged in later.
+MODULES = ["bochs", "evdev", "virtio_pci", "virtio_input"]
 MESA = ["libEGL.so.1", "libEGL_mesa.so.0", "libGLESv2.so.2", "libgbm.so.1", "libglapi.so.0",
         "libdrm.so.2", "libexpat.so.1", "libz.so.1"]
 GUEST_ENV = "/usr/lib/x86_64-linux-gnu:/lib/x86_64-linux-gnu"  # no ld.so.cache in the guest
@@ -141,13 +143,15 @@ def prepare_spheremap(args, cache, folder):
         subprocess.run([args.binary, "render", "--display", "surfaceless", "--size", "64x64", "--environment",
                         name, "--output", os.path.join(folder, "warm.png")], env=env, check=True, capture_output=True)
     references = {}
-    for rotation in (0, 90):
-        out = os.path.join(folder, f"reference-rot{rotation}.png")
+    wanted = {0: ["--rotation", "0"], 90: ["--rotation", "90"],  # the same frames the guest shows
+              "matte": ["--environment", "matte"], "matte-rough": ["--environment", "matte", "--roughness", "true"]}
+    for key, extra in wanted.items():
+        out = os.path.join(folder, f"reference-{key}.png")
         cmd = [args.binary, "render", "--display", "surfaceless", "--size", f"{VM.WIDTH}x{VM.HEIGHT}",
-               "--speed", "0", "--strict", "--output", out] + (["--rotation", str(rotation)] if rotation else [])
+               "--speed", "0", "--strict", "--output", out] + extra
         r = subprocess.run(cmd, env=env, capture_output=True, text=True)
         # A failed reference fails the test when it is needed, after the guest had its say.
-        references[rotation] = images.read(out) if r.returncode == 0 else Failure(
+        references[key] = images.read(out) if r.returncode == 0 else Failure(
             f"host reference render failed ({r.returncode}): {' '.join(cmd[1:])}: {(r.stderr or r.stdout).strip()}")
     files = sorted(glob.glob(os.path.join(assets, "*"))) + sorted(glob.glob(os.path.join(texcache, "*")))
     env = {"SPHEREMAP_ASSETS": assets, "SPHEREMAP_CACHE": texcache}
@@ -198,6 +202,8 @@ def scenario_spheremap(vm, console, references, assets):
             raise Failure(f"{name}: no 'spheremap: frames' line at exit")
         pacing.append(f"{name}: {line.group(0).strip()}")
 
+    scenario_keys(vm, console, references)
+
     # A turning object for a while on the virtual console: frames must keep flipping,
     # the console must be taken (graphics mode, keys off) and given back.
     name = "spheremap-pacing"
@@ -215,6 +221,48 @@ def scenario_spheremap(vm, console, references, assets):
         raise Failure(f"{name}: frames stopped flipping: {line.group(0) if line else 'no frames line'}")
     pacing.append(f"{name}: {line.group(0).strip()}")
     return pacing
+
+
+def scenario_keys(vm, console, references):
+    """Buttons through evdev: QMP send-key on the AT keyboard switches what the screen
+    shows; a virtio keyboard plugged in while running works, and unplugging it does not
+    stop the show."""
+    name = "spheremap-keys"
+    start = vm.log_size()
+    gone = vm.start("spheremap run --display kms --speed 0 --samples 0")
+    m = vm.wait_for(r"spheremap: first frame shown|" + gone, 180, start)
+    if m.group(0).startswith("@@"):
+        raise Failure(f"{name} ended before its first frame:\n{vm.log(start).strip()}")
+    vm.wait_for(r"spheremap: evdev: reading", 30, start)
+
+    def press(qcode, expect, device=None):
+        mark = vm.log_size()
+        if device:  # input-send-event on a display reaches the keyboard bound to it alone
+            for down in (True, False):
+                vm.qmp("input-send-event", device="video0",
+                       events=[{"type": "key", "data": {"down": down, "key": {"type": "qcode", "data": qcode}}}])
+                time.sleep(0.1)
+        else:
+            vm.qmp("send-key", keys=[{"type": "qcode", "data": qcode}], **{"hold-time": 100})
+        line = vm.wait_for(expect, 30, mark)
+        print(f"vm: key {qcode}{' on ' + device if device else ''}: {line.group(0).strip()}")
+
+    for key, qcode, expect in (("matte", "e", r"spheremap: NextEnvironment: environment matte, roughness off"),
+                               ("matte-rough", "d", r"spheremap: ToggleRoughness: environment matte, roughness on")):
+        press(qcode, expect)
+        if isinstance(references[key], Failure):
+            raise references[key]
+        check_image(vm.settled_screen(f"{name}-{key}"), references[key], f"after key {qcode} vs headless {key}")
+    mark = vm.log_size()
+    # Bound to the display, so input-send-event can aim at it alone.
+    vm.qmp("device_add", driver="virtio-keyboard-pci", id="keypad", display="video0")
+    vm.wait_for(r"spheremap: evdev: reading .*", 60, mark)
+    press("e", r"spheremap: NextEnvironment: environment silver", device="keypad")
+    mark = vm.log_size()
+    vm.qmp("device_del", id="keypad")
+    vm.wait_for(r"spheremap: evdev: .* was unplugged", 60, mark)
+    press("e", r"spheremap: NextEnvironment: environment mountain")  # still running, the AT keyboard still works
+    stop_and_check_console(vm, console, {0}, name, start, gone)
 
 
 def scenario_kmscube(vm, console):

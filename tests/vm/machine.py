@@ -56,7 +56,7 @@ class VM:
         self.command = [
             qemu, "-machine", "pc", "-accel", "tcg,thread=multi", "-smp", "2", "-m", "1024",
             "-nodefaults", "-no-user-config", "-display", "none", "-vga", "none",
-            "-device", f"bochs-display,xres={self.WIDTH},yres={self.HEIGHT}",
+            "-device", f"bochs-display,id=video0,xres={self.WIDTH},yres={self.HEIGHT}",
             "-kernel", kernel, "-initrd", initrd,
             # panic=1 + -no-reboot: a dead init ends QEMU instead of hanging until the timeout.
             "-append", "console=ttyS0 panic=1 vt.global_cursor_default=0 consoleblank=0 " + append,
