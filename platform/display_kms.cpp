@@ -109,7 +109,15 @@ KmsDisplay::KmsDisplay(const KmsSettings& settings, const Warn& note) : settings
     std::vector<CardResources> cards = readAllCards(problems);
     std::vector<KmsCard> plain;
     for (const auto& c : cards) plain.push_back(c.card);
-    const KmsChoice choice = chooseOutput(plain, {settings.card, settings.connector, settings.mode});
+    // A card or connector named in the settings that is not there is reported, and the
+    // first one that works is used: a kiosk with a typo still shows its picture.
+    KmsChoice choice;
+    try {
+        choice = chooseOutput(plain, {settings.card, settings.connector, settings.mode});
+    } catch (const InputError& e) {
+        note(std::string(e.what()) + "; using the first connected output");
+        choice = chooseOutput(plain, {{}, {}, settings.mode});
+    }
     if (choice.card < 0) {
         std::string found;
         for (const auto& c : plain) found += (found.empty() ? "" : ", ") + c.path + " (" + c.driver + ", no connectors)";

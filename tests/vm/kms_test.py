@@ -229,10 +229,14 @@ def scenario_keys(vm, console, references):
     stop the show."""
     name = "spheremap-keys"
     start = vm.log_size()
-    gone = vm.start("spheremap run --display kms --speed 0 --samples 0")
+    # A connector name that is not there (a typo in the settings) is reported, and the
+    # picture still shows on the one that is.
+    gone = vm.start("spheremap run --display kms --speed 0 --samples 0 --connector HDMI-A-9")
     m = vm.wait_for(r"spheremap: first frame shown|" + gone, 180, start)
     if m.group(0).startswith("@@"):
         raise Failure(f"{name} ended before its first frame:\n{vm.log(start).strip()}")
+    if "kms.connector 'HDMI-A-9': no such connector" not in vm.log(start):
+        raise Failure(f"{name}: no one-line report of the missing connector:\n{vm.log(start).strip()}")
     vm.wait_for(r"spheremap: evdev: reading", 30, start)
 
     def press(qcode, expect, device=None):
