@@ -18,52 +18,63 @@ def _run(args, **kw):
 
 # --- kernel ------------------------------------------------------------------------------
 
-def fetch_kernel(cache):
-    """Returns (vmlinuz, modules folder) of the kernel `linux-image-amd64` depends on now,
-    unpacked under cache/kernel/. Offline, the newest one fetched before is used."""
-    base = os.path.join(cache, "kernel")
+def fetch_kernel(cache, meta="linux-image-amd64", apt=(), subdir="kernel", modules=True):
+    """Returns (vmlinuz, modules folder) of the kernel `meta` depends on now, unpacked under
+    cache/<subdir>/. Offline, the newest one fetched before is used. `apt`: extra apt
+    options (another architecture's private package lists); modules=False unpacks only
+    /boot (no modules, no depmod) and returns None for the modules folder."""
+    base = os.path.join(cache, subdir)
     os.makedirs(base, exist_ok=True)
     try:
-        depends = _run(["apt-cache", "depends", "linux-image-amd64"])
+        depends = _run(["apt-cache", *apt, "depends", meta])
         package = re.search(r"Depends: (linux-image-[0-9]\S*)", depends).group(1)
-        show = _run(["apt-cache", "show", "--no-all-versions", package])
+        show = _run(["apt-cache", *apt, "show", "--no-all-versions", package])
         version = re.search(r"^Version: (\S+)", show, re.M).group(1)
     except (OSError, subprocess.CalledProcessError, AttributeError) as e:
         package = version = None
-        print(f"vm: cannot resolve linux-image-amd64 with apt-cache ({e}); trying the cache")
+        print(f"vm: cannot resolve {meta} with apt-cache ({e}); trying the cache")
     if package:
         folder = os.path.join(base, f"{package}_{version}")
         if not os.path.exists(os.path.join(folder, "ok")):
-            _unpack_kernel(package, version, folder)
+            _unpack_kernel(package, version, folder, apt, modules)
             for old in os.listdir(base):  # one kernel is enough; they are ~400 MB unpacked
                 if old != os.path.basename(folder):
                     shutil.rmtree(os.path.join(base, old), ignore_errors=True)
     else:
         done = sorted(d for d in os.listdir(base) if os.path.exists(os.path.join(base, d, "ok")))
         if not done:
-            raise Skip("no kernel: apt-cache cannot resolve linux-image-amd64 and none is cached")
+            raise Skip(f"no kernel: apt-cache cannot resolve {meta} and none is cached")
         folder = os.path.join(base, done[-1])
     boot = os.path.join(folder, "root/boot")
     vmlinuz = os.path.join(boot, next(n for n in os.listdir(boot) if n.startswith("vmlinuz-")))
     release = os.path.basename(vmlinuz)[len("vmlinuz-"):]
-    return vmlinuz, os.path.join(folder, "root/lib/modules", release)
+    return vmlinuz, os.path.join(folder, "root/lib/modules", release) if modules else None
 
 
-def _unpack_kernel(package, version, folder):
+def _unpack_kernel(package, version, folder, apt=(), modules=True):
     shutil.rmtree(folder, ignore_errors=True)
     os.makedirs(folder)
     print(f"vm: fetching {package} {version} from the package registry")
     try:
-        _run(["apt-get", "download", f"{package}={version}"], cwd=folder)
+        _run(["apt-get", *apt, "download", f"{package}={version}"], cwd=folder)
     except subprocess.CalledProcessError as e:
         shutil.rmtree(folder)
         raise Skip(f"apt-get download {package} failed: {e.stderr.strip()[-300:]}")
     deb = os.path.join(folder, next(n for n in os.listdir(folder) if n.endswith(".deb")))
     root = os.path.join(folder, "root")
-    _run(["dpkg-deb", "-x", deb, root])
+    if modules:
+        _run(["dpkg-deb", "-x", deb, root])
+    else:  # only the kernel image: the modules are ~400 MB unpacked
+        os.makedirs(root)
+        tar = subprocess.Popen(["dpkg-deb", "--fsys-tarfile", deb], stdout=subprocess.PIPE)
+        _run(["tar", "-x", "-C", root, "./boot"], stdin=tar.stdout)
+        tar.stdout.close()
+        if tar.wait():
+            raise subprocess.CalledProcessError(tar.returncode, ["dpkg-deb", "--fsys-tarfile", deb])
     os.remove(deb)
-    release = os.listdir(os.path.join(root, "lib/modules"))[0]
-    _run(["depmod", "-b", root, release])  # the package ships no modules.dep
+    if modules:
+        release = os.listdir(os.path.join(root, "lib/modules"))[0]
+        _run(["depmod", "-b", root, release])  # the package ships no modules.dep
     open(os.path.join(folder, "ok"), "w").close()
 
 

@@ -1,5 +1,6 @@
-"""One QEMU guest (TCG, bochs display) driven from the host: its console log (ttyS0 to a
-file), a command channel (ttyS1 over a unix socket, read by the guest's init.sh) and QMP.
+"""One QEMU guest (TCG; by default the x86 pc with a bochs display) driven from the host:
+its console log (the first UART to a file), a command channel (ttyS1 over a unix socket,
+read by the guest's init.sh; optional) and QMP.
 QEMU is killed however the harness ends: explicitly, at exit, on SIGTERM/SIGINT/SIGHUP,
 and by the kernel if the harness itself is SIGKILLed (PR_SET_PDEATHSIG)."""
 import atexit
@@ -47,21 +48,28 @@ class Failure(Exception):
 class VM:
     WIDTH, HEIGHT = 1024, 768
 
-    def __init__(self, qemu, kernel, initrd, folder, append=""):
+    # The x86 machine: a bochs display (screendumps), the console on the first UART.
+    PC = ["-machine", "pc", "-accel", "tcg,thread=multi", "-smp", "2", "-m", "1024",
+          "-display", "none", "-vga", "none",
+          "-device", f"bochs-display,id=video0,xres={WIDTH},yres={HEIGHT}"]
+
+    def __init__(self, qemu, kernel, initrd, folder, append="", machine=None, console="ttyS0", control=True):
+        """machine: the machine-specific options (default PC); console: the kernel's console
+        device on the first serial port; control=False: no command channel (a machine
+        with one UART, as arm64 virt: its init runs the test by itself)."""
         self.folder = folder
         self.log_path = os.path.join(folder, "serial.log")
         # Unix socket paths are limited to 108 bytes: a short temp folder if the run's is long.
         self.sockets = folder if len(folder) < 90 else tempfile.mkdtemp(prefix="spheremap-vm-")
-        qmp, control = os.path.join(self.sockets, "qmp"), os.path.join(self.sockets, "control")
+        qmp, control_path = os.path.join(self.sockets, "qmp"), os.path.join(self.sockets, "control")
         self.command = [
-            qemu, "-machine", "pc", "-accel", "tcg,thread=multi", "-smp", "2", "-m", "1024",
-            "-nodefaults", "-no-user-config", "-display", "none", "-vga", "none",
-            "-device", f"bochs-display,id=video0,xres={self.WIDTH},yres={self.HEIGHT}",
+            qemu, *(self.PC if machine is None else machine), "-nodefaults", "-no-user-config",
             "-kernel", kernel, "-initrd", initrd,
             # panic=1 + -no-reboot: a dead init ends QEMU instead of hanging until the timeout.
-            "-append", "console=ttyS0 panic=1 vt.global_cursor_default=0 consoleblank=0 " + append,
+            "-append", f"console={console} panic=1 vt.global_cursor_default=0 consoleblank=0 " + append,
             "-serial", "file:" + self.log_path,
-            "-chardev", f"socket,id=control,path={control},server=on,wait=off", "-serial", "chardev:control",
+            *(["-chardev", f"socket,id=control,path={control_path},server=on,wait=off",
+               "-serial", "chardev:control"] if control else []),
             "-qmp", f"unix:{qmp},server=on,wait=off", "-no-reboot",
         ]
         self.proc = self.qmp_file = self.control = None
@@ -74,7 +82,7 @@ class VM:
         self.qmp_file = self._connect(qmp).makefile("rwb")
         self._qmp_read()  # greeting
         self.qmp("qmp_capabilities")
-        self.control = self._connect(control)
+        self.control = self._connect(control_path) if control else None
 
     def _connect(self, path):
         deadline = time.monotonic() + 30
@@ -180,6 +188,18 @@ class VM:
         start = self.log_size()
         self.run(("start_on_tty1 " if on_tty1 else "start ") + line)
         return "@@ gone " + self.wait_for(r"@@ started (\d+)", 10, start).group(1) + "\n"
+
+    def quit(self, timeout=30):
+        """Ends QEMU through QMP (for a guest with no command channel)."""
+        try:
+            self.qmp("quit")
+        except (Failure, OSError):
+            pass  # QEMU may close the socket before its reply
+        try:
+            self.proc.wait(timeout)
+        except subprocess.TimeoutExpired:
+            pass
+        self.kill()
 
     def poweroff(self, timeout=30):
         self.control.sendall(b"0 poweroff -f\n")

@@ -1,0 +1,88 @@
+// The GPIO button path of spheremap on its own, for the arm64 VM test (gpio_test.py):
+// platform/input_gpio.cpp reads edges of one line, app/buttons.cpp debounces them into
+// actions, the way spheremap's loop does (poll the source's fds, nextDeadline() as the
+// timeout). Built static for arm64, so the guest needs no libraries.
+//
+//     gpio-button [CHIP [LINE]]      (defaults: gpiochip0, line 3)
+//
+// Prints "gpio-button: ready" once the line is requested, one "gpio-button: action NAME"
+// line per action, and the InputError message if the line cannot be had.
+#include <poll.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <ctime>
+#include <string>
+#include <vector>
+
+#include "buttons.hpp"
+#include "inputs.hpp"
+
+using namespace spheremap;
+
+namespace {
+
+double now()
+{
+    timespec ts{};
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return double(ts.tv_sec) + double(ts.tv_nsec) * 1e-9;
+}
+
+}  // namespace
+
+int main(int argc, char** argv)
+{
+    setvbuf(stdout, nullptr, _IOLBF, 0);  // line by line to the console: the host waits for lines
+    GpioSettings settings;
+    settings.chip = argc > 1 ? argv[1] : "gpiochip0";
+    const std::string line = argc > 2 ? argv[2] : "3";
+    settings.activeLow = false;  // QEMU drives the line high while "pressed"
+    settings.bias = "as-is";     // pl061 has no bias control
+    const Warn warn = [](const std::string& text) { std::printf("gpio-button: warning: %s\n", text.c_str()); };
+    try {
+        const auto source = openGpioSource(settings, {line}, warn);
+        ButtonConfig config;
+        config.input = "gpio:" + line;
+        config.press = Action::NextEnvironment;
+        config.debounce = 0.020;
+        Buttons buttons({config});
+        std::printf("gpio-button: ready (%s, line %s)\n", source->name().c_str(), line.c_str());
+
+        double pressedAt = 0.0;
+        for (;;) {
+            std::vector<pollfd> fds;
+            for (const int fd : source->pollFds()) fds.push_back({fd, POLLIN, 0});
+            if (fds.empty()) {
+                std::printf("gpio-button: the line cannot be read any more\n");
+                return 1;
+            }
+            int timeout = -1;
+            if (const auto deadline = buttons.nextDeadline())
+                timeout = std::max(0, int(std::ceil((*deadline - now()) * 1000.0)));
+            if (poll(fds.data(), fds.size(), timeout) < 0 && errno != EINTR) {
+                std::printf("gpio-button: poll: %s\n", std::strerror(errno));
+                return 1;
+            }
+            const double t = now();
+            std::vector<ButtonEdge> edges;
+            for (const pollfd& p : fds)
+                if (p.revents) source->handleReadable(p.fd, t, edges);
+            for (const ButtonEdge& edge : edges) {
+                std::printf("gpio-button: edge %s at %.3f\n", edge.pressed ? "pressed" : "released", edge.time);
+                if (edge.pressed) pressedAt = edge.time;
+                buttons.edge(edge);
+            }
+            for (const Action action : buttons.advance(t)) {
+                std::printf("gpio-button: action %s\n", std::string(actionName(action)).c_str());
+                std::printf("gpio-button: %.1f ms from the press edge to the action\n", (t - pressedAt) * 1000.0);
+            }
+        }
+    } catch (const InputError& e) {
+        std::printf("gpio-button: %s\n", e.what());
+        return 1;
+    }
+}

@@ -1,0 +1,238 @@
+#!/usr/bin/env python3
+"""Buttons on GPIO end to end, on arm64: boots Debian's arm64 kernel in QEMU's virt board
+(TCG, acpi=off, so the pl061 GPIO controller comes from the device tree and QMP
+system_powerdown pulses its line 3: high, then low ~100 ms later) and runs gpio-button,
+spheremap's own GPIO source and button state machine (gpio_button.cpp) cross-built static
+for arm64. Each system_powerdown must give exactly one NextEnvironment action; the second
+one proves an edge was seen, not a level stuck high.
+
+Everything arm64 comes from Debian's package registry through a private apt state under
+<cache>/apt-arm64 (the host's dpkg architectures are not touched): the kernel, busybox-static
+and libgpiod-dev (its libgpiod.a). Exit status: 0 pass, 1 fail, 77 skip. Run folder:
+<cache>/run-gpio/ (serial.log, qemu.log)."""
+import argparse
+import glob
+import os
+import pwd
+import re
+import shutil
+import subprocess
+import sys
+import time
+
+sys.dont_write_bytecode = True  # no __pycache__ in the source tree
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import guest  # noqa: E402
+from machine import VM, Failure  # noqa: E402
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+# acpi=off: booted with UEFI firmware and ACPI, QEMU's virt board has no pl061 at all (the
+# power button is an ACPI GED event). With -kernel and no firmware it makes no difference.
+MACHINE = ["-machine", "virt,acpi=off", "-cpu", "cortex-a57", "-accel", "tcg,thread=multi",
+           "-smp", "2", "-m", "512", "-display", "none"]
+SOURCES = ["tests/vm/gpio_button.cpp", "platform/input_gpio.cpp", "app/buttons.cpp", "app/show.cpp"]
+LISTS_MAX_AGE = 24 * 3600  # refresh the arm64 package lists once a day
+ACTION = re.compile(r"^gpio-button: action (\S+)\n", re.M)  # \n: never a half-written line
+
+
+class Arm64Packages:
+    """arm64 .debs fetched and unpacked under cache/arm64/<package>_<version>/root, from the
+    host's sources with arm64 lists of our own."""
+
+    def __init__(self, cache):
+        self.cache = cache
+        state = os.path.join(cache, "apt-arm64")
+        for d in ("lists/partial", "cache/archives/partial"):
+            os.makedirs(os.path.join(state, d), exist_ok=True)
+        status = os.path.join(state, "status")  # empty: nothing "installed", so nothing is held back
+        open(status, "a").close()
+        self.lists = os.path.join(state, "lists")
+        self.options = ["-o", "APT::Architecture=arm64", "-o", "APT::Architectures=arm64",
+                        "-o", f"Dir::State::Lists={self.lists}", "-o", f"Dir::Cache={state}/cache",
+                        "-o", f"Dir::State::status={status}",
+                        # downloads as ourselves: apt's _apt user may not reach this folder
+                        "-o", f"APT::Sandbox::User={pwd.getpwuid(os.getuid()).pw_name}"]
+
+    def update(self):
+        stamp = os.path.join(self.lists, "updated")
+        if os.path.exists(stamp) and time.time() - os.path.getmtime(stamp) < LISTS_MAX_AGE:
+            return
+        t = time.monotonic()
+        r = subprocess.run(["apt-get", *self.options, "-q", "update"], capture_output=True, text=True)
+        fetched = re.search(r"Fetched (.*) in", r.stdout)
+        print(f"vm: arm64 package lists: {fetched.group(1) if fetched else 'up to date'} "
+              f"({time.monotonic() - t:.1f} s, status {r.returncode})")
+        if r.returncode:  # offline: what was fetched before, or the cached packages, still do
+            print("vm: apt-get update (arm64): " + (r.stderr or r.stdout).strip()[-500:])
+        else:
+            open(stamp, "w").close()
+
+    def fetch(self, package):
+        """The unpacked root of the package's candidate version; offline, the newest cached."""
+        base = os.path.join(self.cache, "arm64")
+        os.makedirs(base, exist_ok=True)
+        r = subprocess.run(["apt-cache", *self.options, "show", "--no-all-versions", package],
+                           capture_output=True, text=True)
+        m = re.search(r"^Version: (\S+)", r.stdout, re.M)
+        if not m:
+            done = sorted(glob.glob(os.path.join(base, f"{package}_*", "ok")))
+            if not done:
+                raise guest.Skip(f"arm64 {package}: not in the package lists and not cached "
+                                 f"({r.stderr.strip()[-200:]})")
+            return os.path.join(os.path.dirname(done[-1]), "root")
+        folder = os.path.join(base, f"{package}_{m.group(1).replace(':', '%3a')}")
+        if not os.path.exists(os.path.join(folder, "ok")):
+            shutil.rmtree(folder, ignore_errors=True)
+            os.makedirs(folder)
+            t = time.monotonic()
+            r = subprocess.run(["apt-get", *self.options, "download", f"{package}={m.group(1)}"],
+                               cwd=folder, capture_output=True, text=True)
+            debs = glob.glob(os.path.join(folder, "*.deb"))
+            if r.returncode or not debs:
+                shutil.rmtree(folder)
+                raise guest.Skip(f"apt-get download {package} (arm64) failed: {r.stderr.strip()[-300:]}")
+            print(f"vm: fetched arm64 {package} {m.group(1)}: {os.path.getsize(debs[0]) / 1e6:.2f} MB "
+                  f"({time.monotonic() - t:.1f} s)")
+            subprocess.run(["dpkg-deb", "-x", debs[0], os.path.join(folder, "root")], check=True)
+            os.remove(debs[0])
+            for old in glob.glob(os.path.join(base, f"{package}_*")):
+                if old != folder:
+                    shutil.rmtree(old, ignore_errors=True)
+            open(os.path.join(folder, "ok"), "w").close()
+        return os.path.join(folder, "root")
+
+
+def cross_build(source, cache, gpiod):
+    """gpio-button for arm64, static (the guest has no libraries), rebuilt when a source,
+    a header or libgpiod.a is newer."""
+    cxx = shutil.which("aarch64-linux-gnu-g++")
+    if not cxx:
+        raise guest.Skip("aarch64-linux-gnu-g++ not found (install g++-aarch64-linux-gnu: scripts/install-deps)")
+    library = os.path.join(gpiod, "usr/lib/aarch64-linux-gnu/libgpiod.a")
+    out = os.path.join(cache, "gpio-button-arm64")
+    inputs = ([os.path.join(source, s) for s in SOURCES] + [library] +
+              glob.glob(os.path.join(source, "app/*.hpp")) + glob.glob(os.path.join(source, "platform/*.hpp")))
+    if os.path.exists(out) and os.path.getmtime(out) >= max(os.path.getmtime(p) for p in inputs):
+        print("vm: gpio-button-arm64 is up to date")
+        return out
+    # The arm64 package's own gpiod.h: the host's /usr/include would bring the host's libc headers.
+    command = [cxx, "-std=c++20", "-O2", "-Wall", "-Wextra", "-static",
+               "-I", os.path.join(source, "app"), "-I", os.path.join(source, "platform"),
+               "-I", os.path.join(gpiod, "usr/include"),
+               *[os.path.join(source, s) for s in SOURCES], library, "-o", out + ".tmp"]
+    t = time.monotonic()
+    r = subprocess.run(command, capture_output=True, text=True)
+    if r.returncode:
+        raise Failure(f"cross build failed:\n{' '.join(command)}\n{r.stderr.strip()[-3000:]}")
+    with open(out + ".tmp", "rb") as f:
+        header = f.read(20)
+    if header[:4] != b"\x7fELF" or int.from_bytes(header[18:20], "little") != 183:  # EM_AARCH64
+        raise Failure("the cross build did not produce an arm64 ELF")
+    os.replace(out + ".tmp", out)
+    if r.stderr.strip():
+        print("vm: cross build warnings:\n" + r.stderr.strip()[-3000:])
+    print(f"vm: cross-built gpio-button-arm64 ({os.path.getsize(out) / 2**20:.1f} MiB, static) "
+          f"in {time.monotonic() - t:.1f} s")
+    return out
+
+
+def build_initramfs(cache, busybox, program):
+    root = guest.Initramfs()
+    root.file("/bin/busybox", busybox)
+    root.file("/bin/gpio-button", program)
+    for d in ("/proc", "/sys", "/dev", "/tmp"):
+        root.dir(d)
+    root.node("/dev/console", 5, 1)  # the kernel opens it for init before devtmpfs is mounted
+    with open(os.path.join(HERE, "init_gpio.sh")) as f:
+        root.data("/init", f.read(), 0o755)
+    path = os.path.join(cache, f"initramfs-gpio-{root.key()}.cpio")
+    if not os.path.exists(path):
+        for old in glob.glob(os.path.join(cache, "initramfs-gpio-*.cpio")):
+            os.remove(old)
+        root.write(path)
+    return path
+
+
+def press(vm, number):
+    """One system_powerdown: exactly one NextEnvironment, then the release edge."""
+    mark = vm.log_size()
+    t = time.monotonic()
+    vm.qmp("system_powerdown")
+    m = vm.wait_for(ACTION.pattern + "|^@@ gpio-button exited.*", 30, mark)
+    seen = time.monotonic() - t
+    if m.group(0).startswith("@@"):
+        raise Failure(f"gpio-button ended after press {number}:\n{vm.log(mark).strip()}")
+    vm.wait_for(r"^gpio-button: edge released", 10, mark)  # QEMU lowers the line ~100 ms later
+    time.sleep(0.5)  # past the release's debounce: a second (wrong) action would be here by now
+    log = vm.log(mark)
+    actions = ACTION.findall(log)
+    if actions != ["NextEnvironment"]:
+        raise Failure(f"press {number}: actions {actions}, expected exactly one NextEnvironment:\n{log.strip()}")
+    latency = re.search(r"gpio-button: ([\d.]+) ms from the press edge", log)
+    print(f"vm: press {number}: action NextEnvironment seen {seen * 1000:.0f} ms after QMP system_powerdown "
+          f"(in the guest: {latency.group(1) if latency else '?'} ms from the press edge)")
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--source", default=os.path.normpath(os.path.join(HERE, "../..")), help="source tree")
+    p.add_argument("--cache", help="default: <source>/.cache/vm")
+    args = p.parse_args()
+    began = time.monotonic()
+    source = os.path.abspath(args.source)
+    cache = os.path.abspath(args.cache or os.path.join(source, ".cache/vm"))
+    folder = os.path.join(cache, "run-gpio")
+    shutil.rmtree(folder, ignore_errors=True)
+    os.makedirs(folder)
+    vm = None
+    try:
+        qemu = shutil.which("qemu-system-aarch64")
+        if not qemu:
+            raise guest.Skip("qemu-system-aarch64 not found (install qemu-system-arm: scripts/install-deps)")
+        if not shutil.which("aarch64-linux-gnu-g++"):  # before any download
+            raise guest.Skip("aarch64-linux-gnu-g++ not found (install g++-aarch64-linux-gnu: scripts/install-deps)")
+        packages = Arm64Packages(cache)
+        packages.update()
+        t = time.monotonic()
+        # The pl061 is built into Debian's arm64 kernel: no modules needed, only /boot.
+        kernel, _ = guest.fetch_kernel(cache, "linux-image-arm64", packages.options, "kernel-arm64", modules=False)
+        busybox = os.path.join(packages.fetch("busybox-static"), "bin/busybox")
+        gpiod = packages.fetch("libgpiod-dev")
+        print(f"vm: arm64 kernel {os.path.basename(kernel)}, busybox, libgpiod-dev ready ({time.monotonic() - t:.1f} s)")
+        program = cross_build(source, cache, gpiod)
+        initrd = build_initramfs(cache, busybox, program)
+
+        t = time.monotonic()
+        vm = VM(qemu, kernel, initrd, folder, machine=MACHINE, console="ttyAMA0", control=False)
+        init = vm.wait_for(r"^@@ init uptime=(\S+)", 120)
+        boot = time.monotonic() - t
+        m = vm.wait_for(r"^gpio-button: ready.*\n|^@@ gpio-button exited.*", 60)
+        if m.group(0).startswith("@@"):
+            raise Failure("gpio-button did not start:\n" + "\n".join(
+                line for line in vm.log().splitlines() if line.startswith(("gpio-button", "@@"))))
+        print(f"vm: boot {boot:.1f} s (QEMU start to init; guest uptime {init.group(1)} s); "
+              f"{m.group(0).strip()} {time.monotonic() - t:.1f} s after QEMU start")
+        for line in re.findall(r"^@@ gpio: (.*\S)", vm.log(), re.M):
+            print("vm: guest gpio: " + line)
+        press(vm, 1)
+        press(vm, 2)
+        vm.quit()
+        print(f"vm: PASS gpio: boot {boot:.1f} s, whole test {time.monotonic() - began:.1f} s")
+        return 0
+    except guest.Skip as e:
+        print(f"vm: SKIP: {e}")
+        return 77
+    except (Failure, subprocess.CalledProcessError, OSError, ValueError) as e:
+        detail = getattr(e, "stderr", None)
+        print(f"vm: FAIL gpio: {e}" + (f"\n{detail}" if detail else ""))
+        if vm:
+            print("vm: console log tail:\n" + vm.log()[-3000:])
+        print(f"vm: run folder {folder}; whole test {time.monotonic() - began:.1f} s")
+        return 1
+    finally:
+        if vm:
+            vm.kill()
+
+
+if __name__ == "__main__":
+    sys.exit(main())
