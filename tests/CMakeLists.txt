@@ -31,6 +31,7 @@ spheremap_test(test_attract unit test_attract.cpp)
 spheremap_test(test_buttons unit test_buttons.cpp)
 spheremap_test(test_inputs unit test_inputs.cpp)
 spheremap_test(test_settings_input unit test_settings_input.cpp)
+spheremap_test(test_input_choice unit test_input_choice.cpp)
 
 # The KMS display in a QEMU guest (TCG, bochs display, Debian's kernel): tests/vm/README.md.
 # Skips (77) without qemu-system-x86_64, busybox-static or a kernel from the package registry.
