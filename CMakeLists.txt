@@ -58,6 +58,7 @@ add_library(spheremap_app STATIC
   app/mesh.cpp
   app/mesh_io.cpp
   app/bake.cpp
+  app/worlds.cpp
   app/show.cpp
   app/buttons.cpp
   app/script.cpp

@@ -30,9 +30,9 @@ namespace {
 namespace fs = std::filesystem;
 constexpr const char* kFix = "fix or re-export the mesh";
 
-[[noreturn]] void fail(const fs::path& path, const std::string& what, const std::string& todo)
+[[noreturn]] void fail(const fs::path& path, const std::string& what, const std::string& remedy)
 {
-    throw InputError(path.string() + ": " + what + " (" + todo + ")");
+    throw InputError(path.string() + ": " + what + " (" + remedy + ")");
 }
 
 // Library messages come as several lines; ours are one.
