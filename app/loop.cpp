@@ -100,6 +100,9 @@ long Loop::run()
     std::vector<pollfd> fds;
     std::vector<InputSource*> owners;  // the source of each input fd
     while (options_.maxFrames < 0 || frame < options_.maxFrames) {
+        // Waiting for a flip: fetch one environment not yet loaded (a few ms from the
+        // texture cache), so a later switch shows at once.
+        if (preloading && !display_.readyForFrame()) preloading = stage_.preloadOne();
         fds.assign(1, pollfd{signals.fd(), POLLIN, 0});
         for (const int fd : display_.pollFds()) fds.push_back({fd, POLLIN, 0});
         const std::size_t firstInput = fds.size();
@@ -139,8 +142,6 @@ long Loop::run()
         if (display_.readyForFrame()) {
             drawFrame(frame, now);
             ++frame;
-        } else if (preloading) {
-            preloading = stage_.preloadOne();  // idle until the flip: fetch a map
         }
     }
     return frame;
