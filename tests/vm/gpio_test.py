@@ -214,6 +214,13 @@ def main():
               f"{m.group(0).strip()} {time.monotonic() - t:.1f} s after QEMU start")
         for line in re.findall(r"^@@ gpio: (.*\S)", vm.log(), re.M):
             print("vm: guest gpio: " + line)
+        # The error cases: one line each naming the line, and a non-zero exit.
+        for case, words in (("missing line", ("GPIO line 99", "8 lines")), ("busy line", ("is busy", "held by"))):
+            exited = vm.wait_for(rf"^@@ {case} exited (\d+)", 60)
+            said = [l for l in vm.log().splitlines() if l.startswith("gpio-button:") and words[0] in l]
+            if exited.group(1) == "0" or len(said) != 1 or not all(w in said[0] for w in words):
+                raise Failure(f"{case}: expected one line with {words} and a failure exit, got {said} / {exited.group(0)}")
+            print(f"vm: {case}: {said[0]}")
         press(vm, 1)
         press(vm, 2)
         vm.quit()

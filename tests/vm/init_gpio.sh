@@ -14,6 +14,11 @@ echo "@@ init uptime=$(cut -d' ' -f1 /proc/uptime)"
 # must be free: gpio_keys, which would take it as KEY_POWER, is a module we do not load).
 sed 's/^/@@ gpio: /' /sys/kernel/debug/gpio
 dmesg -n 1  # no kernel messages between the program's lines
+# The error cases first: a line the chip does not have, then (while the real run holds
+# line 3) a second request for it, which the kernel refuses as busy.
+gpio-button 9030000.pl061 99
+echo "@@ missing line exited $?"
+(sleep 3; gpio-button 9030000.pl061 3; echo "@@ busy line exited $?") &
 # By label, as FACTS.md §6 advises: the chip's number is the kernel's choice.
 gpio-button 9030000.pl061 3
 echo "@@ gpio-button exited $?"
