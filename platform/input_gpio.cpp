@@ -77,12 +77,17 @@ std::string missingChip(const std::string& wanted)
     const std::vector<ChipInfo> chips = listChips();
     if (chips.empty())
         return "GPIO chip '" + wanted + "' not found: there are no GPIO chips under /dev (not the board you meant, or its GPIO driver is not loaded)";
-    std::string list;
-    bool denied = false;
+    std::string list, deniedList;
+    bool denied = false, allDenied = true;
     for (const ChipInfo& chip : chips) {
         list += (list.empty() ? "" : ", ") + chip.name + " [" + chip.label + (chip.lines ? ", " + std::to_string(chip.lines) + " lines" : "") + "]";
+        if (chip.denied) deniedList += (deniedList.empty() ? "" : ", ") + chip.name;
         denied = denied || chip.denied;
+        allDenied = allDenied && chip.denied;
     }
+    // Every chip refused us: the chip asked for may well be one of them (a label cannot
+    // be read without opening), so lead with what to do about permission.
+    if (allDenied) return "GPIO chip '" + wanted + "': " + permissionHint(deniedList);
     std::string message = "GPIO chip '" + wanted + "' not found; chips here: " + list + "; name one by name, label, path or number";
     if (denied) message += " (some could not be opened: add the user to the 'gpio' group)";
     return message;

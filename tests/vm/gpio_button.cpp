@@ -7,12 +7,15 @@
 //
 // Prints "gpio-button: ready" once the line is requested, one "gpio-button: action NAME"
 // line per action, and the InputError message if the line cannot be had.
+#include <grp.h>
 #include <poll.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <ctime>
 #include <string>
@@ -37,6 +40,15 @@ double now()
 int main(int argc, char** argv)
 {
     setvbuf(stdout, nullptr, _IOLBF, 0);  // line by line to the console: the host waits for lines
+    // GPIO_BUTTON_UID: run as that user with no groups (the permission case; busybox's
+    // setpriv here cannot change uids).
+    if (const char* uid = std::getenv("GPIO_BUTTON_UID")) {
+        const auto id = static_cast<uid_t>(std::atoi(uid));
+        if (setgroups(0, nullptr) != 0 || setresgid(id, id, id) != 0 || setresuid(id, id, id) != 0) {
+            std::printf("gpio-button: cannot drop to uid %s: %s\n", uid, std::strerror(errno));
+            return 2;
+        }
+    }
     GpioSettings settings;
     settings.chip = argc > 1 ? argv[1] : "gpiochip0";
     const std::string line = argc > 2 ? argv[2] : "3";

@@ -215,7 +215,8 @@ def main():
         for line in re.findall(r"^@@ gpio: (.*\S)", vm.log(), re.M):
             print("vm: guest gpio: " + line)
         # The error cases: one line each naming the line, and a non-zero exit.
-        for case, words in (("missing line", ("GPIO line 99", "8 lines")), ("busy line", ("is busy", "held by"))):
+        for case, words in (("missing line", ("GPIO line 99", "8 lines")), ("permission", ("no permission", "'gpio' group")),
+                            ("busy line", ("is busy", "held by"))):
             exited = vm.wait_for(rf"^@@ {case} exited (\d+)", 60)
             said = [l for l in vm.log().splitlines() if l.startswith("gpio-button:") and words[0] in l]
             if exited.group(1) == "0" or len(said) != 1 or not all(w in said[0] for w in words):

@@ -18,6 +18,10 @@ dmesg -n 1  # no kernel messages between the program's lines
 # line 3) a second request for it, which the kernel refuses as busy.
 gpio-button 9030000.pl061 99
 echo "@@ missing line exited $?"
+# A user outside the gpio group (the chip is root's only here) is told what to do.
+chmod 600 /dev/gpiochip0
+GPIO_BUTTON_UID=1000 gpio-button 9030000.pl061 3
+echo "@@ permission exited $?"
 (sleep 3; gpio-button 9030000.pl061 3; echo "@@ busy line exited $?") &
 # By label, as FACTS.md §6 advises: the chip's number is the kernel's choice.
 gpio-button 9030000.pl061 3
