@@ -546,7 +546,7 @@ TEST(GpioSource, LineErrorsThroughGpioSim)
     for (const std::string& m : {error({"99"}), error({"6"})}) EXPECT_EQ(m.find('\n'), std::string::npos) << m;
 }
 
-TEST(GpioSource, PermissionProblemSaysWhatToDo)
+TEST(GpioSource, PermissionProblemSaysWhichGroup)
 {
     NEED_GPIO_SIM(sim);
     if (geteuid() != 0) GTEST_SKIP() << "needs root, to try as an unprivileged user";
