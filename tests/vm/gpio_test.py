@@ -23,7 +23,7 @@ import time
 sys.dont_write_bytecode = True  # no __pycache__ in the source tree
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import guest  # noqa: E402
-from machine import VM, Failure  # noqa: E402
+from machine import VM, Failure, failed  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 # acpi=off: booted with UEFI firmware and ACPI, QEMU's virt board has no pl061 at all (the
@@ -231,12 +231,7 @@ def main():
         print(f"vm: SKIP: {e}")
         return 77
     except (Failure, subprocess.CalledProcessError, OSError, ValueError) as e:
-        detail = getattr(e, "stderr", None)
-        print(f"vm: FAIL gpio: {e}" + (f"\n{detail}" if detail else ""))
-        if vm:
-            print("vm: console log tail:\n" + vm.log()[-3000:])
-        print(f"vm: run folder {folder}; whole test {time.monotonic() - began:.1f} s")
-        return 1
+        return failed("gpio", e, vm, folder, began)
     finally:
         if vm:
             vm.kill()

@@ -23,7 +23,7 @@ sys.dont_write_bytecode = True  # no __pycache__ in the source tree
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import guest  # noqa: E402
 import images  # noqa: E402
-from machine import VM, Failure  # noqa: E402
+from machine import VM, Failure, failed  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 # bochs (+ drm_vram_helper, drm_ttm_helper, ttm, drm_kms_helper, drm via modules.dep); evdev
@@ -353,12 +353,7 @@ def main():
         print(f"vm: SKIP: {e}")
         return 77
     except (Failure, subprocess.CalledProcessError, OSError, ValueError) as e:
-        detail = getattr(e, "stderr", None)
-        print(f"vm: FAIL {args.scenario}: {e}" + (f"\n{detail}" if detail else ""))
-        if vm:
-            print("vm: console log tail:\n" + vm.log()[-3000:])
-        print(f"vm: run folder {folder}; whole test {time.monotonic() - began:.1f} s")
-        return 1
+        return failed(args.scenario, e, vm, folder, began)
     finally:
         if vm:
             vm.kill()

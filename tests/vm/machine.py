@@ -208,3 +208,13 @@ class VM:
         except subprocess.TimeoutExpired:
             pass
         self.kill()
+
+
+def failed(name, error, vm, folder, began):
+    """Prints a failed test's verdict, with what the guest said last; returns exit status 1."""
+    detail = getattr(error, "stderr", None)
+    print(f"vm: FAIL {name}: {error}" + (f"\n{detail}" if detail else ""))
+    if vm:
+        print("vm: console log tail:\n" + vm.log()[-3000:])
+    print(f"vm: run folder {folder}; whole test {time.monotonic() - began:.1f} s")
+    return 1
