@@ -35,8 +35,9 @@ mkfifo /tmp/idle
 exec 4<> /tmp/idle
 
 # start PROGRAM ARGS...: runs it in the background; "@@ gone" says when it has ended.
+# Its stdin is the idle fifo, or $STDIN (start_on_tty1).
 start() {
-    "$@" <&4 2>&1 &
+    "$@" < "${STDIN:-/tmp/idle}" 2>&1 &
     PID=$!
     echo "@@ started $PID"
     (
@@ -47,15 +48,7 @@ start() {
 
 # start_on_tty1 PROGRAM ARGS...: the same with tty1 as stdin, as systemd's TTYPath= gives
 # it, so the program takes the virtual console (graphics mode, keyboard off).
-start_on_tty1() {
-    "$@" < /dev/tty1 2>&1 &
-    PID=$!
-    echo "@@ started $PID"
-    (
-        while [ -e /proc/$PID ] && [ "$(cut -d' ' -f3 /proc/$PID/stat)" != Z ]; do sleep 0.2; done
-        echo "@@ gone $PID"
-    ) &
-}
+start_on_tty1() { STDIN=/dev/tty1 start "$@"; }
 
 # stop [SECONDS]: SIGTERM, SIGKILL after SECONDS (default 30); returns the exit status.
 stop() {
