@@ -141,6 +141,30 @@ int bake(const std::string& folder)
 
 }  // namespace
 
+namespace {
+
+// CLI11's messages can run over several lines; ours are one line each.
+std::string usageLine(std::string text)
+{
+    for (char& c : text)
+        if (c == '\n' || c == '\r') c = ' ';
+    while (!text.empty() && text.back() == ' ') text.pop_back();
+    return text;
+}
+
+// What was typed after a flag, for messages: "--seconds nan" should say "nan".
+const char* argvValue(int argc, char** argv, const char* flag)
+{
+    const std::string prefix = std::string(flag) + "=";
+    for (int i = 1; i < argc; ++i) {
+        if (argv[i] == std::string(flag) && i + 1 < argc) return argv[i + 1];
+        if (std::string(argv[i]).rfind(prefix, 0) == 0) return argv[i] + prefix.size();
+    }
+    return "";
+}
+
+}  // namespace
+
 int runCommandLine(int argc, char** argv, const Platform& platform)
 {
     const OpenDisplay& openDisplay = platform.openDisplay;
@@ -167,11 +191,11 @@ int runCommandLine(int argc, char** argv, const Platform& platform)
     CLI::App* renderCommand = app.add_subcommand("render", "Render frames headless to PNG");
     addSceneOptions(*renderCommand, overrides);
     renderCommand->add_option("--frames", r.frames, "Frames to render (fixed timestep)")->check(CLI::Range(1L, 10000000L));
-    renderCommand->add_option("--seconds", r.seconds, "Time to render instead of --frames");
+    renderCommand->add_option("--seconds", r.seconds, "Time to render instead of --frames (up to 1 day)");
     renderCommand->add_option("-o,--output", r.output, "PNG path; with {frame} in it, every frame is written");
     renderCommand->add_option("--script", r.script, "Timed actions, e.g. 10:NextEnvironment,1.5s:ToggleRoughness");
     renderCommand->add_option("--gallery", r.gallery, "Write every environment, roughness off and on, to this folder");
-    renderCommand->add_option("--frame", r.galleryFrame, "The frame whose angle the gallery shows");
+    renderCommand->add_option("--frame", r.galleryFrame, "The frame whose angle the gallery shows")->check(CLI::Range(0L, 10000000L));
     renderCommand->add_flag("--strict", r.strict, "Exit with status 3 if anything fell back to a built-in");
 
     std::string bakeOutput = "assets";
@@ -188,8 +212,17 @@ int runCommandLine(int argc, char** argv, const Platform& platform)
     benchCase->add_option("case", b.caseName, "clear, quad or scene")->required();
     benchCase->add_option("--frames", b.frames, "Frames");
 
-    CLI11_PARSE(app, argc, argv);
     try {
+        app.parse(argc, argv);
+    } catch (const CLI::ParseError& e) {
+        if (e.get_exit_code() == 0) return app.exit(e);  // --help: the help text, status 0
+        std::cerr << "spheremap: " << usageLine(e.what()) << " (spheremap --help lists the commands and options)\n";
+        return 2;
+    }
+    try {
+        if (r.seconds && !(*r.seconds > 0.0 && *r.seconds <= 86400.0))  // written so NaN fails too
+            throw InputError("--seconds " + std::string(argvValue(argc, argv, "--seconds")) +
+                             ": expected a number of seconds above 0 and at most 86400");
         if (*renderCommand) return render(overrides, r, openDisplay);
         if (*bakeCommand) return bake(bakeOutput);
         if (*probeCommand) {

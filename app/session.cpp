@@ -21,8 +21,10 @@ glm::ivec2 parseSize(const std::string& text)
     const bool ok = x != std::string::npos &&
                     std::from_chars(text.data(), text.data() + x, w).ptr == text.data() + x &&
                     std::from_chars(text.data() + x + 1, end, h).ptr == end && w > 0 && h > 0 &&
-                    w <= 16384 && h <= 16384;
-    if (!ok) throw InputError("--size '" + text + "': expected WIDTHxHEIGHT, e.g. 1920x1080");
+                    w <= kMaxOffscreenSide && h <= kMaxOffscreenSide;
+    if (!ok)
+        throw InputError("--size '" + text + "': expected WIDTHxHEIGHT, each from 1 to " +
+                         std::to_string(kMaxOffscreenSide) + ", e.g. 1920x1080");
     return {w, h};
 }
 
@@ -87,7 +89,11 @@ Session::Session(const Settings& s, const OpenDisplay& openDisplay, const Warn& 
         offscreen->bind();
     }
     stage = std::make_unique<Stage>(*gl, settings, warn);
-    startEnvironment = std::clamp(settings.startEnvironment, 0, stage->environmentCount() - 1);
+    const int count = stage->environmentCount();
+    if (settings.startEnvironment >= count)  // the file's mistake: reported, then the default
+        warn("scene.environment = " + std::to_string(settings.startEnvironment) + ": there are " +
+             std::to_string(count) + " environments (0 to " + std::to_string(count - 1) + "); starting with 0");
+    startEnvironment = settings.startEnvironment < count ? settings.startEnvironment : 0;
     if (!environment) return;
     for (int i = 0; i < stage->environmentCount(); ++i)
         if (stage->environmentName(i) == *environment || std::to_string(i) == *environment) {

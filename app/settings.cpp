@@ -1,10 +1,14 @@
 #include "settings.hpp"
 
 #include <algorithm>
-#include <fstream>
+#include <cerrno>
+#include <cstring>
 #include <sstream>
 
+#include <fcntl.h>
+#include <sys/stat.h>
 #include <toml++/toml.h>
+#include <unistd.h>
 
 #include "image.hpp"
 
@@ -164,6 +168,13 @@ const toml::table* subTable(Reader& reader, const std::string& key)
     return node->as_table();
 }
 
+// The node a mistake is about: the key's own line when it is there, else its table's.
+const toml::node& keyNode(const toml::table& table, const char* key)
+{
+    const toml::node* node = table.get(key);
+    return node ? *node : table;
+}
+
 // Raw GPIO contacts bounce (~20 ms on cheap buttons); evdev keys come debounced already
 // (by the keyboard's firmware or gpio-keys), so a second stabilisation would only eat
 // quick taps; a terminal has no contacts at all.
@@ -194,15 +205,16 @@ void readButtons(Reader& top, const std::filesystem::path& origin, Settings& set
                            (button.input.rfind("gpio:", 0) == 0 && button.input.size() > 5) ||
                            (button.input.rfind("tty:", 0) == 0 && button.input.size() == 5);
         if (!known)
-            throw reader.error(table, "input", "expected KEY_... (evdev), gpio:LINE or tty:KEY, got '" + button.input + "'");
+            throw reader.error(keyNode(table, "input"), "input", "expected KEY_... (evdev), gpio:LINE or tty:KEY, got '" + button.input + "'");
         for (auto [text, slot] : {std::pair{&press, &button.press}, std::pair{&hold, &button.hold}}) {
             if (text->empty()) continue;
             *slot = parseAction(*text);
-            if (!*slot) throw reader.error(table, text == &press ? "press" : "hold", "unknown action '" + *text + "' (choose " + actionNames() + ")");
+            const char* key = text == &press ? "press" : "hold";
+            if (!*slot) throw reader.error(keyNode(table, key), key, "unknown action '" + *text + "' (choose " + actionNames() + ")");
         }
         if (!button.press && !button.hold) throw reader.error(table, "press", "missing (give press, hold or both)");
         if (button.repeat > 0.0 && button.repeat < 0.01)
-            throw reader.error(table, "repeat", "expected 0 (no repeat) or at least 0.01 seconds");
+            throw reader.error(keyNode(table, "repeat"), "repeat", "expected 0 (no repeat) or at least 0.01 seconds");
         settings.input.buttons.push_back(button);
     }
 }
@@ -249,7 +261,7 @@ void readEnvironments(Reader& top, const std::filesystem::path& origin, Settings
         reader.path("image", source.sharp);
         reader.path("blurred", source.blurred);
         reader.rejectUnknown();
-        if (source.sharp.empty()) throw reader.error(table, "image", "missing (the sphere-map file to show)");
+        if (source.sharp.empty()) throw reader.error(keyNode(table, "image"), "image", "missing (the sphere-map file to show)");
         if (source.name.empty()) source.name = source.sharp.stem().string();
         settings.environments.push_back(source);
     }
@@ -271,8 +283,8 @@ void loadSettingsText(const std::string& text, const std::filesystem::path& orig
     top.integer("rotation", settings.rotation, 0, 270);
     if (settings.rotation % 90 != 0)
         throw top.error(*root.get("rotation"), "rotation", "expected 0, 90, 180 or 270, got " + std::to_string(settings.rotation));
-    top.integer("width", settings.width, 1, 16384);
-    top.integer("height", settings.height, 1, 16384);
+    top.integer("width", settings.width, 1, kMaxOffscreenSide);
+    top.integer("height", settings.height, 1, kMaxOffscreenSide);
     top.number("fps", settings.fps, 1.0, 1000.0);
     if (const toml::table* scene = subTable(top, "scene")) {
         Reader reader(*scene, "scene.", origin);
@@ -323,13 +335,35 @@ std::vector<ButtonConfig> InputSettings::defaultButtons()
 
 void loadSettingsFile(const std::filesystem::path& file, Settings& settings)
 {
-    std::ifstream in(file);
-    std::error_code ec;  // a folder opens, then reads as empty: it would pass as a blank file
-    if (!in || std::filesystem::is_directory(file, ec))
-        throw InputError(file.string() + ": cannot open settings file (check the path given to --config)");
-    std::ostringstream text;
-    text << in.rdbuf();
-    loadSettingsText(text.str(), file, settings);
+    // O_NONBLOCK: opening a FIFO must not wait for a writer; fstat then refuses it.
+    const int fd = open(file.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+    if (fd < 0) {
+        const int error = errno;
+        throw InputError(file.string() + ": cannot open settings file: " + std::strerror(error) +
+                         (error == EACCES ? " (give the service's user read access)"
+                                          : " (check the path given to --config)"));
+    }
+    struct stat status {};
+    std::string text;
+    const char* problem = nullptr;
+    if (fstat(fd, &status) != 0 || !S_ISREG(status.st_mode))
+        problem = "is not a regular file (a settings file must be a plain TOML file)";
+    else if (std::uintmax_t(status.st_size) > kMaxSettingsFileBytes)
+        problem = "is too large for a settings file (at most 1 MiB)";
+    else {
+        text.resize(std::size_t(status.st_size));
+        std::size_t done = 0;
+        while (done < text.size()) {  // a file that shrinks meanwhile reads short, not forever
+            const ssize_t n = read(fd, text.data() + done, text.size() - done);
+            if (n < 0 && errno == EINTR) continue;
+            if (n <= 0) break;
+            done += std::size_t(n);
+        }
+        text.resize(done);
+    }
+    close(fd);
+    if (problem) throw InputError(file.string() + ": " + problem);
+    loadSettingsText(text, file, settings);
 }
 
 }  // namespace spheremap

@@ -1,6 +1,7 @@
 // Settings: built-in defaults, then a TOML file, then command-line flags (flags win).
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -47,6 +48,13 @@ struct InputSettings {
     static std::vector<ButtonConfig> defaultButtons();
 };
 
+// The largest offscreen picture, per side: 8192² RGBA is 256 MB to read back and write,
+// about what a 2-core board can afford; larger sizes took minutes and gigabytes and made
+// PNGs other readers refuse. The settings file and --size share this limit.
+constexpr int kMaxOffscreenSide = 8192;
+// A settings file larger than this is not a settings file (a device, a log, a mistake).
+constexpr std::uintmax_t kMaxSettingsFileBytes = 1 << 20;
+
 struct Settings {
     std::string display = "auto";  // auto | kms | surfaceless | osmesa
     int width = 1280;              // offscreen size
@@ -70,7 +78,8 @@ struct Settings {
 };
 
 // Reads a TOML settings file over `settings`. Relative paths in it are relative to the
-// file. Throws InputError "FILE:LINE: KEY: expected ..., got ..." on the first problem,
+// file, which must be a regular file of at most kMaxSettingsFileBytes (a FIFO or a device
+// would block or never end). Throws InputError "FILE:LINE: KEY: expected ..., got ..." on the first problem,
 // and for keys it does not know (with the nearest known ones listed).
 void loadSettingsFile(const std::filesystem::path& file, Settings& settings);
 

@@ -180,4 +180,38 @@ TEST_F(BadInput, BadFlagsAreRefusedInOneLine)
     const Result fps = render("--fps nan");
     EXPECT_EQ(fps.status, 2);
     expectOneLine(fps, {"--fps", "expected a number from 1"});
+    for (const char* seconds : {"nan", "-5", "1e300", "0"}) {
+        const Result r = render(std::string("--seconds ") + seconds);
+        EXPECT_EQ(r.status, 2) << seconds;
+        expectOneLine(r, {"--seconds", seconds, "at most 86400"});
+    }
+    const Result huge = render("", "16384x16384");
+    EXPECT_EQ(huge.status, 2);
+    expectOneLine(huge, {"--size", "16384x16384", "8192"});
+}
+
+// The parser's own errors (unknown flag, a value that is not a number, a missing value)
+// are in our style too: one line, "spheremap: ", a pointer to --help, status 2.
+TEST_F(BadInput, CommandLineMistakesAreOneLineWithStatusTwo)
+{
+    for (const char* args : {"--colour red", "--frames many", "--frames", "--frames 0", "--frame -1"}) {
+        const Result r = render(args);
+        EXPECT_EQ(r.status, 2) << args;
+        expectOneLine(r, {"spheremap: ", "--help"});
+        EXPECT_EQ(r.err.rfind("spheremap: ", 0), 0u) << r.err;
+    }
+    const Result help = render("--help");
+    EXPECT_EQ(help.status, 0);
+    EXPECT_NE(help.out.find("--seconds"), std::string::npos);
+}
+
+// The settings file's start environment beyond the list: one line, the first one shown.
+TEST_F(BadInput, StartEnvironmentBeyondTheListIsReported)
+{
+    spit(dir / "config.toml", "[scene]\nmesh = \"sphere\"\nenvironment = 1000\n");
+    const Result r = render("--config " + (dir / "config.toml").string());
+    EXPECT_EQ(r.status, 0);
+    expectOneLine(r, {"scene.environment = 1000", "4 environments", "starting with 0"});
+    expectPicture();
+    EXPECT_EQ(render("--strict --config " + (dir / "config.toml").string()).status, 3);
 }

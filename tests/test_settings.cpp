@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include <sys/stat.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include "image.hpp"
@@ -217,11 +219,11 @@ TEST(LoadSettingsText, RelativePathsResolveAgainstTheFilesFolder)
 TEST(LoadSettingsText, RangeEndsAreAccepted)
 {
     Settings s;
-    loadSettingsText("width = 1\nheight = 16384\nfps = 1000\n[scene]\nrotation_speed = 3600\ntilt = -90\n"
+    loadSettingsText("width = 1\nheight = 8192\nfps = 1000\n[scene]\nrotation_speed = 3600\ntilt = -90\n"
                      "fov = 5\nbackground = [0, 0, 0]\nenvironment = 1000\n",
                      kOrigin, s);
     EXPECT_EQ(s.width, 1);
-    EXPECT_EQ(s.height, 16384);
+    EXPECT_EQ(s.height, kMaxOffscreenSide);
     EXPECT_DOUBLE_EQ(s.fps, 1000.0);
     EXPECT_DOUBLE_EQ(s.rotationSpeed, 3600.0);
     EXPECT_FLOAT_EQ(s.camera.tiltDegrees, -90.0f);
@@ -255,8 +257,8 @@ TEST(LoadSettingsErrors, OutOfRange)
 {
     const std::string e = errorFor("# kiosk\nwidth = 0\n");
     expectOneLine(e);
-    EXPECT_EQ(e, "/cfg/kiosk.toml:2: width: expected an integer from 1 to 16384, got 0");
-    EXPECT_EQ(errorFor("height = 16385\n"), "/cfg/kiosk.toml:1: height: expected an integer from 1 to 16384, got 16385");
+    EXPECT_EQ(e, "/cfg/kiosk.toml:2: width: expected an integer from 1 to 8192, got 0");
+    EXPECT_EQ(errorFor("height = 8193\n"), "/cfg/kiosk.toml:1: height: expected an integer from 1 to 8192, got 8193");
     EXPECT_EQ(errorFor("fps = 0.5\n"), "/cfg/kiosk.toml:1: fps: expected a number from 1 to 1000, got 0.5");
     EXPECT_EQ(errorFor("[scene]\n\ntilt = 91\n"), "/cfg/kiosk.toml:3: scene.tilt: expected a number from -90 to 90, got 91");
     EXPECT_EQ(errorFor("[scene]\nfov = 121\n"), "/cfg/kiosk.toml:2: scene.fov: expected a number from 5 to 120, got 121");
@@ -265,7 +267,7 @@ TEST(LoadSettingsErrors, OutOfRange)
     EXPECT_TRUE(StartsWith(errorFor("[scene]\nrotation_speed = -3601\n"), "/cfg/kiosk.toml:2: scene.rotation_speed: expected a number from"));
     // A number far past int's range is still reported as itself, not wrapped.
     EXPECT_EQ(errorFor("width = 4294967297\n"),
-              "/cfg/kiosk.toml:1: width: expected an integer from 1 to 16384, got 4294967297");
+              "/cfg/kiosk.toml:1: width: expected an integer from 1 to 8192, got 4294967297");
 }
 
 TEST(LoadSettingsErrors, NotANumberIsOutOfRange)
@@ -486,6 +488,64 @@ TEST_F(SettingsFiles, FolderGivenAsFileWarnsOnceAndUsesBuiltIn)
     expectBuiltIn(s);
 }
 
+// Not a file to read: each is one line naming it, at once (a FIFO with no writer would
+// block an open without O_NONBLOCK; /dev/zero would be read until memory runs out).
+TEST_F(SettingsFiles, FifoDeviceAndHugeFilesAreRefusedAtOnce)
+{
+    const fs::path fifo = dir_ / "fifo.toml";
+    ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0);
+    const fs::path huge = write("huge.toml", "# kiosk\n" + std::string(kMaxSettingsFileBytes, '#') + "\n");
+    const std::pair<fs::path, std::string> cases[] = {
+        {fifo, "is not a regular file"}, {"/dev/zero", "is not a regular file"}, {huge, "is too large for a settings file"}};
+    for (const auto& [file, reason] : cases) {
+        Overrides o;
+        o.config = file;
+        Warnings w;
+        const Settings s = resolveSettings(o, w.warn());
+        ASSERT_EQ(w.lines.size(), 1u) << file;
+        expectOneLine(w.lines[0]);
+        EXPECT_TRUE(StartsWith(w.lines[0], file.string() + ": " + reason)) << w.lines[0];
+        expectBuiltIn(s);
+    }
+}
+
+// Read as a user who may not read it: the line says so (as root, in a child that drops
+// to nobody, since root reads any file).
+TEST_F(SettingsFiles, UnreadableFileSaysPermission)
+{
+    const fs::path file = write("secret.toml", "width = 800\n");
+    ASSERT_EQ(chmod(file.c_str(), 0600), 0);
+    if (geteuid() != 0) {
+        ASSERT_EQ(chmod(file.c_str(), 0), 0);
+    }
+    int pipeFds[2];
+    ASSERT_EQ(pipe(pipeFds), 0);
+    const pid_t child = fork();
+    ASSERT_GE(child, 0);
+    if (child == 0) {
+        close(pipeFds[0]);
+        if (geteuid() == 0 && setresuid(65534, 65534, 65534) != 0) _exit(1);
+        std::string message = "no error";
+        try {
+            Settings s;
+            loadSettingsFile(file, s);
+        } catch (const InputError& e) {
+            message = e.what();
+        }
+        if (::write(pipeFds[1], message.data(), message.size()) < 0) _exit(1);
+        _exit(0);
+    }
+    close(pipeFds[1]);
+    std::string message;
+    char buffer[512];
+    for (ssize_t n; (n = read(pipeFds[0], buffer, sizeof buffer)) > 0;) message.append(buffer, std::size_t(n));
+    close(pipeFds[0]);
+    int status = 0;
+    waitpid(child, &status, 0);
+    ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
+    EXPECT_EQ(message, file.string() + ": cannot open settings file: Permission denied (give the service's user read access)");
+}
+
 TEST_F(SettingsFiles, BadFileWarnsOnceAndUsesBuiltIn)
 {
     // Width and the scene are read before height fails: none of them may leak through.
@@ -539,13 +599,13 @@ TEST(ParseSize, Good)
 {
     EXPECT_EQ(parseSize("1920x1080"), glm::ivec2(1920, 1080));
     EXPECT_EQ(parseSize("1x1"), glm::ivec2(1, 1));
-    EXPECT_EQ(parseSize("16384x16384"), glm::ivec2(16384, 16384));
+    EXPECT_EQ(parseSize("8192x8192"), glm::ivec2(8192, 8192));
     EXPECT_EQ(parseSize("640x480"), glm::ivec2(640, 480));
 }
 
 TEST(ParseSize, Bad)
 {
-    for (const char* text : {"0x5", "5x0", "abc", "1920x", "x1080", "99999x10", "10x99999", "16385x1", "", "x",
+    for (const char* text : {"0x5", "5x0", "abc", "1920x", "x1080", "99999x10", "10x99999", "8193x1", "16384x16384", "", "x",
                              "1920", "1920*1080", "-5x5", "5x-5", " 5x5", "5x5 ", "5x5x5", "1.5x2", "1920X1080",
                              "99999999999999999999x10"}) {
         try {
@@ -553,7 +613,7 @@ TEST(ParseSize, Bad)
             ADD_FAILURE() << "accepted '" << text << "'";
         } catch (const InputError& e) {
             const std::string message = e.what();
-            EXPECT_EQ(message, "--size '" + std::string(text) + "': expected WIDTHxHEIGHT, e.g. 1920x1080");
+            EXPECT_EQ(message, "--size '" + std::string(text) + "': expected WIDTHxHEIGHT, each from 1 to 8192, e.g. 1920x1080");
         }
     }
 }

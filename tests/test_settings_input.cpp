@@ -103,13 +103,16 @@ TEST(InputSettings, KmsAndRotation)
 TEST(InputSettings, MistakesNameTheLineAndKey)
 {
     EXPECT_EQ(errorFor("[[buttons]]\ninput = \"E\"\npress = \"NextEnvironment\"\n"),
-              "/etc/kiosk.toml:1: buttons[0].input: expected KEY_... (evdev), gpio:LINE or tty:KEY, got 'E'");
+              "/etc/kiosk.toml:2: buttons[0].input: expected KEY_... (evdev), gpio:LINE or tty:KEY, got 'E'");
     EXPECT_EQ(errorFor("[[buttons]]\ninput = \"KEY_E\"\npress = \"Explode\"\n"),
-              "/etc/kiosk.toml:1: buttons[0].press: unknown action 'Explode' (choose NextEnvironment, PreviousEnvironment, "
+              "/etc/kiosk.toml:3: buttons[0].press: unknown action 'Explode' (choose NextEnvironment, PreviousEnvironment, "
               "ToggleRoughness, PauseRotation, Screenshot)");
     EXPECT_EQ(errorFor("[[buttons]]\ninput = \"KEY_E\"\n"), "/etc/kiosk.toml:1: buttons[0].press: missing (give press, hold or both)");
     EXPECT_EQ(errorFor("[[buttons]]\ninput = \"KEY_E\"\npress = \"Screenshot\"\nrepeat = 0.001\n"),
-              "/etc/kiosk.toml:1: buttons[0].repeat: expected 0 (no repeat) or at least 0.01 seconds");
+              "/etc/kiosk.toml:4: buttons[0].repeat: expected 0 (no repeat) or at least 0.01 seconds");
+    // The key's own line, also in a later table of the array.
+    EXPECT_EQ(errorFor("[[buttons]]\ninput = \"KEY_E\"\npress = \"Screenshot\"\n\n[[buttons]]\npress = \"Screenshot\"\ninput = \"F\"\n"),
+              "/etc/kiosk.toml:7: buttons[1].input: expected KEY_... (evdev), gpio:LINE or tty:KEY, got 'F'");
     EXPECT_EQ(errorFor("[gpio]\nbias = \"strong\"\n"), "/etc/kiosk.toml:2: gpio.bias: expected one of pull-up, pull-down, none, as-is, got 'strong'");
     EXPECT_EQ(errorFor("[evdev]\ndevices = \"event3\"\n"), "/etc/kiosk.toml:2: evdev.devices: expected an array of strings");
     EXPECT_EQ(errorFor("rotation = 45\n"), "/etc/kiosk.toml:1: rotation: expected 0, 90, 180 or 270, got 45");
