@@ -9,6 +9,7 @@
 #include "displays.hpp"
 #include "gl_objects.hpp"
 #include "image.hpp"
+#include "skip.hpp"
 
 namespace spheremap::testing {
 
@@ -35,7 +36,7 @@ struct Headless {
 
 // Skips (with the reason) where this machine has no headless GL of that kind.
 #define SPHEREMAP_REQUIRE(headless)                                                     \
-    if (!(headless).ok()) GTEST_SKIP() << "no headless GL here: " << (headless).error
+    if (!(headless).ok()) SPHEREMAP_SKIP("no headless GL here: " << (headless).error)
 
 struct ImageDiff {
     int maxChannel = 0;      // largest per-channel difference

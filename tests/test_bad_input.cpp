@@ -41,7 +41,7 @@ protected:
     void SetUp() override
     {
         Headless probe("surfaceless", {8, 8});
-        if (!probe.ok()) GTEST_SKIP() << "no headless GL here: " << probe.error;
+        SPHEREMAP_REQUIRE(probe);
         dir = fs::temp_directory_path() / ("spheremap-bad-" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
         fs::remove_all(dir);
         fs::create_directories(dir);

@@ -74,7 +74,7 @@ TEST(Goldens, DefaultSceneInEveryEnvironment)
 TEST(Goldens, OsmesaAgreesWithSurfaceless)
 {
 #ifndef SPHEREMAP_HAVE_OSMESA
-    GTEST_SKIP() << "this build has no OSMesa display (libosmesa6-dev was not found at configure time)";
+    SPHEREMAP_SKIP("this build has no OSMesa display (libosmesa6-dev was not found at configure time)");
 #else
     Headless probe("surfaceless", {8, 8});
     SPHEREMAP_REQUIRE(probe);

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include "image.hpp"
+#include "skip.hpp"
 
 using namespace spheremap;
 
@@ -17,7 +18,7 @@ protected:
     void SetUp() override
     {
         if (std::system("command -v oiiotool >/dev/null 2>&1") != 0)
-            GTEST_SKIP() << "oiiotool is not installed (apt-get install openimageio-tools)";
+            SPHEREMAP_SKIP("oiiotool is not installed (apt-get install openimageio-tools)");
         dir = fs::temp_directory_path() / "spheremap-image-test";
         fs::create_directories(dir);
         setenv("SPHEREMAP_CACHE", "off", 1);  // test the decoder, not the cache

@@ -6,12 +6,13 @@
 
 #include "inputs.hpp"
 #include "settings.hpp"
+#include "skip.hpp"
 
 using namespace spheremap;
 
 TEST(InputChoice, AFailingSourceIsReportedAndTheOthersStillOpen)
 {
-    if (std::filesystem::exists("/dev/gpiochip0")) GTEST_SKIP() << "this machine has a gpiochip0: the missing-chip case cannot be made";
+    if (std::filesystem::exists("/dev/gpiochip0")) SPHEREMAP_SKIP("this machine has a gpiochip0: the missing-chip case cannot be made");
     Settings settings;
     ButtonConfig gpio;
     gpio.input = "gpio:17";

@@ -22,6 +22,7 @@
 #include <gpiod.h>
 
 #include "inputs.hpp"
+#include "skip.hpp"
 
 using namespace spheremap;
 
@@ -188,7 +189,7 @@ TEST(TerminalSource, NothingWhenStdinIsNotATerminal)
 TEST(TerminalSource, KeysThroughAPty)
 {
     int master = -1, slave = -1;
-    if (openpty(&master, &slave, nullptr, nullptr, nullptr) != 0) GTEST_SKIP() << "no pty here (/dev/ptmx, devpts): " << std::strerror(errno);
+    if (openpty(&master, &slave, nullptr, nullptr, nullptr) != 0) SPHEREMAP_SKIP("no pty here (/dev/ptmx, devpts): " << std::strerror(errno));
     termios before{};
     ASSERT_EQ(tcgetattr(slave, &before), 0);
     ASSERT_TRUE(before.c_lflag & ICANON);
@@ -234,7 +235,7 @@ TEST(TerminalSource, KeysThroughAPty)
 TEST(TerminalSource, StopsPollingWhenTheTerminalHangsUp)
 {
     int master = -1, slave = -1;
-    if (openpty(&master, &slave, nullptr, nullptr, nullptr) != 0) GTEST_SKIP() << "no pty here (/dev/ptmx, devpts): " << std::strerror(errno);
+    if (openpty(&master, &slave, nullptr, nullptr, nullptr) != 0) SPHEREMAP_SKIP("no pty here (/dev/ptmx, devpts): " << std::strerror(errno));
     StdinSwap swap(slave);
     Log log;
     auto source = openTerminalSource({'e'}, log.warn());
@@ -299,7 +300,7 @@ std::string uniqueName(const std::string& what) { return "spheremap test " + wha
 
 TEST(EvdevSource, HotplugPressReleaseRepeatAndUnplugThroughUinput)
 {
-    if (!haveUinput()) GTEST_SKIP() << "no /dev/uinput on this machine (the VM test covers evdev)";
+    if (!haveUinput()) SPHEREMAP_SKIP_COVERED("no /dev/uinput on this machine", "vm_kms (QMP keys through evdev, a keyboard plugged in and pulled out)");
     const std::string name = uniqueName("keypad");
     Log log;
     auto source = openEvdevSource({{name}, false}, {"KEY_E"}, log.warn());
@@ -341,7 +342,7 @@ TEST(EvdevSource, HotplugPressReleaseRepeatAndUnplugThroughUinput)
 
 TEST(EvdevSource, PicksDevicesByCapabilityHoweverFewKeys)
 {
-    if (!haveUinput()) GTEST_SKIP() << "no /dev/uinput on this machine (the VM test covers evdev)";
+    if (!haveUinput()) SPHEREMAP_SKIP_COVERED("no /dev/uinput on this machine", "vm_kms (QMP keys through evdev, a keyboard plugged in and pulled out)");
     const std::string one = uniqueName("one button"), other = uniqueName("other");
     Keypad button(one, {BTN_TRIGGER_HAPPY40});  // like gpio-keys: a single key
     Keypad keyboard(other, {KEY_A, KEY_B, KEY_C});
@@ -364,7 +365,7 @@ TEST(EvdevSource, PicksDevicesByCapabilityHoweverFewKeys)
 
 TEST(EvdevSource, FollowsALinkInAFolderMadeLater)
 {
-    if (!haveUinput()) GTEST_SKIP() << "no /dev/uinput on this machine (the VM test covers evdev)";
+    if (!haveUinput()) SPHEREMAP_SKIP_COVERED("no /dev/uinput on this machine", "vm_kms (QMP keys through evdev, a keyboard plugged in and pulled out)");
     const std::string name = uniqueName("linked");
     Keypad keypad(name, {KEY_E});
     ASSERT_EQ(keypad.error(), 0);
@@ -391,7 +392,7 @@ TEST(EvdevSource, FollowsALinkInAFolderMadeLater)
 
 TEST(EvdevSource, ResyncsAfterDroppedEvents)
 {
-    if (!haveUinput()) GTEST_SKIP() << "no /dev/uinput on this machine (the VM test covers evdev)";
+    if (!haveUinput()) SPHEREMAP_SKIP_COVERED("no /dev/uinput on this machine", "vm_kms (QMP keys through evdev, a keyboard plugged in and pulled out)");
     const std::string name = uniqueName("flood");
     Keypad keypad(name, {KEY_E});
     ASSERT_EQ(keypad.error(), 0);
@@ -480,8 +481,8 @@ private:
 
 #define NEED_GPIO_SIM(sim)                                                                                      \
     if (access("/sys/kernel/config/gpio-sim", W_OK) != 0)                                                       \
-        GTEST_SKIP() << "no gpio-sim on this machine (modprobe gpio-sim, configfs on /sys/kernel/config; "      \
-                        "the arm64 VM test covers GPIO)";                                                       \
+        SPHEREMAP_SKIP_COVERED("no gpio-sim on this machine (modprobe gpio-sim, configfs on /sys/kernel/config)", \
+                               "vm_gpio (edges, a missing line, a busy line, permission on arm64's pl061)");  \
     SimChip sim;                                                                                                \
     ASSERT_TRUE(sim.ok()) << "gpio-sim is there but the chip could not be made"
 
@@ -549,7 +550,7 @@ TEST(GpioSource, LineErrorsThroughGpioSim)
 TEST(GpioSource, PermissionProblemSaysWhichGroup)
 {
     NEED_GPIO_SIM(sim);
-    if (geteuid() != 0) GTEST_SKIP() << "needs root, to try as an unprivileged user";
+    if (geteuid() != 0) SPHEREMAP_SKIP("needs root, to try as an unprivileged user");
     chmod(("/dev/" + sim.chip()).c_str(), 0600);
     int pipeFds[2];
     ASSERT_EQ(pipe(pipeFds), 0);

@@ -228,8 +228,7 @@ def main():
         print(f"vm: PASS gpio: boot {boot:.1f} s, whole test {time.monotonic() - began:.1f} s")
         return 0
     except guest.Skip as e:
-        print(f"vm: SKIP: {e}")
-        return 77
+        return guest.skipped(e)
     except (Failure, subprocess.CalledProcessError, OSError, ValueError) as e:
         return failed("gpio", e, vm, folder, began)
     finally:

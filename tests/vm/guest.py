@@ -12,6 +12,17 @@ class Skip(Exception):
     """The test cannot run here (exit status 77), with the reason."""
 
 
+def skipped(reason):
+    """The exit status for a test that cannot run: 77 (ctest's skip), but under CI=true a
+    failure, since CI installs everything the VM tests need and a skip there would hide
+    that they did not run."""
+    if os.environ.get("CI") == "true":
+        print(f"vm: FAIL: cannot run under CI=true: {reason}")
+        return 1
+    print(f"vm: SKIP: {reason}")
+    return 77
+
+
 def _run(args, **kw):
     return subprocess.run(args, check=True, capture_output=True, text=True, **kw).stdout
 

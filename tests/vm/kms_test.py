@@ -253,10 +253,11 @@ def scenario_keys(vm, console, references):
 
     for key, qcode, expect in (("matte", "e", r"spheremap: NextEnvironment: environment matte, roughness off"),
                                ("matte-rough", "d", r"spheremap: ToggleRoughness: environment matte, roughness on")):
+        before = vm.screendump(f"{name}-before-{key}")
         press(qcode, expect)
         if isinstance(references[key], Failure):
             raise references[key]
-        check_image(vm.settled_screen(f"{name}-{key}"), references[key], f"after key {qcode} vs headless {key}")
+        check_image(vm.settled_screen(f"{name}-{key}", unlike=before), references[key], f"after key {qcode} vs headless {key}")
     mark = vm.log_size()
     # Bound to the display, so input-send-event can aim at it alone.
     vm.qmp("device_add", driver="virtio-keyboard-pci", id="keypad", display="video0")
@@ -350,8 +351,7 @@ def main():
         print(f"vm: PASS {args.scenario}: boot {boot:.1f} s, whole test {time.monotonic() - began:.1f} s")
         return 0
     except guest.Skip as e:
-        print(f"vm: SKIP: {e}")
-        return 77
+        return guest.skipped(e)
     except (Failure, subprocess.CalledProcessError, OSError, ValueError) as e:
         return failed(args.scenario, e, vm, folder, began)
     finally:

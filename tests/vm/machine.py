@@ -139,12 +139,15 @@ class VM:
         self.qmp("screendump", filename=path)
         return images.read(path)
 
-    def settled_screen(self, name, timeout=20):
-        """A screendump once two in a row agree: fbcon draws through a deferred worker."""
+    def settled_screen(self, name, timeout=20, unlike=None):
+        """A screendump once two in a row agree: fbcon draws through a deferred worker.
+        With `unlike`, only a screen that has changed from it counts: on a loaded host the
+        next frame can take longer than the gap between two dumps."""
         previous, deadline = None, time.monotonic() + timeout
         while True:
             shot = self.screendump(name)
-            if previous is not None and shot.rgb == previous.rgb:
+            changed = unlike is None or shot.rgb != unlike.rgb
+            if previous is not None and shot.rgb == previous.rgb and changed:
                 return shot
             if time.monotonic() > deadline:
                 raise Failure(f"the screen did not settle within {timeout} s ({name})")
