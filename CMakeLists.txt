@@ -55,6 +55,7 @@ add_custom_command(
 # app/: platform-neutral (no DRM, GBM, EGL-platform, GPIO or evdev headers).
 add_library(spheremap_app STATIC
   app/image.cpp
+  app/install_paths.cpp
   app/mesh.cpp
   app/mesh_io.cpp
   app/bake.cpp
@@ -75,9 +76,6 @@ add_library(spheremap_app STATIC
   app/bench.cpp
   ${CMAKE_BINARY_DIR}/generated/shaders.cpp)
 target_include_directories(spheremap_app PUBLIC app)
-target_compile_definitions(spheremap_app PUBLIC
-  SPHEREMAP_SOURCE_ASSETS="${CMAKE_SOURCE_DIR}/assets"
-  SPHEREMAP_INSTALLED_ASSETS="${CMAKE_INSTALL_PREFIX}/share/spheremap/assets")
 target_link_libraries(spheremap_app PUBLIC
   glm::glm tomlplusplus::tomlplusplus CLI11::CLI11
   tinyobjloader::tinyobjloader TinyGLTF::TinyGLTF Threads::Threads ${CMAKE_DL_LIBS})
@@ -89,10 +87,33 @@ set_target_properties(spheremap_oiio PROPERTIES PREFIX "lib"
   LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 target_include_directories(spheremap_oiio PRIVATE app)
 target_link_libraries(spheremap_oiio PRIVATE PkgConfig::OIIO glm::glm)
-target_compile_definitions(spheremap_app PRIVATE
-  SPHEREMAP_CODEC_NAME="libspheremap_oiio.so"
-  SPHEREMAP_CODEC_BUILT="${CMAKE_BINARY_DIR}"
-  SPHEREMAP_CODEC_INSTALLED="${CMAKE_INSTALL_FULL_LIBDIR}/spheremap")
+
+# The binary finds its module and assets relative to its own folder (app/install_paths.hpp);
+# build-tree paths are compiled in only for developer builds (the Debian package passes
+# -DSPHEREMAP_DEV_PATHS=OFF), and a Release binary holds no path of this machine.
+if(CMAKE_BUILD_TYPE MATCHES "^(Release|None)$")
+  set(SPHEREMAP_DEV_PATHS_DEFAULT OFF)
+else()
+  set(SPHEREMAP_DEV_PATHS_DEFAULT ON)
+endif()
+option(SPHEREMAP_DEV_PATHS "Let a binary run from its build tree find the module and assets there"
+       ${SPHEREMAP_DEV_PATHS_DEFAULT})
+set(SPHEREMAP_MODULE_PACKAGE spheremap CACHE STRING "Debian package that ships the image module (named in its error)")
+file(RELATIVE_PATH SPHEREMAP_MODULE_FROM_BINDIR ${CMAKE_INSTALL_FULL_BINDIR} ${CMAKE_INSTALL_FULL_LIBDIR}/spheremap)
+file(RELATIVE_PATH SPHEREMAP_ASSETS_FROM_BINDIR ${CMAKE_INSTALL_FULL_BINDIR} ${CMAKE_INSTALL_FULL_DATADIR}/spheremap/assets)
+set(SPHEREMAP_PATH_DEFINITIONS
+  SPHEREMAP_MODULE_NAME="libspheremap_oiio.so"
+  SPHEREMAP_MODULE_PACKAGE="${SPHEREMAP_MODULE_PACKAGE}"
+  SPHEREMAP_MODULE_FROM_BINDIR="${SPHEREMAP_MODULE_FROM_BINDIR}"
+  SPHEREMAP_ASSETS_FROM_BINDIR="${SPHEREMAP_ASSETS_FROM_BINDIR}")
+if(SPHEREMAP_DEV_PATHS)
+  list(APPEND SPHEREMAP_PATH_DEFINITIONS
+    SPHEREMAP_DEV_BUILD_TREE="${CMAKE_BINARY_DIR}"
+    SPHEREMAP_DEV_MODULE_DIR="${CMAKE_BINARY_DIR}"
+    SPHEREMAP_DEV_SOURCE_ASSETS="${CMAKE_SOURCE_DIR}/assets")
+endif()
+message(STATUS "Build-tree paths in the binary (SPHEREMAP_DEV_PATHS): ${SPHEREMAP_DEV_PATHS}")
+set_property(SOURCE app/install_paths.cpp APPEND PROPERTY COMPILE_DEFINITIONS ${SPHEREMAP_PATH_DEFINITIONS})
 add_dependencies(spheremap_app spheremap_oiio)
 
 # platform/: one small file per backend behind app/display.hpp.

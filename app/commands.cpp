@@ -70,7 +70,7 @@ int render(const Overrides& overrides, const RenderOptions& r, const OpenDisplay
         if (!everyFrame && frame != options.maxFrames - 1) return;
         std::string path = r.output;
         if (everyFrame) path.replace(path.find("{frame}"), 7, std::to_string(frame));
-        writePng(path, readPixels(*session.gl, session.size()));
+        writeImage(path, readPixels(*session.gl, session.size()));
         std::cout << "frame " << frame << ": " << session.stage->environmentName(state.environment)
                   << ", roughness " << (state.roughness ? "on" : "off") << " -> " << path << "\n";
     });
@@ -119,7 +119,7 @@ int run(const Overrides& overrides, const std::string& outputFolder, const Platf
         const auto stamp = std::chrono::system_clock::now().time_since_epoch() / std::chrono::milliseconds(1);
         const auto path = settings.input.screenshots / ("spheremap-" + std::to_string(stamp) + ".png");
         try {
-            writePng(path, readPixels(*session.gl, session.size()));
+            writeImage(path, readPixels(*session.gl, session.size()));
             std::cout << "spheremap: screenshot " << path.string() << std::endl;
         } catch (const InputError& e) {
             log.warn()(std::string(e.what()) + "; no screenshot");
@@ -133,7 +133,7 @@ int bake(const std::string& folder)
 {
     for (const BakedAsset& asset : bakeDefaultAssets()) {
         const auto path = std::filesystem::path(folder) / asset.fileName;
-        writePng(path, asset.image);
+        writeImage(path, asset.image);
         std::cout << path.string() << "\n";
     }
     return 0;

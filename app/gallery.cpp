@@ -14,7 +14,7 @@ std::vector<std::string> renderGallery(Session& session, const std::filesystem::
             session.stage->draw(state, session.size());
             const auto path = folder / (session.stage->environmentName(environment) +
                                         (roughness ? "-rough.png" : "-mirror.png"));
-            writePng(path, readPixels(*session.gl, session.size()));
+            writeImage(path, readPixels(*session.gl, session.size()));
             paths.push_back(path.string());
         }
     return paths;

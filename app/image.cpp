@@ -4,6 +4,9 @@
 #include "image.hpp"
 
 #include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstring>
 #include <cstdlib>
 #include <fstream>
 #include <functional>
@@ -12,6 +15,7 @@
 #include <unistd.h>
 
 #include "image_codec.hpp"
+#include "install_paths.hpp"
 
 namespace spheremap {
 
@@ -34,18 +38,11 @@ namespace {
 
 namespace fs = std::filesystem;
 
-fs::path executableFolder()
-{
-    std::error_code error;
-    const auto self = fs::read_symlink("/proc/self/exe", error);
-    return error ? fs::path{} : self.parent_path();
-}
-
 // The OpenImageIO module, process-wide like the library it wraps: opened once, on
-// first use, and kept.
+// first use, and kept. A failure is remembered too, so it is tried and reported once.
 struct CodecModule {
     const ImageCodec* codec = nullptr;
-    std::string error;
+    std::string failure;  // why it could not be loaded; empty until tried
     int threads = 2;
 
     static CodecModule& get()
@@ -57,23 +54,43 @@ struct CodecModule {
     const ImageCodec& require()
     {
         if (codec) return *codec;
-        const fs::path candidates[] = {
-            executableFolder() / SPHEREMAP_CODEC_NAME,
-            executableFolder() / "../lib/spheremap" / SPHEREMAP_CODEC_NAME,
-            fs::path(SPHEREMAP_CODEC_INSTALLED) / SPHEREMAP_CODEC_NAME,
-            fs::path(SPHEREMAP_CODEC_BUILT) / SPHEREMAP_CODEC_NAME,
-        };
-        for (const auto& candidate : candidates) {
-            void* handle = dlopen(candidate.c_str(), RTLD_NOW | RTLD_LOCAL);
-            if (!handle) continue;
-            auto entry = reinterpret_cast<const ImageCodec* (*)()>(dlsym(handle, "spheremap_image_codec"));
-            if (entry && (codec = entry())) {
+        if (!failure.empty()) throw ImageModuleMissing(failure, false);
+        std::string tried;
+        for (const fs::path& candidate : imageModuleCandidates()) {
+            if (const ImageCodec* found = open(candidate, tried)) {
+                codec = found;
                 codec->setThreads(threads);
                 return *codec;
             }
         }
-        throw std::runtime_error(std::string("cannot load the image module " SPHEREMAP_CODEC_NAME
-                                             " (reinstall spheremap): ") + (dlerror() ? dlerror() : "not found"));
+        if (tried.empty()) tried = "no place to look (cannot resolve /proc/self/exe)";
+        failure = std::string("cannot load the image module ") + imageModuleName() + " (" + tried + "); " +
+                  imageModuleRemedy();
+        throw ImageModuleMissing(failure, true);
+    }
+
+    // Opens one candidate, or appends "path: why not" to `tried`.
+    static const ImageCodec* open(const fs::path& candidate, std::string& tried)
+    {
+        if (!tried.empty()) tried += "; ";
+        std::error_code error;
+        if (!fs::is_regular_file(candidate, error)) {
+            tried += candidate.string() + ": no such file";
+            return nullptr;
+        }
+        void* handle = dlopen(candidate.c_str(), RTLD_NOW | RTLD_LOCAL);
+        if (!handle) {
+            const char* why = dlerror();  // read once: a second call returns null
+            tried += why ? std::string(why) : candidate.string() + ": cannot be loaded";
+            return nullptr;
+        }
+        auto entry = reinterpret_cast<const ImageCodec* (*)()>(dlsym(handle, "spheremap_image_codec"));
+        const ImageCodec* codec = entry ? entry() : nullptr;
+        if (!codec) {
+            tried += candidate.string() + ": not a spheremap image module (no spheremap_image_codec)";
+            dlclose(handle);
+        }
+        return codec;
     }
 };
 
@@ -164,23 +181,71 @@ Image loadImage(const fs::path& path)
     return image;
 }
 
+// An area average (each output texel is the mean of the source texels it covers),
+// done here rather than in the module so resizing never needs it.
 Image resizeImage(const Image& image, int width, int height)
 {
-    Image out;
-    std::string failure;
-    if (!CodecModule::get().require().resize(image, width, height, out, failure)) throw InputError(failure);
+    if (image.empty() || width <= 0 || height <= 0) throw InputError("cannot resize an empty image");
+    Image out(width, height);
+    const double sx = double(image.width) / width, sy = double(image.height) / height;
+    for (int y = 0; y < height; ++y) {
+        const double y0 = y * sy, y1 = y0 + sy;
+        for (int x = 0; x < width; ++x) {
+            const double x0 = x * sx, x1 = x0 + sx;
+            double sum[4] = {}, total = 0;
+            for (int j = int(y0); j < std::min(int(std::ceil(y1)), image.height); ++j) {
+                const double wy = std::min(y1, j + 1.0) - std::max(y0, double(j));
+                for (int i = int(x0); i < std::min(int(std::ceil(x1)), image.width); ++i) {
+                    const double w = wy * (std::min(x1, i + 1.0) - std::max(x0, double(i)));
+                    const std::uint8_t* p = image.pixel(i, j);
+                    for (int c = 0; c < 4; ++c) sum[c] += w * p[c];
+                    total += w;
+                }
+            }
+            for (int c = 0; c < 4; ++c) out.pixel(x, y)[c] = std::uint8_t(std::lround(sum[c] / total));
+        }
+    }
     return out;
 }
 
-void writePng(const fs::path& path, const Image& image)
+namespace {
+
+// Binary PPM (P6, RGB, top-down): written here, so a picture can be saved without the module.
+void writePpm(const fs::path& path, const Image& image)
+{
+    std::ofstream out(path, std::ios::binary);
+    out << "P6\n" << image.width << " " << image.height << "\n255\n";
+    std::vector<char> row(std::size_t(image.width) * 3);
+    for (int y = image.height - 1; y >= 0; --y) {
+        for (int x = 0; x < image.width; ++x)
+            for (int c = 0; c < 3; ++c) row[std::size_t(x) * 3 + c] = char(image.pixel(x, y)[c]);
+        out.write(row.data(), std::streamsize(row.size()));
+    }
+    out.close();
+    if (!out)
+        throw InputError(path.string() + ": cannot write image: " + std::strerror(errno) +
+                         " (check the folder exists and is writable)");
+}
+
+}  // namespace
+
+void writeImage(const fs::path& path, const Image& image)
 {
     if (image.empty()) throw InputError(path.string() + ": nothing to write (the image is empty)");
     if (path.has_parent_path()) {
         std::error_code ignored;
         fs::create_directories(path.parent_path(), ignored);
     }
+    if (path.extension() == ".ppm") return writePpm(path, image);
+    const ImageCodec* codec = nullptr;
+    try {
+        codec = &CodecModule::get().require();
+    } catch (const ImageModuleMissing& e) {
+        throw ImageModuleMissing(path.string() + ": cannot write a PNG: " + e.what() + " (or write a .ppm)",
+                                 e.firstReport);
+    }
     std::string failure;
-    if (!CodecModule::get().require().write(path.string(), image, failure)) throw InputError(failure);
+    if (!codec->write(path.string(), image, failure)) throw InputError(failure);
 }
 
 void configureImageLibrary(int threads)

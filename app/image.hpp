@@ -32,11 +32,20 @@ struct Image {
 // sRGB, rows are flipped to bottom-up. Throws InputError naming the file on failure.
 Image loadImage(const std::filesystem::path& path);
 
-// Resizes with a filter (OpenImageIO); used for power-of-two masks and oversized maps.
+// Resizes by area averaging (no module needed); used for power-of-two masks and oversized maps.
 Image resizeImage(const Image& image, int width, int height);
 
-// Writes a PNG (rows flipped back to top-down). Throws InputError naming the file on failure.
-void writePng(const std::filesystem::path& path, const Image& image);
+// Writes a PNG through the module, or a binary PPM (no module needed) when the path ends
+// in .ppm; rows are flipped back to top-down. Throws InputError naming the file on failure.
+void writeImage(const std::filesystem::path& path, const Image& image);
+
+// The image module cannot be loaded. Thrown by every call that needs it; `firstReport`
+// is true only the first time in the process, so callers can say it once and then fall
+// back quietly.
+struct ImageModuleMissing : InputError {
+    ImageModuleMissing(const std::string& line, bool first) : InputError(line), firstReport(first) {}
+    bool firstReport;
+};
 
 // Keeps OpenImageIO's thread pool small: a kiosk has other work to do.
 void configureImageLibrary(int threads);

@@ -15,7 +15,6 @@ struct ImageCodec {
     // Each returns false and sets `error` (one line naming the file) on failure.
     bool (*load)(const std::string& path, Image& out, std::string& error);
     bool (*write)(const std::string& path, const Image& image, std::string& error);
-    bool (*resize)(const Image& in, int width, int height, Image& out, std::string& error);
     void (*setThreads)(int threads);
 };
 

@@ -94,18 +94,6 @@ Image load(const std::string& name)
     return toImage(buffer);
 }
 
-Image resize(const Image& image, int width, int height)
-{
-    const OIIO::ImageSpec spec(image.width, image.height, 4, OIIO::TypeDesc::UINT8);
-    OIIO::ImageBuf source(spec, const_cast<std::uint8_t*>(image.rgba.data()));
-    OIIO::ImageBuf resized = OIIO::ImageBufAlgo::resize(
-        source, "", 0.0f, OIIO::ROI(0, width, 0, height, 0, 1, 0, 4));
-    Image out(width, height);
-    resized.get_pixels(OIIO::ROI(0, width, 0, height, 0, 1, 0, 4), OIIO::TypeDesc::UINT8,
-                       out.rgba.data());
-    return out;
-}
-
 void write(const std::string& name, const Image& image)
 {
     auto output = OIIO::ImageOutput::create(name);
@@ -137,9 +125,6 @@ const ImageCodec kCodec{
     [](const std::string& path, Image& out, std::string& error) { return guarded(error, [&] { out = load(path); }); },
     [](const std::string& path, const Image& image, std::string& error) {
         return guarded(error, [&] { write(path, image); });
-    },
-    [](const Image& in, int width, int height, Image& out, std::string& error) {
-        return guarded(error, [&] { out = resize(in, width, height); });
     },
     [](int threads) {
         OIIO::attribute("threads", threads);

@@ -4,17 +4,11 @@
 #include <unistd.h>
 
 #include "bake.hpp"
+#include "install_paths.hpp"
 
 namespace spheremap {
 
 namespace {
-
-std::filesystem::path executableFolder()
-{
-    std::error_code error;
-    const auto self = std::filesystem::read_symlink("/proc/self/exe", error);
-    return error ? std::filesystem::path{} : self.parent_path();
-}
 
 bool hasDefaultMaps(const std::filesystem::path& folder)
 {
@@ -26,18 +20,23 @@ bool hasDefaultMaps(const std::filesystem::path& folder)
 // it stays quick on a weak CPU (blurred maps carry little detail anyway).
 Image blurredFrom(const Image& sharp) { return blurSphereMap(sharp, 0.25f, 64); }
 
+// One line per bad file; a missing image module is said once, as every image falls back.
+void reportFallback(const Warn& warn, const InputError& error, const std::string& instead)
+{
+    if (const auto* missing = dynamic_cast<const ImageModuleMissing*>(&error)) {
+        if (missing->firstReport) warn(std::string(error.what()) + "; showing the built-in maps");
+        return;
+    }
+    warn(std::string(error.what()) + "; " + instead);
+}
+
 }  // namespace
 
 std::filesystem::path findAssets(const std::filesystem::path& configured)
 {
     if (!configured.empty()) return configured;
     if (const char* env = std::getenv("SPHEREMAP_ASSETS"); env && *env) return env;
-    const std::filesystem::path candidates[] = {
-        executableFolder() / "../share/spheremap/assets",
-        SPHEREMAP_INSTALLED_ASSETS,
-        SPHEREMAP_SOURCE_ASSETS,
-    };
-    for (const auto& candidate : candidates)
+    for (const auto& candidate : assetFolderCandidates())
         if (hasDefaultMaps(candidate)) return candidate.lexically_normal();
     return {};
 }
@@ -64,7 +63,7 @@ EnvironmentImages loadEnvironment(const EnvironmentSource& source, const Warn& w
     try {
         images.sharp = loadImage(source.sharp);
     } catch (const InputError& e) {
-        warn(std::string(e.what()) + "; showing the built-in environment for '" + source.name + "'");
+        reportFallback(warn, e, "showing the built-in environment for '" + source.name + "'");
         return fallbackEnvironment();
     }
     if (source.blurred.empty()) {
@@ -74,7 +73,7 @@ EnvironmentImages loadEnvironment(const EnvironmentSource& source, const Warn& w
     try {
         images.blurred = loadImage(source.blurred);
     } catch (const InputError& e) {
-        warn(std::string(e.what()) + "; blurring the sharp map of '" + source.name + "' instead");
+        reportFallback(warn, e, "blurring the sharp map of '" + source.name + "' instead");
         images.blurred = blurredFrom(images.sharp);
     }
     return images;
@@ -85,7 +84,7 @@ Image loadMask(const std::filesystem::path& path, const Warn& warn)
     try {
         return loadImage(path);
     } catch (const InputError& e) {
-        warn(std::string(e.what()) + "; using the built-in roughness mask");
+        reportFallback(warn, e, "using the built-in roughness mask");
         return bakeMask(64);
     }
 }

@@ -18,7 +18,8 @@
 namespace spheremap {
 
 // The default maps' folder: settings.assets, else $SPHEREMAP_ASSETS, else the installed
-// share/spheremap/assets beside the binary, else the source tree's assets/. Empty if none.
+// share/spheremap/assets beside the binary, else (a developer build run from its build
+// tree) the source tree's assets/. Empty if none.
 std::filesystem::path findAssets(const std::filesystem::path& configured);
 
 // The environments to cycle: the configured ones, or the four defaults in `assets`.

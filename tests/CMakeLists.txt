@@ -9,6 +9,7 @@ function(spheremap_test name label)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE
     SPHEREMAP_TESTS="${CMAKE_CURRENT_SOURCE_DIR}"
+    SPHEREMAP_SOURCE_ASSETS="${CMAKE_SOURCE_DIR}/assets"
     SPHEREMAP_BINARY="$<TARGET_FILE:spheremap>")
   gtest_discover_tests(${name} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 120)
 endfunction()
@@ -32,6 +33,25 @@ spheremap_test(test_buttons unit test_buttons.cpp)
 spheremap_test(test_inputs unit test_inputs.cpp)
 spheremap_test(test_settings_input unit test_settings_input.cpp)
 spheremap_test(test_input_choice unit test_input_choice.cpp)
+
+# The binary copied out of its build tree, with its image module missing, broken or in
+# its installed place (relative to the binary, as GNUInstallDirs lays it out).
+add_library(test_not_a_codec MODULE not_a_codec.cpp)
+spheremap_test(test_module render test_module.cpp)
+add_dependencies(test_module test_not_a_codec spheremap_oiio)
+target_compile_definitions(test_module PRIVATE
+  SPHEREMAP_MODULE_FROM_BINDIR="${SPHEREMAP_MODULE_FROM_BINDIR}"
+  SPHEREMAP_BUILD_TREE="${CMAKE_BINARY_DIR}"
+  SPHEREMAP_MODULE="$<TARGET_FILE:spheremap_oiio>"
+  SPHEREMAP_NOT_A_MODULE="$<TARGET_FILE:test_not_a_codec>")
+
+# What a package ships (the binary without its debug info) names no path of this build.
+if(NOT SPHEREMAP_DEV_PATHS)
+  add_test(NAME release_binary_has_no_build_paths COMMAND sh -c
+    "objcopy --strip-debug \"$1\" \"$1.stripped\" && ! strings \"$1.stripped\" | grep -F -e \"$2\" -e \"$3\"; status=$?; rm -f \"$1.stripped\"; exit $status"
+    sh $<TARGET_FILE:spheremap> ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR})
+  set_tests_properties(release_binary_has_no_build_paths PROPERTIES LABELS unit)
+endif()
 
 # The KMS display in a QEMU guest (TCG, bochs display, Debian's kernel): tests/vm/README.md.
 # Skips (77) without qemu-system-x86_64, busybox-static or a kernel from the package registry.

@@ -104,7 +104,7 @@ TEST_F(ImageFiles, WritePngRoundTripsRowOrder)
     Image image(5, 3);
     image.pixel(0, 2)[0] = 255;  // top-left is red (the last row is the top)
     for (int i = 0; i < 15; ++i) image.rgba[std::size_t(i) * 4 + 3] = 255;
-    writePng(dir / "written.png", image);
+    writeImage(dir / "written.png", image);
     const Image back = loadImage(dir / "written.png");
     EXPECT_TRUE(back.rgba == image.rgba);
 }
