@@ -1,5 +1,5 @@
 // The sphere-mapping formula on the CPU: the reference the shader, the baker and the
-// tests all agree with. Conventions (FACTS.md §1): eye space, camera at the origin
+// tests all agree with. Conventions (docs/platform-notes.md, Formula conventions): eye space, camera at the origin
 // looking down -z, +y up; u is the unit vector camera -> fragment, n the unit normal.
 #pragma once
 

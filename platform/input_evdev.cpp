@@ -1,6 +1,6 @@
 // Keys from evdev devices (keyboards, USB keypads, gpio-keys), through libevdev. Devices
 // are chosen by capability or by name/path, and come and go: /dev/input is watched with
-// inotify, and a device whose read says ENODEV is dropped (FACTS.md §7).
+// inotify, and a device whose read says ENODEV is dropped (docs/platform-notes.md, evdev).
 #include <algorithm>
 #include <cerrno>
 #include <climits>

@@ -1,5 +1,5 @@
 #version 100
-// Per-fragment sphere mapping (FACTS.md §1, app/sphere_map.hpp is the CPU twin).
+// Per-fragment sphere mapping (docs/platform-notes.md, Formula conventions, app/sphere_map.hpp is the CPU twin).
 // Built twice: plain (one fetch), and with ROUGHNESS defined, where a mask mapped
 // through the mesh UVs mixes the sharp and the blurred layer per pixel.
 #if defined(GL_FRAGMENT_PRECISION_HIGH) && !defined(FORCE_MEDIUMP)
@@ -39,7 +39,7 @@ void main()
     vec2 st = sphereMapUV(reflect(u, n));
     vec3 colour = texture2D(u_environment, st).rgb;
 #ifdef ROUGHNESS
-    // Both layers are fetched unconditionally: no branch around a fetch (FACTS.md §2).
+    // Both layers are fetched unconditionally: no branch around a fetch (docs/platform-notes.md, OpenGL ES 2.0 constraints).
     vec3 blurred = texture2D(u_blurred, st).rgb;
     colour = mix(colour, blurred, texture2D(u_mask, v_uv).r);
 #endif

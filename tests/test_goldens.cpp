@@ -1,6 +1,6 @@
 // Golden images of the default scene: every environment, roughness off and on, at a
 // fixed frame. Exact for the renderer the goldens were made with (tests/golden/
-// renderer.txt), fuzzy otherwise (FACTS.md §3). `./dev.sh goldens` regenerates them.
+// renderer.txt), fuzzy otherwise (docs/platform-notes.md, Headless Mesa). `./dev.sh goldens` regenerates them.
 #include <fstream>
 
 #include "displays.hpp"

@@ -58,7 +58,7 @@ ImageDiff orthographicSphereAgainst(Headless& headless, Renderer& renderer, cons
 }  // namespace
 
 // A unit sphere seen orthographically along -z shows (s,t) = (x/2 + 1/2, y/2 + 1/2): the
-// picture is the environment map itself (FACTS.md §1).
+// picture is the environment map itself (docs/platform-notes.md, Formula conventions).
 TEST(RenderFormula, OrthographicSphereReproducesTheMap)
 {
     constexpr int kSize = 256;

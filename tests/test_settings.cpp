@@ -204,9 +204,9 @@ TEST(LoadSettingsText, EnvironmentsReplaceTheEarlierList)
 TEST(LoadSettingsText, RelativePathsResolveAgainstTheFilesFolder)
 {
     Settings s;
-    loadSettingsText("[scene]\nassets = \"../shared/maps\"\nmask = \"mask.png\"\nmesh = \"m/x.glb\"\n",
+    loadSettingsText("[scene]\nassets = \"../common/maps\"\nmask = \"mask.png\"\nmesh = \"m/x.glb\"\n",
                      "/etc/spheremap/site/kiosk.toml", s);
-    EXPECT_EQ(s.assets, fs::path("/etc/spheremap/site/../shared/maps"));
+    EXPECT_EQ(s.assets, fs::path("/etc/spheremap/site/../common/maps"));
     EXPECT_EQ(s.mask, fs::path("/etc/spheremap/site/mask.png"));
     EXPECT_EQ(fs::path(s.mesh), fs::path("/etc/spheremap/site/m/x.glb"));
 

@@ -63,7 +63,7 @@ TEST(SphereMapFormula, InverseRoundTrips)
 
 TEST(SphereMapFormula, RimIsAwayFromTheViewer)
 {
-    // A direction 1e-3 from -z is already at the rim (FACTS.md §1).
+    // A direction 1e-3 from -z is already at the rim (docs/platform-notes.md, Formula conventions).
     const glm::vec2 st = sphereMapUV(glm::normalize(glm::vec3(1e-3f, 0, -1)));
     EXPECT_GT(st.x, 0.9999f);
     EXPECT_NEAR(st.y, 0.5f, 1e-6f);
