@@ -53,6 +53,12 @@ namespace spheremap {
     X(GetShaderiv, PFNGLGETSHADERIVPROC)                                 \
     X(GetString, PFNGLGETSTRINGPROC)                                     \
     X(GetUniformLocation, PFNGLGETUNIFORMLOCATIONPROC)                   \
+    X(IsBuffer, PFNGLISBUFFERPROC)                                       \
+    X(IsFramebuffer, PFNGLISFRAMEBUFFERPROC)                             \
+    X(IsProgram, PFNGLISPROGRAMPROC)                                     \
+    X(IsRenderbuffer, PFNGLISRENDERBUFFERPROC)                           \
+    X(IsShader, PFNGLISSHADERPROC)                                       \
+    X(IsTexture, PFNGLISTEXTUREPROC)                                     \
     X(LinkProgram, PFNGLLINKPROGRAMPROC)                                 \
     X(PixelStorei, PFNGLPIXELSTOREIPROC)                                 \
     X(ReadPixels, PFNGLREADPIXELSPROC)                                   \

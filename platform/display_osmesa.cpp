@@ -1,7 +1,7 @@
 // Optional headless display: Mesa's OSMesa (gone from Mesa 25.1, so only built where
 // found). It makes desktop GL compatibility contexts, which run our GLSL ES 1.00 shaders
 // as they are; the app still renders into its own framebuffer object, so images match
-// the surfaceless display's bit for bit (FACTS.md §3). libOSMesa is opened only when
+// the surfaceless display's bit for bit (docs/platform-notes.md, Headless Mesa). libOSMesa is opened only when
 // this display is chosen: linked, it would load LLVM into every start (~60 ms, ~50 MB).
 #include <stdexcept>
 #include <string>
@@ -47,6 +47,8 @@ public:
         if (!osmesa_.makeCurrent(context_, buffer_.data(), 0x1401 /* GL_UNSIGNED_BYTE */, size.x, size.y))
             throw std::runtime_error("OSMesaMakeCurrent failed");
         getProcAddress_ = osmesa_.getProcAddress;
+        finish_ = reinterpret_cast<void (*)()>(getProcAddress_("glFinish"));
+        if (!finish_) throw std::runtime_error("OSMesa has no glFinish");
     }
     // The library stays open: GL function pointers taken from it may outlive us.
     ~OsmesaDisplay() override { osmesa_.destroyContext(context_); }
@@ -60,8 +62,10 @@ public:
         return reinterpret_cast<GetProcAddress>(getProcAddress_);
     }
     bool offscreen() const override { return true; }
+    void present() override { finish_(); }  // back-pressure, as on the surfaceless display
 
 private:
+    void (*finish_)() = nullptr;
     Osmesa osmesa_;
     glm::ivec2 size_;
     std::vector<unsigned char> buffer_;

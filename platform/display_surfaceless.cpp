@@ -34,6 +34,8 @@ public:
         if (context_ == EGL_NO_CONTEXT) throw std::runtime_error(eglErrorText("eglCreateContext (GLES 2)"));
         if (!eglMakeCurrent(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, context_))
             throw std::runtime_error(eglErrorText("eglMakeCurrent without a surface"));
+        finish_ = reinterpret_cast<void (*)()>(eglGetProcAddress("glFinish"));
+        if (!finish_) throw std::runtime_error("EGL has no glFinish for GLES 2");
     }
 
     ~SurfacelessDisplay() override
@@ -42,7 +44,7 @@ public:
         eglDestroyContext(display_, context_);
 #ifndef SPHEREMAP_SANITIZE
         // eglTerminate unloads the DRI driver, which LeakSanitizer then reports as a
-        // leak it cannot symbolise (FACTS.md §3); the process exits right after anyway.
+        // leak it cannot symbolise (docs/platform-notes.md, Headless Mesa); the process exits right after anyway.
         eglTerminate(display_);
 #endif
     }
@@ -54,9 +56,13 @@ public:
         return [](const char* name) { return reinterpret_cast<void*>(eglGetProcAddress(name)); };
     }
     bool offscreen() const override { return true; }
+    // Back-pressure: nothing else waits for llvmpipe, and without it a long run queues
+    // frames faster than they are drawn (tens of KB a frame, measured by test_soak).
+    void present() override { finish_(); }
 
 private:
     glm::ivec2 size_;
+    void (*finish_)() = nullptr;
     EGLDisplay display_ = EGL_NO_DISPLAY;
     EGLContext context_ = EGL_NO_CONTEXT;
 };

@@ -38,6 +38,8 @@ spheremap_test(test_input_choice unit test_input_choice.cpp)
 # its installed place (relative to the binary, as GNUInstallDirs lays it out).
 add_library(test_not_a_codec MODULE not_a_codec.cpp)
 spheremap_test(test_module render test_module.cpp)
+# Tens of thousands of frames: a few minutes; SPHEREMAP_SOAK_FRAMES sets the length.
+spheremap_test(test_soak soak test_soak.cpp)
 add_dependencies(test_module test_not_a_codec spheremap_oiio)
 target_compile_definitions(test_module PRIVATE
   SPHEREMAP_MODULE_FROM_BINDIR="${SPHEREMAP_MODULE_FROM_BINDIR}"
