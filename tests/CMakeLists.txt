@@ -60,7 +60,8 @@ endif()
 find_package(Python3 COMPONENTS Interpreter)
 if(Python3_Interpreter_FOUND)
   add_test(NAME vm_kms COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/vm/kms_test.py
-           --binary $<TARGET_FILE:spheremap> --source ${CMAKE_SOURCE_DIR})
+           --binary $<TARGET_FILE:spheremap> --source ${CMAKE_SOURCE_DIR}
+           --uinput-tests $<TARGET_FILE:test_inputs>)
   set_tests_properties(vm_kms PROPERTIES LABELS vm SKIP_RETURN_CODE 77 TIMEOUT 900 RUN_SERIAL TRUE)
   # GPIO buttons on arm64 (QEMU virt's pl061, line 3 pulsed by QMP system_powerdown), with
   # input_gpio.cpp + buttons.cpp cross-built static: tests/vm/gpio_test.py. Skips (77)

@@ -300,7 +300,7 @@ std::string uniqueName(const std::string& what) { return "spheremap test " + wha
 
 TEST(EvdevSource, HotplugPressReleaseRepeatAndUnplugThroughUinput)
 {
-    if (!haveUinput()) SPHEREMAP_SKIP_COVERED("no /dev/uinput on this machine", "vm_kms (QMP keys through evdev, a keyboard plugged in and pulled out)");
+    if (!haveUinput()) SPHEREMAP_SKIP_COVERED("no /dev/uinput on this machine", "vm_kms (it runs these tests in its VM, which has uinput)");
     const std::string name = uniqueName("keypad");
     Log log;
     auto source = openEvdevSource({{name}, false}, {"KEY_E"}, log.warn());
@@ -342,7 +342,7 @@ TEST(EvdevSource, HotplugPressReleaseRepeatAndUnplugThroughUinput)
 
 TEST(EvdevSource, PicksDevicesByCapabilityHoweverFewKeys)
 {
-    if (!haveUinput()) SPHEREMAP_SKIP_COVERED("no /dev/uinput on this machine", "vm_kms (QMP keys through evdev, a keyboard plugged in and pulled out)");
+    if (!haveUinput()) SPHEREMAP_SKIP_COVERED("no /dev/uinput on this machine", "vm_kms (it runs these tests in its VM, which has uinput)");
     const std::string one = uniqueName("one button"), other = uniqueName("other");
     Keypad button(one, {BTN_TRIGGER_HAPPY40});  // like gpio-keys: a single key
     Keypad keyboard(other, {KEY_A, KEY_B, KEY_C});
@@ -365,7 +365,7 @@ TEST(EvdevSource, PicksDevicesByCapabilityHoweverFewKeys)
 
 TEST(EvdevSource, FollowsALinkInAFolderMadeLater)
 {
-    if (!haveUinput()) SPHEREMAP_SKIP_COVERED("no /dev/uinput on this machine", "vm_kms (QMP keys through evdev, a keyboard plugged in and pulled out)");
+    if (!haveUinput()) SPHEREMAP_SKIP_COVERED("no /dev/uinput on this machine", "vm_kms (it runs these tests in its VM, which has uinput)");
     const std::string name = uniqueName("linked");
     Keypad keypad(name, {KEY_E});
     ASSERT_EQ(keypad.error(), 0);
@@ -392,7 +392,7 @@ TEST(EvdevSource, FollowsALinkInAFolderMadeLater)
 
 TEST(EvdevSource, ResyncsAfterDroppedEvents)
 {
-    if (!haveUinput()) SPHEREMAP_SKIP_COVERED("no /dev/uinput on this machine", "vm_kms (QMP keys through evdev, a keyboard plugged in and pulled out)");
+    if (!haveUinput()) SPHEREMAP_SKIP_COVERED("no /dev/uinput on this machine", "vm_kms (it runs these tests in its VM, which has uinput)");
     const std::string name = uniqueName("flood");
     Keypad keypad(name, {KEY_E});
     ASSERT_EQ(keypad.error(), 0);

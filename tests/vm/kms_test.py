@@ -28,7 +28,8 @@ from machine import VM, Failure, failed  # noqa: E402
 HERE = os.path.dirname(os.path.abspath(__file__))
 # bochs (+ drm_vram_helper, drm_ttm_helper, ttm, drm_kms_helper, drm via modules.dep); evdev
 # for the AT keyboard (built in); virtio_pci + virtio_input for the keyboard plugged in later.
-MODULES = ["bochs", "evdev", "virtio_pci", "virtio_input"]
+# uinput for the evdev unit tests, which need it and the host here lacks.
+MODULES = ["bochs", "evdev", "virtio_pci", "virtio_input", "uinput"]
 MESA = ["libEGL.so.1", "libEGL_mesa.so.0", "libGLESv2.so.2", "libgbm.so.1", "libglapi.so.0",
         "libdrm.so.2", "libexpat.so.1", "libz.so.1"]
 GUEST_ENV = "/usr/lib/x86_64-linux-gnu:/lib/x86_64-linux-gnu"  # no ld.so.cache in the guest
@@ -53,7 +54,7 @@ def mesa_files():
     return libs + drivers, [vendor]
 
 
-def build_initramfs(cache, modules, program, extra_files, env):
+def build_initramfs(cache, modules, program, extra_files, env, extra_programs=()):
     """The guest's root: busybox, program, its and Mesa's libraries, the DRM modules and
     init.sh; cached by a hash of its inputs."""
     busybox = shutil.which("busybox")
@@ -62,11 +63,13 @@ def build_initramfs(cache, modules, program, extra_files, env):
     elfs, data = mesa_files()
     root = guest.Initramfs()
     tops = [d for d in ("/bin", "/sbin", "/lib", "/lib64") if os.path.islink(d)]  # merged /usr
-    for path in tops + [busybox] + sorted(guest.ldd([program] + elfs) | set(elfs)) + data + extra_files:
+    programs = [program] + list(extra_programs)
+    for path in tops + [busybox] + sorted(guest.ldd(programs + elfs) | set(elfs)) + data + extra_files:
         root.mirror(path)
     bin_dir = os.path.realpath("/bin")
     root.file(f"{bin_dir}/busybox", busybox)  # init.sh runs /bin/busybox
-    root.file(f"{bin_dir}/{os.path.basename(program)}", program)
+    for p in programs:
+        root.file(f"{bin_dir}/{os.path.basename(p)}", p)
     for d in ("/proc", "/sys", "/dev", "/tmp", "/root"):
         root.dir(d)
     root.node("/dev/console", 5, 1)  # the kernel opens it for init before devtmpfs is mounted
@@ -292,12 +295,26 @@ def scenario_kmscube(vm, console):
     return []
 
 
+def uinput_tests(vm, program):
+    """The evdev unit tests that need /dev/uinput (hotplug, capabilities, resync), run in
+    the guest: none may be skipped, none may fail."""
+    start = vm.log_size()
+    status = vm.run(f"CI=true {program} --gtest_filter='EvdevSource.*' --gtest_brief=1 --gtest_color=no 2>&1", timeout=180)
+    out = vm.log(start)
+    passed = re.search(r"\[  PASSED  \] (\d+) test", out)
+    if status != 0 or not passed or "SKIPPED" in out or "FAILED" in out:
+        raise Failure(f"evdev tests in the guest (status {status}):\n{out.strip()[-3000:]}")
+    print(f"vm: evdev tests with /dev/uinput in the guest: {passed.group(1)} passed")
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--binary", help="the spheremap binary (host build)")
     p.add_argument("--source", default=os.path.normpath(os.path.join(HERE, "../..")), help="source tree")
     p.add_argument("--scenario", choices=("spheremap", "kmscube"), default="spheremap")
     p.add_argument("--cache", help="default: <source>/.cache/vm")
+    p.add_argument("--uinput-tests", help="test_inputs (host build): its evdev tests run in the guest, "
+                                          "which has /dev/uinput")
     args = p.parse_args()
     began = time.monotonic()
     cache = os.path.abspath(args.cache or os.path.join(args.source, ".cache/vm"))
@@ -329,7 +346,8 @@ def main():
             print(f"vm: texture cache and headless references on the host: {time.monotonic() - t:.1f} s")
         kernel, modules = guest.fetch_kernel(cache)
         t = time.monotonic()
-        initrd = build_initramfs(cache, modules, program, files, env)
+        extra = [os.path.abspath(args.uinput_tests)] if args.uinput_tests and args.scenario == "spheremap" else []
+        initrd = build_initramfs(cache, modules, program, files, env, extra)
         print(f"vm: kernel {os.path.basename(kernel)}; initramfs {os.path.getsize(initrd) / 2**20:.0f} MiB "
               f"({time.monotonic() - t:.1f} s)")
 
@@ -345,6 +363,8 @@ def main():
             pacing = scenario_kmscube(vm, console)
         else:
             pacing = scenario_spheremap(vm, console, references, os.path.join(cache, "assets"))
+            if extra:
+                uinput_tests(vm, os.path.basename(extra[0]))
         vm.poweroff()
         for line in pacing:
             print("vm: pacing " + line)
