@@ -17,6 +17,15 @@ if(SPHEREMAP_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
   add_compile_definitions(SPHEREMAP_SANITIZE=1)
 endif()
+# libFuzzer targets in tests/fuzz (scripts/fuzz): everything built with coverage, ASan, UBSan.
+option(SPHEREMAP_FUZZ "Build the fuzz targets as libFuzzer fuzzers (needs CMAKE_CXX_COMPILER=clang++)" OFF)
+if(SPHEREMAP_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "SPHEREMAP_FUZZ=ON needs clang: -DCMAKE_CXX_COMPILER=clang++ (apt-get install clang libclang-rt-dev)")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(EGL REQUIRED IMPORTED_TARGET egl)
@@ -57,6 +66,8 @@ add_library(spheremap_app STATIC
   app/image.cpp
   app/mesh.cpp
   app/mesh_io.cpp
+  app/mesh_obj.cpp
+  app/mesh_gltf.cpp
   app/bake.cpp
   app/worlds.cpp
   app/show.cpp

@@ -4,6 +4,7 @@
 #   ./dev.sh test     install packages, build, run the whole test suite
 #   ./dev.sh sanitize the test suite built with AddressSanitizer + UBSan
 #   ./dev.sh bench    the benchmark at 1920x1080
+#   ./dev.sh fuzz [S] each fuzz target for S seconds (default 60), clang + ASan + UBSan
 #   ./dev.sh bake     regenerate assets/ (deterministic)
 #   ./dev.sh goldens  regenerate tests/golden/ (say why in the commit)
 set -eu
@@ -52,6 +53,10 @@ bench)
     build build
     exec build/spheremap bench "$@"
     ;;
+fuzz)
+    setup
+    exec scripts/fuzz "$@"
+    ;;
 bake)
     build build
     exec build/spheremap bake --output assets
@@ -61,7 +66,7 @@ goldens)
     exec scripts/update-goldens build/spheremap
     ;;
 *)
-    echo "usage: ./dev.sh run|test|sanitize|bench|bake|goldens" >&2
+    echo "usage: ./dev.sh run|test|sanitize|bench|fuzz|bake|goldens" >&2
     exit 2
     ;;
 esac

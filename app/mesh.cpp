@@ -2,12 +2,12 @@
 #include "mesh.hpp"
 
 #include <algorithm>
-#include <array>
+#include <bit>
 #include <cmath>
 #include <limits>
-#include <map>
 #include <numbers>
 #include <stdexcept>
+#include <unordered_map>
 
 namespace spheremap {
 
@@ -122,44 +122,70 @@ Mesh makeTorusKnot(int p, int q, float tubeRadius, int curveSegments, int tubeSe
     });
 }
 
-void computeNormals(Mesh& mesh)
+std::vector<glm::vec3> smoothNormals(const Mesh& mesh)
 {
     // Vertices at one position (UV seams, split OBJ corners) share a normal, so seams do
-    // not show as creases in the reflection.
-    using Key = std::array<float, 3>;
-    auto key = [](glm::vec3 p) { return Key{p.x, p.y, p.z}; };
-    std::map<Key, glm::vec3> sums;
+    // not show as creases in the reflection. Positions are grouped by their bits (one hash
+    // look-up per vertex, -0 taken as 0); sums are in double, so coordinates near the float
+    // limit do not overflow.
+    struct Key {
+        std::uint32_t x, y, z;
+        bool operator==(const Key&) const = default;
+    };
+    struct KeyHash {
+        std::size_t operator()(const Key& k) const
+        {
+            return std::size_t(k.x) * 0x9E3779B185EBCA87ull ^ std::size_t(k.y) * 0xC2B2AE3D27D4EB4Full ^
+                   std::size_t(k.z) * 0x165667B19E3779F9ull;
+        }
+    };
+    auto bits = [](float f) { return std::bit_cast<std::uint32_t>(f == 0.0f ? 0.0f : f); };
+    std::unordered_map<Key, std::uint32_t, KeyHash> groups;
+    groups.reserve(mesh.vertices.size());
+    std::vector<std::uint32_t> groupOf(mesh.vertices.size());
+    for (std::size_t i = 0; i < mesh.vertices.size(); ++i) {
+        const glm::vec3 p = mesh.vertices[i].position;
+        groupOf[i] = groups.try_emplace(Key{bits(p.x), bits(p.y), bits(p.z)}, std::uint32_t(groups.size()))
+                         .first->second;
+    }
+    std::vector<glm::dvec3> sums(groups.size(), glm::dvec3(0.0));
     for (std::size_t t = 0; t + 2 < mesh.indices.size(); t += 3) {
-        const glm::vec3 a = mesh.vertices[mesh.indices[t]].position;
-        const glm::vec3 b = mesh.vertices[mesh.indices[t + 1]].position;
-        const glm::vec3 c = mesh.vertices[mesh.indices[t + 2]].position;
-        const glm::vec3 n = glm::cross(b - a, c - a);  // length is twice the area: area weights
-        for (glm::vec3 p : {a, b, c}) sums[key(p)] += n;
+        const std::uint32_t ia = mesh.indices[t], ib = mesh.indices[t + 1], ic = mesh.indices[t + 2];
+        const glm::dvec3 a(mesh.vertices[ia].position);
+        const glm::dvec3 n = glm::cross(glm::dvec3(mesh.vertices[ib].position) - a,
+                                        glm::dvec3(mesh.vertices[ic].position) - a);  // |n| = twice the area
+        for (std::uint32_t i : {ia, ib, ic}) sums[groupOf[i]] += n;
     }
-    for (Vertex& v : mesh.vertices) {
-        const auto it = sums.find(key(v.position));
-        const float length = it == sums.end() ? 0.0f : glm::length(it->second);
+    std::vector<glm::vec3> normals(mesh.vertices.size());
+    for (std::size_t i = 0; i < normals.size(); ++i) {
+        const glm::dvec3 sum = sums[groupOf[i]];
+        const double length = glm::length(sum);
         // A vertex on no real triangle never lights anything; any unit vector will do.
-        v.normal = length > 0.0f && std::isfinite(length) ? it->second / length : glm::vec3(0.0f, 0.0f, 1.0f);
+        normals[i] = length > 0.0 && std::isfinite(length) ? glm::vec3(sum / length) : glm::vec3(0.0f, 0.0f, 1.0f);
     }
+    return normals;
+}
+
+void computeNormals(Mesh& mesh)
+{
+    const std::vector<glm::vec3> normals = smoothNormals(mesh);
+    for (std::size_t i = 0; i < normals.size(); ++i) mesh.vertices[i].normal = normals[i];
 }
 
 void fitToUnitSphere(Mesh& mesh)
 {
     if (mesh.vertices.empty()) return;
-    glm::vec3 lo(std::numeric_limits<float>::max()), hi(std::numeric_limits<float>::lowest());
+    // In double: the box of coordinates near the float limit overflows a float.
+    glm::dvec3 lo(std::numeric_limits<double>::max()), hi(std::numeric_limits<double>::lowest());
     for (const Vertex& v : mesh.vertices) {
-        lo = glm::min(lo, v.position);
-        hi = glm::max(hi, v.position);
+        lo = glm::min(lo, glm::dvec3(v.position));
+        hi = glm::max(hi, glm::dvec3(v.position));
     }
-    const glm::vec3 centre = 0.5f * (lo + hi);
-    float radius = 0.0f;
-    for (Vertex& v : mesh.vertices) {
-        v.position -= centre;
-        radius = std::max(radius, glm::length(v.position));
-    }
-    if (radius <= 0.0f) return;  // a single point: centred, nothing to scale
-    for (Vertex& v : mesh.vertices) v.position /= radius;
+    const glm::dvec3 centre = 0.5 * (lo + hi);
+    double radius = 0.0;
+    for (const Vertex& v : mesh.vertices) radius = std::max(radius, glm::length(glm::dvec3(v.position) - centre));
+    const double scale = radius > 0.0 ? 1.0 / radius : 1.0;  // a single point: centred, nothing to scale
+    for (Vertex& v : mesh.vertices) v.position = glm::vec3((glm::dvec3(v.position) - centre) * scale);
 }
 
 Mesh makeNamedMesh(const std::string& nameOrPath)

@@ -39,11 +39,14 @@ Mesh makeTorusKnot(int p = 2, int q = 3, float tubeRadius = 0.35f, int curveSegm
 
 // Loads .obj (tinyobjloader), .gltf and .glb (tinygltf). Missing normals are computed
 // (area-weighted, smooth), missing UVs become a spherical projection. Throws InputError
-// naming the file and the problem (missing file, bad index, no triangles, ...).
+// naming the file and the problem (missing file, bad index, no triangles, no visible area,
+// over the vertex budget, a glTF URI outside the model's folder, ...).
 Mesh loadMesh(const std::filesystem::path& path);
 
-// Smooth, area-weighted vertex normals from the triangles.
-void computeNormals(Mesh& mesh);
+// Smooth, area-weighted vertex normals from the triangles, one per vertex (vertices at one
+// position share theirs). Linear time.
+std::vector<glm::vec3> smoothNormals(const Mesh& mesh);
+void computeNormals(Mesh& mesh);  // the same, written into the mesh
 
 // Moves the bounding-box centre to the origin and scales so the bounding sphere about it
 // has radius 1: every mesh fits the same view.

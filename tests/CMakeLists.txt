@@ -15,6 +15,7 @@ endfunction()
 
 spheremap_test(test_sphere_map unit test_sphere_map.cpp)
 spheremap_test(test_mesh unit test_mesh.cpp)
+spheremap_test(test_mesh_hostile unit test_mesh_hostile.cpp)
 spheremap_test(test_bake unit test_bake.cpp)
 spheremap_test(test_render_formula render test_render_formula.cpp)
 spheremap_test(test_scripted_run render test_scripted_run.cpp)
@@ -32,6 +33,9 @@ spheremap_test(test_buttons unit test_buttons.cpp)
 spheremap_test(test_inputs unit test_inputs.cpp)
 spheremap_test(test_settings_input unit test_settings_input.cpp)
 spheremap_test(test_input_choice unit test_input_choice.cpp)
+
+# Fuzz targets; outside a fuzzing build each replays its seeds and regressions once.
+add_subdirectory(fuzz)
 
 # The KMS display in a QEMU guest (TCG, bochs display, Debian's kernel): tests/vm/README.md.
 # Skips (77) without qemu-system-x86_64, busybox-static or a kernel from the package registry.

@@ -1,0 +1,49 @@
+// Inside the mesh loaders: the file formats read from memory (so the fuzz targets can call
+// them), the limits every format is held to, and the shared finishing step.
+#pragma once
+
+#include <cstddef>
+#include <filesystem>
+#include <string>
+#include <string_view>
+
+#include "mesh.hpp"
+
+namespace spheremap::mesh_formats {
+
+// A kiosk board draws a few million triangles at most; a bigger file is refused before it
+// is decoded wherever the format says its size up front.
+constexpr std::size_t kMaxVertices = 4'000'000;
+constexpr std::size_t kMaxTriangles = 4'000'000;
+constexpr std::size_t kMaxFileBytes = std::size_t(1) << 30;  // any file a model reads
+// glTF JSON nests about ten levels; the JSON library recurses once per level.
+constexpr int kMaxJsonDepth = 128;
+
+constexpr const char* kFix = "fix or re-export the mesh";
+
+// Throws InputError "PATH: WHAT (REMEDY)".
+[[noreturn]] void fail(const std::filesystem::path& path, const std::string& what, const std::string& remedy);
+
+// Refuses a mesh over the vertex or triangle budget, saying how to reduce it.
+void checkBudget(const std::filesystem::path& path, std::size_t vertices, std::size_t triangles);
+
+// The whole of a regular file of at most `limit` bytes; the error names the reason
+// (missing, permission, not a regular file, too big, read error).
+std::string readFileCapped(const std::filesystem::path& path, std::size_t limit, const char* what);
+
+// Library messages come as several lines; ours are one.
+std::string oneLine(std::string text);
+
+// Loaders leave a missing normal zero and a missing UV NaN. finish() refuses a mesh with no
+// visible area and fills the gaps: smooth normals, spherical UVs.
+Mesh finish(Mesh mesh, const std::filesystem::path& path);
+
+// The formats, from the file's bytes; `path` names the file in errors (and, for glTF, the
+// folder its buffers are confined to).
+Mesh loadObjText(std::string_view text, const std::filesystem::path& path);
+Mesh loadGltfBytes(const std::string& bytes, const std::filesystem::path& path, bool binary);
+
+// Deepest [ / { nesting in JSON text, strings skipped; stops counting past `limit`.
+int jsonDepth(std::string_view json, int limit);
+
+}  // namespace spheremap::mesh_formats
