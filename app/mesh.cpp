@@ -7,7 +7,7 @@
 #include <limits>
 #include <numbers>
 #include <stdexcept>
-#include <unordered_map>
+#include <tuple>
 
 namespace spheremap {
 
@@ -125,30 +125,28 @@ Mesh makeTorusKnot(int p, int q, float tubeRadius, int curveSegments, int tubeSe
 std::vector<glm::vec3> smoothNormals(const Mesh& mesh)
 {
     // Vertices at one position (UV seams, split OBJ corners) share a normal, so seams do
-    // not show as creases in the reflection. Positions are grouped by their bits (one hash
-    // look-up per vertex, -0 taken as 0); sums are in double, so coordinates near the float
-    // limit do not overflow.
+    // not show as creases in the reflection. Positions are grouped by sorting their bits
+    // (-0 taken as 0); sums are in double, so coordinates near the float limit do not
+    // overflow.
     struct Key {
-        std::uint32_t x, y, z;
-        bool operator==(const Key&) const = default;
-    };
-    struct KeyHash {
-        std::size_t operator()(const Key& k) const
-        {
-            return std::size_t(k.x) * 0x9E3779B185EBCA87ull ^ std::size_t(k.y) * 0xC2B2AE3D27D4EB4Full ^
-                   std::size_t(k.z) * 0x165667B19E3779F9ull;
-        }
+        std::uint32_t x, y, z, vertex;
+        auto position() const { return std::tie(x, y, z); }
     };
     auto bits = [](float f) { return std::bit_cast<std::uint32_t>(f == 0.0f ? 0.0f : f); };
-    std::unordered_map<Key, std::uint32_t, KeyHash> groups;
-    groups.reserve(mesh.vertices.size());
-    std::vector<std::uint32_t> groupOf(mesh.vertices.size());
-    for (std::size_t i = 0; i < mesh.vertices.size(); ++i) {
+    std::vector<Key> keys(mesh.vertices.size());
+    for (std::size_t i = 0; i < keys.size(); ++i) {
         const glm::vec3 p = mesh.vertices[i].position;
-        groupOf[i] = groups.try_emplace(Key{bits(p.x), bits(p.y), bits(p.z)}, std::uint32_t(groups.size()))
-                         .first->second;
+        keys[i] = {bits(p.x), bits(p.y), bits(p.z), std::uint32_t(i)};
     }
-    std::vector<glm::dvec3> sums(groups.size(), glm::dvec3(0.0));
+    std::sort(keys.begin(), keys.end(), [](const Key& a, const Key& b) { return a.position() < b.position(); });
+    std::vector<std::uint32_t> groupOf(mesh.vertices.size());
+    std::size_t groups = 0;
+    for (std::size_t k = 0; k < keys.size(); ++k) {
+        if (k > 0 && keys[k].position() != keys[k - 1].position()) ++groups;
+        groupOf[keys[k].vertex] = std::uint32_t(groups);
+    }
+    std::vector<Key>().swap(keys);
+    std::vector<glm::dvec3> sums(groups + 1, glm::dvec3(0.0));
     for (std::size_t t = 0; t + 2 < mesh.indices.size(); t += 3) {
         const std::uint32_t ia = mesh.indices[t], ib = mesh.indices[t + 1], ic = mesh.indices[t + 2];
         const glm::dvec3 a(mesh.vertices[ia].position);

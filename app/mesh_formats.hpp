@@ -38,10 +38,10 @@ std::string oneLine(std::string text);
 // visible area and fills the gaps: smooth normals, spherical UVs.
 Mesh finish(Mesh mesh, const std::filesystem::path& path);
 
-// The formats, from the file's bytes; `path` names the file in errors (and, for glTF, the
-// folder its buffers are confined to).
-Mesh loadObjText(std::string_view text, const std::filesystem::path& path);
-Mesh loadGltfBytes(const std::string& bytes, const std::filesystem::path& path, bool binary);
+// The formats, from the file's bytes, before finish(); `path` names the file in errors
+// (and, for glTF, the folder its buffers are confined to).
+Mesh readObj(std::string_view text, const std::filesystem::path& path);
+Mesh readGltf(const std::string& bytes, const std::filesystem::path& path, bool binary);
 
 // Deepest [ / { nesting in JSON text, strings skipped; stops counting past `limit`.
 int jsonDepth(std::string_view json, int limit);

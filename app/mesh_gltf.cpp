@@ -293,7 +293,7 @@ struct GltfReader {
 
 }  // namespace
 
-Mesh loadGltfBytes(const std::string& bytes, const fs::path& path, bool binary)
+Mesh readGltf(const std::string& bytes, const fs::path& path, bool binary)
 {
     if (jsonDepth(jsonText(bytes, binary), kMaxJsonDepth) > kMaxJsonDepth)
         fail(path, "its JSON nests more than " + std::to_string(kMaxJsonDepth) + " levels deep", kFix);
@@ -332,7 +332,7 @@ Mesh loadGltfBytes(const std::string& bytes, const fs::path& path, bool binary)
         if (scene >= model.scenes.size()) fail(path, "the default scene does not exist", kFix);
         reader.addScene(model.scenes[scene].nodes);
     }
-    return finish(std::move(reader.mesh), path);
+    return std::move(reader.mesh);
 }
 
 }  // namespace spheremap::mesh_formats

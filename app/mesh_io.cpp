@@ -179,9 +179,12 @@ Mesh loadMesh(const std::filesystem::path& path)
         if (!fs::exists(path, ec)) fail(path, "no such mesh file", "check the path");
         fail(path, "unknown mesh format '" + ext + "'", "use an .obj, .gltf or .glb file");
     }
-    const std::string bytes = readFileCapped(path, kMaxFileBytes, "mesh file");
-    if (ext == ".obj") return loadObjText(bytes, path);
-    return loadGltfBytes(bytes, path, ext == ".glb");
+    Mesh mesh;
+    {  // the file's bytes are gone before the finishing step needs its memory
+        const std::string bytes = readFileCapped(path, kMaxFileBytes, "mesh file");
+        mesh = ext == ".obj" ? readObj(bytes, path) : readGltf(bytes, path, ext == ".glb");
+    }
+    return finish(std::move(mesh), path);
 }
 
 }  // namespace spheremap

@@ -1,6 +1,7 @@
-// OBJ through tinyobjloader. The library reads any word it cannot parse (nan, inf, junk) as
-// 0 and lets a face index wrap around int, so a cheap scan of the text comes first: it
-// checks those, and counts vertices and triangles against the budget before decoding.
+// OBJ through tinyobjloader's streaming reader (callbacks: no per-face allocations). The
+// library reads any word it cannot parse (nan, inf, junk) as 0 and lets a face index wrap
+// around int, so a cheap scan of the text comes first: it checks those, and counts
+// vertices and triangles against the budget before decoding.
 #include <algorithm>
 #include <cfloat>
 #include <charconv>
@@ -132,73 +133,8 @@ struct TextBuffer : std::streambuf {
     }
 };
 
-struct ObjData {
-    tinyobj::attrib_t attrib;
-    std::vector<tinyobj::shape_t> shapes;
-};
-
-ObjData parseObj(std::string_view text, bool triangulate, const fs::path& path)
-{
-    TextBuffer buffer(text);
-    std::istream stream(&buffer);
-    ObjData data;
-    std::vector<tinyobj::material_t> materials;
-    std::string warning, error;
-    // No material reader: materials never matter here, and a missing .mtl is then no error.
-    if (!tinyobj::LoadObj(&data.attrib, &data.shapes, &materials, &warning, &error, &stream, nullptr, triangulate,
-                          false))
-        fail(path, oneLine(error), kFix);
-    return data;
-}
-
-// tinyobjloader keeps out-of-range indices (a warning at most) and resolves negative ones
-// that reach before the start to negative numbers, so each is checked against its array.
-void checkIndex(const fs::path& path, std::size_t face, int index, std::size_t count, const char* what,
-                const char* plural)
-{
-    if (index >= 0 && std::size_t(index) < count) return;
-    // Back to the number in the file: 1-based, or negative counting back from the end.
-    const long long written = index >= 0 ? index + 1LL : index - static_cast<long long>(count);
-    fail(path,
-         "face " + std::to_string(face) + " uses " + what + " index " + std::to_string(written) +
-             " but the file has " + std::to_string(count) + " " + plural,
-         kFix);
-}
-
-// Checks the faces as written, so errors can name the face. True when some have more than
-// three corners.
-bool checkObjFaces(const ObjData& data, const fs::path& path)
-{
-    const tinyobj::attrib_t& attrib = data.attrib;
-    std::size_t face = 0;
-    bool polygons = false;
-    for (const tinyobj::shape_t& shape : data.shapes) {
-        const auto& indices = shape.mesh.indices;
-        std::size_t at = 0;
-        for (unsigned char corners : shape.mesh.num_face_vertices) {
-            ++face;
-            // The library counts corners in a byte: a bigger face makes the counts not add up.
-            if (corners == 0 || at + corners > indices.size()) break;
-            polygons = polygons || corners > 3;
-            for (std::size_t k = at; k < at + corners; ++k) {
-                const tinyobj::index_t& i = indices[k];
-                checkIndex(path, face, i.vertex_index, attrib.vertices.size() / 3, "vertex", "vertices");
-                if (i.texcoord_index != -1)  // -1: none given
-                    checkIndex(path, face, i.texcoord_index, attrib.texcoords.size() / 2, "texture coordinate",
-                               "texture coordinates");
-                if (i.normal_index != -1)
-                    checkIndex(path, face, i.normal_index, attrib.normals.size() / 3, "normal", "normals");
-            }
-            at += corners;
-        }
-        if (at != indices.size())
-            fail(path, "face " + std::to_string(face) + " has more than 255 corners", "split it or export triangles");
-    }
-    return polygons;
-}
-
 struct Corner {
-    int vertex, normal, uv;
+    int vertex, normal, uv;  // 0-based; -1 for none
     bool operator==(const Corner&) const = default;
 };
 
@@ -210,50 +146,146 @@ struct CornerHash {
     }
 };
 
-glm::vec3 unitOrZero(glm::vec3 n)
-{
-    const float length = glm::length(n);
-    return length > 0.0f && std::isfinite(length) ? n / length : glm::vec3(0.0f);
-}
+// Collects what the library's streaming reader hands over: no per-face allocations, no
+// second copy of the file. Faces become triangle fans; their indices are resolved as OBJ
+// says (1-based, or negative counting back from the last vertex so far) and checked
+// against the whole file once it is read, so forward references work as elsewhere.
+struct ObjBuilder {
+    const fs::path& path;
+    std::vector<float> positions, normals, uvs;  // 3, 3 and 2 per entry
+    std::vector<Corner> corners;                 // three per triangle
+    std::vector<std::uint32_t> faceOfTriangle;   // for messages
+    std::size_t faces = 0;
+    bool sharedCorners = true;                   // no corner names a normal or UV
+
+    int resolve(int written, std::size_t sofar, const char* what, const char* plural) const
+    {
+        if (written > 0) return written - 1;
+        const long long index = written == 0 ? -1 : static_cast<long long>(sofar) + written;
+        if (index < 0)
+            fail(path,
+                 "face " + std::to_string(faces) + " uses " + what + " index " + std::to_string(written) + " but " +
+                     std::to_string(sofar) + " " + plural + " come before it",
+                 kFix);
+        return int(index);
+    }
+
+    static ObjBuilder& of(void* user) { return *static_cast<ObjBuilder*>(user); }
+    static void vertex(void* user, float x, float y, float z, float)
+    {
+        ObjBuilder& b = of(user);
+        if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z))  // the scan saw the words
+            fail(b.path, "vertex " + std::to_string(b.positions.size() / 3 + 1) + " is not finite", kFix);
+        b.positions.insert(b.positions.end(), {x, y, z});
+    }
+    static void normal(void* user, float x, float y, float z) { of(user).normals.insert(of(user).normals.end(), {x, y, z}); }
+    static void uv(void* user, float u, float v, float) { of(user).uvs.insert(of(user).uvs.end(), {u, v}); }
+    static void face(void* user, tinyobj::index_t* indices, int count)
+    {
+        ObjBuilder& b = of(user);
+        ++b.faces;
+        if (count < 3) return;  // a point or a line draws nothing
+        auto corner = [&](const tinyobj::index_t& i) {
+            // 0 for a UV or normal means none was written; for a vertex, resolve() refuses it.
+            if (i.vertex_index == 0)
+                fail(b.path, "face " + std::to_string(b.faces) + " uses vertex index 0 (OBJ counts from 1)", kFix);
+            const Corner c{b.resolve(i.vertex_index, b.positions.size() / 3, "vertex", "vertices"),
+                           i.normal_index == 0 ? -1 : b.resolve(i.normal_index, b.normals.size() / 3, "normal", "normals"),
+                           i.texcoord_index == 0 ? -1
+                                                 : b.resolve(i.texcoord_index, b.uvs.size() / 2, "texture coordinate",
+                                                             "texture coordinates")};
+            b.sharedCorners = b.sharedCorners && c.normal < 0 && c.uv < 0;
+            return c;
+        };
+        const Corner first = corner(indices[0]);
+        Corner previous = corner(indices[1]);
+        for (int k = 2; k < count; ++k) {
+            const Corner next = corner(indices[k]);
+            b.corners.insert(b.corners.end(), {first, previous, next});
+            b.faceOfTriangle.push_back(std::uint32_t(b.faces));
+            previous = next;
+        }
+    }
+
+    void checkRange(std::size_t triangle, int index, std::size_t count, const char* what, const char* plural) const
+    {
+        if (index < 0 || std::size_t(index) < count) return;
+        fail(path,
+             "face " + std::to_string(faceOfTriangle[triangle]) + " uses " + what + " index " +
+                 std::to_string(index + 1LL) + " but the file has " + std::to_string(count) + " " + plural,
+             kFix);
+    }
+
+    // One vertex per distinct (position, normal, UV) corner.
+    Mesh build() const
+    {
+        const std::size_t vertexCount = positions.size() / 3, normalCount = normals.size() / 3, uvCount = uvs.size() / 2;
+        for (std::size_t k = 0; k < corners.size(); ++k) {
+            checkRange(k / 3, corners[k].vertex, vertexCount, "vertex", "vertices");
+            checkRange(k / 3, corners[k].normal, normalCount, "normal", "normals");
+            checkRange(k / 3, corners[k].uv, uvCount, "texture coordinate", "texture coordinates");
+        }
+        Mesh mesh;
+        mesh.indices.reserve(corners.size());
+        auto add = [&](const Corner& c) {
+            if (mesh.vertices.size() == kMaxVertices)  // distinct corners, past the vertices written
+                checkBudget(path, kMaxVertices + 1, corners.size() / 3);
+            Vertex& v = mesh.vertices.emplace_back(
+                Vertex{glm::make_vec3(&positions[3 * std::size_t(c.vertex)]), glm::vec3(0.0f),
+                       glm::vec2(std::numeric_limits<float>::quiet_NaN())});
+            if (c.normal >= 0) v.normal = unitOrZero(glm::make_vec3(&normals[3 * std::size_t(c.normal)]));
+            if (c.uv >= 0) v.uv = glm::make_vec2(&uvs[2 * std::size_t(c.uv)]);
+            return std::uint32_t(mesh.vertices.size() - 1);
+        };
+        if (sharedCorners) {  // the common case: a table by position, no hashing
+            std::vector<std::uint32_t> vertexOf(vertexCount, UINT32_MAX);
+            mesh.vertices.reserve(vertexCount);
+            for (const Corner& c : corners) {
+                std::uint32_t& v = vertexOf[std::size_t(c.vertex)];
+                if (v == UINT32_MAX) v = add(c);
+                mesh.indices.push_back(v);
+            }
+        } else {
+            std::unordered_map<Corner, std::uint32_t, CornerHash> vertexOf;
+            vertexOf.reserve(std::min(corners.size(), vertexCount + uvCount + normalCount));
+            for (const Corner& c : corners) {
+                const auto [it, added] = vertexOf.try_emplace(c, 0);
+                if (added) it->second = add(c);
+                mesh.indices.push_back(it->second);
+            }
+        }
+        return mesh;
+    }
+
+    static glm::vec3 unitOrZero(glm::vec3 n)
+    {
+        const float length = glm::length(n);
+        return length > 0.0f && std::isfinite(length) ? n / length : glm::vec3(0.0f);
+    }
+};
 
 }  // namespace
 
-Mesh loadObjText(std::string_view text, const fs::path& path)
+Mesh readObj(std::string_view text, const fs::path& path)
 {
     const ObjCounts counts = ObjScan(text, path).run();
     checkBudget(path, counts.vertices, counts.triangles);
-    ObjData data = parseObj(text, false, path);
-    // Parsed untriangulated first: with bad indices the library silently drops quads.
-    if (checkObjFaces(data, path)) data = parseObj(text, true, path);
-
-    const tinyobj::attrib_t& attrib = data.attrib;
-    std::size_t cornerCount = 0;
-    for (const tinyobj::shape_t& shape : data.shapes) cornerCount += shape.mesh.indices.size();
-    Mesh mesh;
-    mesh.indices.reserve(cornerCount);
-    mesh.vertices.reserve(std::min(cornerCount, attrib.vertices.size() / 3 + attrib.texcoords.size() / 2 + 1));
-    std::unordered_map<Corner, std::uint32_t, CornerHash> corners;  // one vertex per distinct corner
-    corners.reserve(mesh.vertices.capacity());
-    for (const tinyobj::shape_t& shape : data.shapes) {
-        for (const tinyobj::index_t& i : shape.mesh.indices) {
-            const auto [it, added] = corners.try_emplace(Corner{i.vertex_index, i.normal_index, i.texcoord_index},
-                                                         std::uint32_t(mesh.vertices.size()));
-            mesh.indices.push_back(it->second);
-            if (!added) continue;
-            if (mesh.vertices.size() == kMaxVertices)  // distinct corners, past the vertices written
-                checkBudget(path, corners.size(), counts.triangles);
-            Vertex& v = mesh.vertices.emplace_back(
-                Vertex{glm::vec3(0.0f), glm::vec3(0.0f), glm::vec2(std::numeric_limits<float>::quiet_NaN())});
-            v.position = glm::make_vec3(&attrib.vertices[3 * std::size_t(i.vertex_index)]);
-            for (int k = 0; k < 3; ++k)  // the scan saw the words; this catches what it read otherwise
-                if (!std::isfinite(v.position[k]))
-                    fail(path, "vertex " + std::to_string(i.vertex_index + 1) + " is not finite", kFix);
-            if (i.normal_index >= 0)
-                v.normal = unitOrZero(glm::make_vec3(&attrib.normals[3 * std::size_t(i.normal_index)]));
-            if (i.texcoord_index >= 0) v.uv = glm::make_vec2(&attrib.texcoords[2 * std::size_t(i.texcoord_index)]);
-        }
-    }
-    return finish(std::move(mesh), path);
+    ObjBuilder builder{path, {}, {}, {}, {}, {}, 0, true};
+    builder.positions.reserve(3 * counts.vertices);
+    builder.corners.reserve(3 * counts.triangles);
+    builder.faceOfTriangle.reserve(counts.triangles);
+    tinyobj::callback_t callback;
+    callback.vertex_cb = ObjBuilder::vertex;
+    callback.normal_cb = ObjBuilder::normal;
+    callback.texcoord_cb = ObjBuilder::uv;
+    callback.index_cb = ObjBuilder::face;
+    TextBuffer buffer(text);
+    std::istream stream(&buffer);
+    std::string warning, error;
+    // No material reader: materials never matter here, and a missing .mtl is then no error.
+    if (!tinyobj::LoadObjWithCallback(stream, callback, &builder, nullptr, &warning, &error))
+        fail(path, oneLine(error), kFix);
+    return builder.build();
 }
 
 }  // namespace spheremap::mesh_formats

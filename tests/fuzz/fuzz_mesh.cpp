@@ -17,10 +17,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         // A folder that does not exist: every external URI is refused or missing.
 #ifdef SPHEREMAP_FUZZ_GLTF
         const bool binary = bytes.rfind("glTF", 0) == 0;
-        Mesh mesh = mesh_formats::loadGltfBytes(bytes, binary ? "/nonexistent/fuzz.glb" : "/nonexistent/fuzz.gltf",
-                                                binary);
+        const char* name = binary ? "/nonexistent/fuzz.glb" : "/nonexistent/fuzz.gltf";
+        Mesh mesh = mesh_formats::finish(mesh_formats::readGltf(bytes, name, binary), name);
 #else
-        Mesh mesh = mesh_formats::loadObjText(bytes, "/nonexistent/fuzz.obj");
+        const char* name = "/nonexistent/fuzz.obj";
+        Mesh mesh = mesh_formats::finish(mesh_formats::readObj(bytes, name), name);
 #endif
         fitToUnitSphere(mesh);
     } catch (const InputError&) {
