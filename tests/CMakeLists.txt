@@ -16,6 +16,8 @@ endfunction()
 
 spheremap_test(test_sphere_map unit test_sphere_map.cpp)
 spheremap_test(test_mesh unit test_mesh.cpp)
+spheremap_test(test_mesh_hostile unit test_mesh_hostile.cpp)
+spheremap_test(test_mesh_render render test_mesh_render.cpp)
 spheremap_test(test_bake unit test_bake.cpp)
 spheremap_test(test_render_formula render test_render_formula.cpp)
 spheremap_test(test_scripted_run render test_scripted_run.cpp)
@@ -54,6 +56,8 @@ if(NOT SPHEREMAP_DEV_PATHS)
     sh $<TARGET_FILE:spheremap> ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR})
   set_tests_properties(release_binary_has_no_build_paths PROPERTIES LABELS unit)
 endif()
+# Fuzz targets; outside a fuzzing build each replays its seeds and regressions once.
+add_subdirectory(fuzz)
 
 # The KMS display in a QEMU guest (TCG, bochs display, Debian's kernel): tests/vm/README.md.
 # Skips (77) without qemu-system-x86_64, busybox-static or a kernel from the package registry.
