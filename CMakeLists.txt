@@ -55,6 +55,7 @@ add_custom_command(
 # app/: platform-neutral (no DRM, GBM, EGL-platform, GPIO or evdev headers).
 add_library(spheremap_app STATIC
   app/image.cpp
+  app/texture_cache.cpp
   app/install_paths.cpp
   app/mesh.cpp
   app/mesh_io.cpp

@@ -1,6 +1,6 @@
 // Image API for the app: decoding and writing go to the OpenImageIO module, loaded on
-// first use (image_codec.hpp says why); decoded maps are kept in a texture cache so a
-// restart shows its first frame without loading that module at all.
+// first use (image_codec.hpp says why); decoded maps are kept in a texture cache
+// (texture_cache.hpp) so a restart shows its first frame without loading that module.
 #include "image.hpp"
 
 #include <algorithm>
@@ -12,10 +12,13 @@
 #include <functional>
 
 #include <dlfcn.h>
+#include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "image_codec.hpp"
 #include "install_paths.hpp"
+#include "texture_cache.hpp"
 
 namespace spheremap {
 
@@ -94,90 +97,59 @@ struct CodecModule {
     }
 };
 
-// Texture cache: decoded RGBA, keyed by the file's absolute path, size and mtime.
-fs::path cacheFolder()
+// The file must be a regular file this process may read: a permission problem is
+// reported as one, before any decoder sees the file.
+void checkReadable(const fs::path& path)
 {
-    for (const char* variable : {"SPHEREMAP_CACHE", "CACHE_DIRECTORY"})  // the latter: systemd's CacheDirectory=
-        if (const char* value = std::getenv(variable); value && *value)
-            return std::string(value) == "off" ? fs::path{} : fs::path(value);
-    if (const char* xdg = std::getenv("XDG_CACHE_HOME"); xdg && *xdg) return fs::path(xdg) / "spheremap";
-    if (const char* home = std::getenv("HOME"); home && *home) return fs::path(home) / ".cache/spheremap";
-    return {};
-}
-
-constexpr char kCacheMagic[8] = {'S', 'M', 'R', 'G', 'B', 'A', '0', '1'};
-
-std::string cacheKey(const fs::path& path)
-{
-    std::error_code error;
-    const auto absolute = fs::absolute(path, error).lexically_normal().string();
-    const auto size = fs::file_size(path, error);
-    const auto stamp = fs::last_write_time(path, error).time_since_epoch().count();
-    return absolute + "|" + std::to_string(size) + "|" + std::to_string(stamp);
-}
-
-fs::path cachePath(const fs::path& folder, const std::string& key)
-{
-    char name[32];
-    std::snprintf(name, sizeof name, "%016zx.rgba", std::hash<std::string>{}(key));
-    return folder / name;
-}
-
-// Reads a cache entry; any mismatch (another file with the same hash, a torn write) is a miss.
-bool readCache(const fs::path& file, const std::string& key, Image& image)
-{
-    std::ifstream in(file, std::ios::binary);
-    char magic[8];
-    std::uint32_t keyLength = 0, width = 0, height = 0;
-    if (!in.read(magic, 8) || !std::equal(magic, magic + 8, kCacheMagic)) return false;
-    in.read(reinterpret_cast<char*>(&keyLength), 4);
-    std::string storedKey(keyLength < 4096 ? keyLength : 0, '\0');
-    in.read(storedKey.data(), std::streamsize(storedKey.size()));
-    in.read(reinterpret_cast<char*>(&width), 4).read(reinterpret_cast<char*>(&height), 4);
-    if (!in || storedKey != key || width == 0 || height == 0 || width > 65536 || height > 65536) return false;
-    Image loaded{int(width), int(height)};
-    if (!in.read(reinterpret_cast<char*>(loaded.rgba.data()), std::streamsize(loaded.rgba.size()))) return false;
-    image = std::move(loaded);
-    return true;
-}
-
-// Best effort: a cache that cannot be written only costs speed.
-void writeCache(const fs::path& folder, const fs::path& file, const std::string& key, const Image& image)
-{
-    std::error_code error;
-    fs::create_directories(folder, error);
-    const fs::path temporary = file.string() + "." + std::to_string(getpid());
-    {
-        std::ofstream out(temporary, std::ios::binary);
-        const auto keyLength = std::uint32_t(key.size());
-        const auto width = std::uint32_t(image.width), height = std::uint32_t(image.height);
-        out.write(kCacheMagic, 8).write(reinterpret_cast<const char*>(&keyLength), 4).write(key.data(), keyLength);
-        out.write(reinterpret_cast<const char*>(&width), 4).write(reinterpret_cast<const char*>(&height), 4);
-        out.write(reinterpret_cast<const char*>(image.rgba.data()), std::streamsize(image.rgba.size()));
-        if (!out) {
-            fs::remove(temporary, error);
-            return;
-        }
+    const std::string name = path.string();
+    const int fd = open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);  // NONBLOCK: a FIFO must not hang us
+    if (fd < 0) {
+        const int error = errno;
+        if (error == ENOENT) throw InputError(name + ": no such file (check the path in the settings)");
+        if (error == EACCES)
+            throw InputError("cannot read " + name + ": permission denied; let the kiosk's user read it "
+                             "(chmod a+r, or add the user to the file's group)");
+        throw InputError("cannot read " + name + ": " + std::strerror(error));
     }
-    fs::rename(temporary, file, error);  // atomic: readers see all or nothing
+    struct stat info {};
+    const bool regular = fstat(fd, &info) == 0 && S_ISREG(info.st_mode);
+    close(fd);
+    if (!regular) throw InputError(name + ": not a file (check the path in the settings)");
+}
+
+// The output's folder exists and the file can be created: else say why (errno).
+void checkWritable(const fs::path& path)
+{
+    if (path.has_parent_path()) {
+        std::error_code ignored;
+        fs::create_directories(path.parent_path(), ignored);
+    }
+    const int fd = open(path.c_str(), O_WRONLY | O_CREAT | O_CLOEXEC, 0644);
+    if (fd < 0)
+        throw InputError(path.string() + ": cannot write image: " + std::strerror(errno) +
+                         " (check the folder exists and is writable)");
+    close(fd);
 }
 
 }  // namespace
 
+Image decodeImageFile(const fs::path& path)
+{
+    checkReadable(path);
+    Image image;
+    std::string failure;
+    if (!CodecModule::get().require().load(path.string(), image, failure)) throw InputError(failure);
+    return image;
+}
+
 Image loadImage(const fs::path& path)
 {
-    const std::string name = path.string();
-    std::error_code error;
-    if (!fs::is_regular_file(path, error))
-        throw InputError(name + (fs::exists(path, error) ? ": not a file" : ": no such file") +
-                         " (check the path in the settings)");
-    const fs::path folder = cacheFolder();
-    const std::string key = cacheKey(path);
-    Image image;
-    if (!folder.empty() && readCache(cachePath(folder, key), key, image)) return image;
-    std::string failure;
-    if (!CodecModule::get().require().load(name, image, failure)) throw InputError(failure);
-    if (!folder.empty()) writeCache(folder, cachePath(folder, key), key, image);
+    checkReadable(path);
+    const fs::path folder = textureCacheFolder();
+    const std::string key = folder.empty() ? std::string{} : textureCacheKey(path, kTextureCacheVariant);
+    if (auto cached = readCachedTexture(folder, key)) return std::move(*cached);
+    Image image = decodeImageFile(path);
+    writeCachedTexture(folder, key, image);
     return image;
 }
 
@@ -222,9 +194,7 @@ void writePpm(const fs::path& path, const Image& image)
         out.write(row.data(), std::streamsize(row.size()));
     }
     out.close();
-    if (!out)
-        throw InputError(path.string() + ": cannot write image: " + std::strerror(errno) +
-                         " (check the folder exists and is writable)");
+    if (!out) throw InputError(path.string() + ": cannot write image: " + std::strerror(errno));
 }
 
 }  // namespace
@@ -232,10 +202,7 @@ void writePpm(const fs::path& path, const Image& image)
 void writeImage(const fs::path& path, const Image& image)
 {
     if (image.empty()) throw InputError(path.string() + ": nothing to write (the image is empty)");
-    if (path.has_parent_path()) {
-        std::error_code ignored;
-        fs::create_directories(path.parent_path(), ignored);
-    }
+    checkWritable(path);
     if (path.extension() == ".ppm") return writePpm(path, image);
     const ImageCodec* codec = nullptr;
     try {

@@ -29,8 +29,13 @@ struct Image {
 
 // Reads any image OpenImageIO knows (PNG, JPEG, EXR, HDR, TIFF, ...): gray is spread to
 // RGB, a missing alpha becomes opaque, float (linear) images are clamped and encoded to
-// sRGB, rows are flipped to bottom-up. Throws InputError naming the file on failure.
+// sRGB, rows are flipped to bottom-up. Sizes are checked from the header before decoding
+// (image_oiio.cpp), and larger images are reduced to kMaxDecodedSide while they are read.
+// Throws InputError naming the file on failure.
 Image loadImage(const std::filesystem::path& path);
+
+// Decodes in this process through the module, with no cache (loadImage's cache-miss path).
+Image decodeImageFile(const std::filesystem::path& path);
 
 // Resizes by area averaging (no module needed); used for power-of-two masks and oversized maps.
 Image resizeImage(const Image& image, int width, int height);

@@ -11,6 +11,13 @@
 
 namespace spheremap {
 
+// What a decoded map may measure on its longer side: about what the GPUs of the boards we
+// run on show (larger files are reduced while they are read, never held at full size).
+constexpr int kMaxDecodedSide = 4096;
+
+// Names what the decoder returns, in texture-cache keys: change it when that changes.
+inline constexpr const char* kTextureCacheVariant = "rgba8-max4096-v2";
+
 struct ImageCodec {
     // Each returns false and sets `error` (one line naming the file) on failure.
     bool (*load)(const std::string& path, Image& out, std::string& error);

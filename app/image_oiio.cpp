@@ -4,6 +4,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <type_traits>
+#include <vector>
 
 #include <OpenImageIO/imagebuf.h>
 #include <OpenImageIO/imagebufalgo.h>
@@ -74,6 +77,70 @@ Image toImage(const OIIO::ImageBuf& source)
     return image;
 }
 
+// What a decode may cost, judged from the header before any pixel is read. Readers that
+// go row by row (JPEG, scanline TIFF and EXR, HDR) hold one row at a time, so they may
+// take bigger files; the others (PNG in OpenImageIO 2.4, tiled files) buffer the whole
+// image first.
+constexpr std::int64_t kMaxSide = 32768;
+constexpr std::int64_t kMaxRowByRowPixels = std::int64_t(16384) * 16384;
+constexpr std::int64_t kMaxBufferedPixels = std::int64_t(8192) * 8192;
+
+bool readsRowByRow(const OIIO::ImageInput& input, const OIIO::ImageSpec& spec)
+{
+    const std::string format = input.format_name();
+    return spec.tile_width == 0 && (format == "jpeg" || format == "tiff" || format == "openexr" || format == "hdr");
+}
+
+void checkBudget(const std::string& name, const OIIO::ImageInput& input, const OIIO::ImageSpec& spec)
+{
+    const std::string size = std::to_string(spec.width) + "x" + std::to_string(spec.height);
+    if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0)
+        throw InputError(name + ": image has no pixels (" + size + ")");
+    const bool rowByRow = readsRowByRow(input, spec);
+    const std::int64_t budget = rowByRow ? kMaxRowByRowPixels : kMaxBufferedPixels;
+    if (spec.width > kMaxSide || spec.height > kMaxSide || std::int64_t(spec.width) * spec.height > budget)
+        throw InputError(name + ": image is " + size + ", more than this kiosk decodes (" +
+                         std::to_string(budget / 1000000) + " megapixels as " + input.format_name() +
+                         "); scale it to " + std::to_string(kMaxDecodedSide) + " pixels or less on its longer side");
+    if (spec.deep) throw InputError(name + ": deep images are not supported (flatten it and save as PNG or JPEG)");
+}
+
+// Reads one row at a time and averages factor x factor blocks as it goes, so memory is
+// one source row plus the (already reduced) result. T: uint8_t or float samples.
+template <typename T, typename Sum>
+OIIO::ImageBuf readReduced(const std::string& name, OIIO::ImageInput& input, const OIIO::ImageSpec& spec, int factor)
+{
+    const int width = (spec.width + factor - 1) / factor, height = (spec.height + factor - 1) / factor;
+    const int channels = spec.nchannels;
+    const OIIO::TypeDesc type = OIIO::TypeDescFromC<T>::value();
+    OIIO::ImageBuf out(OIIO::ImageSpec(width, height, channels, type));
+    std::vector<T> row(std::size_t(spec.width) * channels), reduced(std::size_t(width) * channels);
+    std::vector<Sum> sum(std::size_t(width) * channels, Sum(0));
+    for (int y = 0; y < spec.height; ++y) {
+        if (!input.read_scanline(spec.y + y, spec.z, type, row.data()))
+            throw InputError(name + ": image data is damaged or truncated: " + firstLine(input.geterror()) +
+                             " (re-export the file)");
+        const T* in = row.data();
+        for (int ox = 0, x = 0; ox < width; ++ox) {
+            Sum* total = &sum[std::size_t(ox) * channels];
+            for (int k = 0; k < factor && x < spec.width; ++k, ++x)
+                for (int c = 0; c < channels; ++c) total[c] += *in++;
+        }
+        if ((y + 1) % factor != 0 && y + 1 != spec.height) continue;
+        const int rows = y % factor + 1;
+        for (int ox = 0; ox < width; ++ox) {
+            const Sum count = Sum(rows * std::min(factor, spec.width - ox * factor));
+            for (int c = 0; c < channels; ++c) {
+                const std::size_t at = std::size_t(ox) * channels + c;
+                reduced[at] = std::is_floating_point_v<T> ? T(sum[at] / count) : T((sum[at] + count / 2) / count);
+            }
+        }
+        out.set_pixels(OIIO::ROI(0, width, y / factor, y / factor + 1, 0, 1, 0, channels), type, reduced.data());
+        std::fill(sum.begin(), sum.end(), Sum(0));
+    }
+    return out;
+}
+
 Image load(const std::string& name)
 {
     const QuietStderr quiet;
@@ -82,15 +149,30 @@ Image load(const std::string& name)
         throw InputError(name + ": cannot read image: " + firstLine(OIIO::geterror()) +
                          " (use a PNG, JPEG, EXR, HDR or TIFF file)");
     const OIIO::ImageSpec spec = input->spec();
-    if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0)
-        throw InputError(name + ": image has no pixels (" + std::to_string(spec.width) + "x" +
-                         std::to_string(spec.height) + ")");
-    const bool isFloat = spec.format.is_floating_point();
-    OIIO::ImageBuf buffer(OIIO::ImageSpec(spec.width, spec.height, spec.nchannels,
-                                          isFloat ? OIIO::TypeDesc::FLOAT : OIIO::TypeDesc::UINT8));
-    if (!input->read_image(0, 0, 0, spec.nchannels, buffer.spec().format, buffer.localpixels()))
-        throw InputError(name + ": image data is damaged or truncated: " +
-                         firstLine(input->geterror()) + " (re-export the file)");
+    checkBudget(name, *input, spec);
+    // Larger than a GPU here shows: reduced while reading, by a whole factor.
+    const int longer = std::max(spec.width, spec.height);
+    const int factor = (longer + kMaxDecodedSide - 1) / kMaxDecodedSide;
+    OIIO::ImageBuf buffer;
+    if (factor > 1 && readsRowByRow(*input, spec)) {
+        buffer = spec.format.is_floating_point() ? readReduced<float, double>(name, *input, spec, factor)
+                                                 : readReduced<std::uint8_t, std::uint32_t>(name, *input, spec, factor);
+    } else {
+        const bool isFloat = spec.format.is_floating_point();
+        buffer.reset(OIIO::ImageSpec(spec.width, spec.height, spec.nchannels, isFloat ? OIIO::TypeDesc::FLOAT : OIIO::TypeDesc::UINT8));
+        if (!input->read_image(0, 0, 0, spec.nchannels, buffer.spec().format, buffer.localpixels()))
+            throw InputError(name + ": image data is damaged or truncated: " + firstLine(input->geterror()) +
+                             " (re-export the file)");
+    }
+    // A reader that pads a truncated file says so only as an error left behind.
+    if (input->has_error())
+        throw InputError(name + ": image data is damaged or truncated: " + firstLine(input->geterror()) +
+                         " (re-export the file)");
+    if (factor > 1 && !readsRowByRow(*input, spec)) {  // read whole (within the budget), then reduced
+        const OIIO::ROI reduced(0, (spec.width + factor - 1) / factor, 0, (spec.height + factor - 1) / factor, 0, 1, 0,
+                                spec.nchannels);
+        buffer = OIIO::ImageBufAlgo::resize(buffer, "box", 0.0f, reduced);
+    }
     return toImage(buffer);
 }
 

@@ -45,6 +45,12 @@ target_compile_definitions(test_module PRIVATE
   SPHEREMAP_MODULE="$<TARGET_FILE:spheremap_oiio>"
   SPHEREMAP_NOT_A_MODULE="$<TARGET_FILE:test_not_a_codec>")
 
+# Hostile and damaged images and cache entries; the test makes its files with OpenImageIO and zlib.
+find_package(ZLIB REQUIRED)
+spheremap_test(test_image_hostile unit test_image_hostile.cpp)
+target_link_libraries(test_image_hostile PRIVATE PkgConfig::OIIO ZLIB::ZLIB)
+add_dependencies(test_image_hostile spheremap_oiio)
+
 # What a package ships (the binary without its debug info) names no path of this build.
 if(NOT SPHEREMAP_DEV_PATHS)
   add_test(NAME release_binary_has_no_build_paths COMMAND sh -c

@@ -1,0 +1,182 @@
+#include "texture_cache.hpp"
+
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "image_codec.hpp"
+
+namespace spheremap {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr char kMagic[8] = {'S', 'M', 'R', 'G', 'B', 'A', '0', '2'};
+constexpr std::uint32_t kMaxKeyLength = 4096;
+
+// magic, key length, key, width, height, checksum, then width * height * 4 bytes.
+std::size_t entrySize(std::size_t keyLength, std::uint64_t width, std::uint64_t height)
+{
+    return 8 + 4 + keyLength + 4 + 4 + 8 + width * height * 4;
+}
+
+class Fd {
+public:
+    explicit Fd(int fd) : fd_(fd) {}
+    ~Fd()
+    {
+        if (fd_ >= 0) close(fd_);
+    }
+    Fd(const Fd&) = delete;
+    Fd& operator=(const Fd&) = delete;
+    int get() const { return fd_; }
+
+private:
+    int fd_;
+};
+
+bool readAll(int fd, void* data, std::size_t size)
+{
+    auto* at = static_cast<char*>(data);
+    while (size > 0) {
+        const ssize_t n = read(fd, at, size);
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0) return false;
+        at += n;
+        size -= std::size_t(n);
+    }
+    return true;
+}
+
+bool writeAll(int fd, const void* data, std::size_t size)
+{
+    const auto* at = static_cast<const char*>(data);
+    while (size > 0) {
+        const ssize_t n = write(fd, at, size);
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0) return false;
+        at += n;
+        size -= std::size_t(n);
+    }
+    return true;
+}
+
+enum class Entry { Good, Missing, OtherKey, Damaged };
+
+Entry readEntry(const fs::path& file, const std::string& key, Image& image)
+{
+    // O_NONBLOCK: a FIFO planted here must not hang the start; O_NOFOLLOW: nor a link.
+    const Fd fd(open(file.c_str(), O_RDONLY | O_CLOEXEC | O_NOFOLLOW | O_NONBLOCK));
+    if (fd.get() < 0) return errno == ENOENT ? Entry::Missing : Entry::Damaged;
+    struct stat info {};
+    if (fstat(fd.get(), &info) != 0 || !S_ISREG(info.st_mode)) return Entry::Damaged;
+    const auto fileSize = std::uint64_t(info.st_size);
+    if (fileSize > entrySize(kMaxKeyLength, kMaxDecodedSide, kMaxDecodedSide)) return Entry::Damaged;
+    char magic[8];
+    std::uint32_t keyLength = 0;
+    if (!readAll(fd.get(), magic, 8) || std::memcmp(magic, kMagic, 8) != 0) return Entry::Damaged;
+    if (!readAll(fd.get(), &keyLength, 4) || keyLength > kMaxKeyLength) return Entry::Damaged;
+    std::string storedKey(keyLength, '\0');
+    std::uint32_t width = 0, height = 0;
+    std::uint64_t checksum = 0;
+    if (!readAll(fd.get(), storedKey.data(), keyLength) || !readAll(fd.get(), &width, 4) ||
+        !readAll(fd.get(), &height, 4) || !readAll(fd.get(), &checksum, 8))
+        return Entry::Damaged;
+    if (width == 0 || height == 0 || width > kMaxDecodedSide || height > kMaxDecodedSide ||
+        fileSize != entrySize(keyLength, width, height))
+        return Entry::Damaged;  // checked before any allocation the header asks for
+    if (storedKey != key) return Entry::OtherKey;  // another file with the same hash
+    Image loaded{int(width), int(height)};
+    if (!readAll(fd.get(), loaded.rgba.data(), loaded.rgba.size()) ||
+        fnv1a64(loaded.rgba.data(), loaded.rgba.size()) != checksum)
+        return Entry::Damaged;
+    image = std::move(loaded);
+    return Entry::Good;
+}
+
+}  // namespace
+
+std::uint64_t fnv1a64(const std::uint8_t* data, std::size_t size)
+{
+    std::uint64_t hash = 0xcbf29ce484222325ull;
+    for (std::size_t i = 0; i < size; ++i) hash = (hash ^ data[i]) * 0x100000001b3ull;
+    return hash;
+}
+
+fs::path textureCacheFolder()
+{
+    for (const char* variable : {"SPHEREMAP_CACHE", "CACHE_DIRECTORY"})  // the latter: systemd's CacheDirectory=
+        if (const char* value = std::getenv(variable); value && *value)
+            return std::string(value) == "off" ? fs::path{} : fs::path(value);
+    if (const char* xdg = std::getenv("XDG_CACHE_HOME"); xdg && *xdg) return fs::path(xdg) / "spheremap";
+    if (const char* home = std::getenv("HOME"); home && *home) return fs::path(home) / ".cache/spheremap";
+    return {};
+}
+
+std::string textureCacheKey(const fs::path& file, const std::string& variant)
+{
+    struct stat info {};
+    if (stat(file.c_str(), &info) != 0) return {};
+    std::error_code error;
+    const auto absolute = fs::absolute(file, error).lexically_normal().string();
+    auto nanoseconds = [](const timespec& t) { return std::to_string(t.tv_sec) + "." + std::to_string(t.tv_nsec); };
+    return variant + "|" + absolute + "|" + std::to_string(info.st_dev) + ":" + std::to_string(info.st_ino) + "|" +
+           std::to_string(info.st_size) + "|" + nanoseconds(info.st_mtim) + "|" + nanoseconds(info.st_ctim);
+}
+
+fs::path cachedTexturePath(const fs::path& folder, const std::string& key)
+{
+    char name[32];
+    const auto hash = fnv1a64(reinterpret_cast<const std::uint8_t*>(key.data()), key.size());
+    std::snprintf(name, sizeof name, "%016llx.rgba", static_cast<unsigned long long>(hash));
+    return folder / name;
+}
+
+std::optional<Image> readCachedTexture(const fs::path& folder, const std::string& key)
+{
+    if (folder.empty() || key.empty()) return std::nullopt;
+    const fs::path file = cachedTexturePath(folder, key);
+    Image image;
+    switch (readEntry(file, key, image)) {
+    case Entry::Good:
+        return image;
+    case Entry::Damaged: {
+        std::error_code ignored;
+        fs::remove(file, ignored);  // rebuilt by the caller's decode
+        return std::nullopt;
+    }
+    default:
+        return std::nullopt;
+    }
+}
+
+void writeCachedTexture(const fs::path& folder, const std::string& key, const Image& image)
+{
+    if (folder.empty() || key.empty() || key.size() > kMaxKeyLength || image.empty() ||
+        image.width > kMaxDecodedSide || image.height > kMaxDecodedSide)
+        return;
+    std::error_code error;
+    fs::create_directories(folder, error);
+    const fs::path file = cachedTexturePath(folder, key);
+    const fs::path temporary = file.string() + "." + std::to_string(getpid());
+    bool ok = false;
+    {
+        const Fd fd(open(temporary.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC | O_NOFOLLOW, 0644));
+        if (fd.get() < 0) return;
+        const auto keyLength = std::uint32_t(key.size());
+        const auto width = std::uint32_t(image.width), height = std::uint32_t(image.height);
+        const std::uint64_t checksum = fnv1a64(image.rgba.data(), image.rgba.size());
+        ok = writeAll(fd.get(), kMagic, 8) && writeAll(fd.get(), &keyLength, 4) && writeAll(fd.get(), key.data(), keyLength) &&
+             writeAll(fd.get(), &width, 4) && writeAll(fd.get(), &height, 4) && writeAll(fd.get(), &checksum, 8) &&
+             writeAll(fd.get(), image.rgba.data(), image.rgba.size());
+    }
+    if (ok) fs::rename(temporary, file, error);  // atomic: readers see all or nothing
+    if (!ok || error) fs::remove(temporary, error);
+}
+
+}  // namespace spheremap

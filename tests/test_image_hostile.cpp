@@ -1,0 +1,309 @@
+// Hostile and damaged image files, each class made here by the test itself: a header
+// claiming a huge size, a valid but enormous image, a large legitimate JPEG (decoded
+// reduced, memory bounded), truncated files, damaged texture-cache entries, a replaced
+// file, a permission problem and an unwritable output.
+#include <chrono>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+
+#include <OpenImageIO/imageio.h>
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+#include <zlib.h>
+
+#include "image.hpp"
+#include "image_codec.hpp"
+#include "texture_cache.hpp"
+
+using namespace spheremap;
+
+namespace {
+
+namespace fs = std::filesystem;
+
+// Peak resident memory since the last reset, in MB (Linux: VmHWM, reset by clear_refs 5).
+long peakMegabytes()
+{
+    std::ifstream status("/proc/self/status");
+    for (std::string line; std::getline(status, line);)
+        if (line.rfind("VmHWM:", 0) == 0) return std::stol(line.substr(6)) / 1024;
+    return -1;
+}
+long currentMegabytes()
+{
+    std::ifstream status("/proc/self/status");
+    for (std::string line; std::getline(status, line);)
+        if (line.rfind("VmRSS:", 0) == 0) return std::stol(line.substr(6)) / 1024;
+    return -1;
+}
+void resetPeak() { std::ofstream("/proc/self/clear_refs") << "5"; }
+
+void appendChunk(std::string& png, const char* type, const std::string& data)
+{
+    auto be32 = [&](std::uint32_t v) {
+        for (int shift = 24; shift >= 0; shift -= 8) png.push_back(char((v >> shift) & 0xff));
+    };
+    be32(std::uint32_t(data.size()));
+    const std::string body = std::string(type, 4) + data;
+    png += body;
+    be32(std::uint32_t(crc32(0, reinterpret_cast<const Bytef*>(body.data()), uInt(body.size()))));
+}
+
+// A valid PNG header (IHDR) for width x height, gray at `bitDepth`, with `idat` as its data.
+std::string pngWith(std::uint32_t width, std::uint32_t height, int bitDepth, const std::string& idat)
+{
+    std::string png("\x89PNG\r\n\x1a\n", 8);
+    std::string ihdr;
+    for (std::uint32_t v : {width, height})
+        for (int shift = 24; shift >= 0; shift -= 8) ihdr.push_back(char((v >> shift) & 0xff));
+    ihdr += std::string{char(bitDepth), 0, 0, 0, 0};
+    appendChunk(png, "IHDR", ihdr);
+    appendChunk(png, "IDAT", idat);
+    appendChunk(png, "IEND", "");
+    return png;
+}
+
+// Deflates `rows` rows of `rowBytes` zero bytes, each after a filter byte, streaming.
+std::string deflatedZeroRows(std::uint32_t rows, std::size_t rowBytes)
+{
+    z_stream z{};
+    deflateInit(&z, 1);
+    const std::vector<unsigned char> row(rowBytes + 1, 0);
+    std::string out;
+    std::vector<unsigned char> buffer(1 << 16);
+    for (std::uint32_t y = 0; y <= rows; ++y) {
+        const bool last = y == rows;
+        z.next_in = const_cast<unsigned char*>(row.data());
+        z.avail_in = last ? 0 : uInt(row.size());
+        do {
+            z.next_out = buffer.data();
+            z.avail_out = uInt(buffer.size());
+            deflate(&z, last ? Z_FINISH : Z_NO_FLUSH);
+            out.append(reinterpret_cast<char*>(buffer.data()), buffer.size() - z.avail_out);
+        } while (z.avail_out == 0);
+    }
+    deflateEnd(&z);
+    return out;
+}
+
+void spit(const fs::path& path, const std::string& bytes) { std::ofstream(path, std::ios::binary) << bytes; }
+std::string slurp(const fs::path& path)
+{
+    std::ifstream in(path, std::ios::binary);
+    return {std::istreambuf_iterator<char>(in), {}};
+}
+
+std::string errorOf(const fs::path& path)
+{
+    try {
+        loadImage(path);
+    } catch (const InputError& e) {
+        return e.what();
+    }
+    return "(no error)";
+}
+
+class HostileImages : public ::testing::Test {
+protected:
+    void SetUp() override
+    {
+        dir = fs::temp_directory_path() / ("spheremap-hostile-" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+        fs::remove_all(dir);
+        fs::create_directories(dir);
+        setenv("SPHEREMAP_CACHE", "off", 1);
+    }
+    void TearDown() override
+    {
+        unsetenv("SPHEREMAP_CACHE");
+        fs::remove_all(dir);
+    }
+
+    // A small real image with detail (noise compresses badly, so truncation bites).
+    fs::path makeWithOiio(const std::string& name, int width, int height, std::uint32_t seed = 12345)
+    {
+        const fs::path path = dir / name;
+        auto out = OIIO::ImageOutput::create(path.string());
+        EXPECT_TRUE(out && out->open(path.string(), OIIO::ImageSpec(width, height, 3, OIIO::TypeDesc::UINT8)));
+        std::vector<unsigned char> row(std::size_t(width) * 3);
+        for (int y = 0; y < height; ++y) {
+            for (auto& v : row) v = (seed = seed * 1664525u + 1013904223u) >> 24;
+            out->write_scanline(y, 0, OIIO::TypeDesc::UINT8, row.data());
+        }
+        out->close();
+        return path;
+    }
+
+    fs::path dir;
+};
+
+}  // namespace
+
+TEST_F(HostileImages, AHeaderClaimingAHugeSizeIsRefusedBeforeDecoding)
+{
+    const fs::path path = dir / "claims.png";
+    spit(path, pngWith(60000, 60000, 8, deflatedZeroRows(1, 10)));
+    ASSERT_LT(fs::file_size(path), 100u);
+    resetPeak();
+    const long before = currentMegabytes();
+    const std::string error = errorOf(path);
+    EXPECT_NE(error.find("60000x60000"), std::string::npos) << error;
+    EXPECT_NE(error.find("scale it"), std::string::npos) << error;
+    EXPECT_LT(peakMegabytes() - before, 100) << "allocated before the check";
+}
+
+TEST_F(HostileImages, AValidButEnormousPngIsRefusedWithoutAllocatingIt)
+{
+    // 30000 x 30000 one-bit gray: a valid file of ~100 kB that would expand to 900 Mpixel.
+    const fs::path path = dir / "enormous.png";
+    spit(path, pngWith(30000, 30000, 1, deflatedZeroRows(30000, 30000 / 8)));
+    resetPeak();
+    const long before = currentMegabytes();
+    const auto start = std::chrono::steady_clock::now();
+    const std::string error = errorOf(path);
+    EXPECT_NE(error.find("30000x30000"), std::string::npos) << error;
+    EXPECT_LT(peakMegabytes() - before, 100);
+    EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(5));
+}
+
+TEST_F(HostileImages, ALargeJpegIsDecodedReducedWithBoundedMemory)
+{
+    const fs::path path = makeWithOiio("large.jpg", 16384, 8192);
+    resetPeak();
+    const long before = currentMegabytes();
+    const auto start = std::chrono::steady_clock::now();
+    const Image image = loadImage(path);
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const long peak = peakMegabytes() - before;
+    std::printf("16384x8192 JPEG -> %dx%d in %.2f s, peak +%ld MB (full size would be %d MB)\n", image.width, image.height,
+                seconds, peak, 16384 * 8192 * 4 / (1 << 20));
+    EXPECT_EQ(image.width, 4096);
+    EXPECT_EQ(image.height, 2048);
+    EXPECT_LT(peak, 250);
+}
+
+TEST_F(HostileImages, TruncatedJpegAndPngAreReported)
+{
+    for (const char* name : {"t.jpg", "t.png"}) {
+        SCOPED_TRACE(name);
+        const fs::path path = makeWithOiio(name, 256, 256);
+        EXPECT_NO_THROW(loadImage(path));
+        const std::string whole = slurp(path);
+        spit(path, whole.substr(0, whole.size() * 6 / 10));
+        const std::string error = errorOf(path);
+        EXPECT_NE(error.find(path.string()), std::string::npos) << error;
+        EXPECT_NE(error.find("truncated"), std::string::npos) << error;
+    }
+}
+
+class Cache : public HostileImages {
+protected:
+    void SetUp() override
+    {
+        HostileImages::SetUp();
+        setenv("SPHEREMAP_CACHE", (dir / "cache").c_str(), 1);
+        source = makeWithOiio("map.png", 64, 32);
+        decoded = loadImage(source);  // writes the entry
+        entry = cachedTexturePath(dir / "cache", textureCacheKey(source, kTextureCacheVariant));
+        ASSERT_TRUE(fs::is_regular_file(entry));
+    }
+    fs::path source, entry;
+    Image decoded;
+};
+
+TEST_F(Cache, AnEntryClaimingAHugeSizeIsDeletedAndRebuilt)
+{
+    std::string bytes = slurp(entry);
+    const std::uint32_t huge = 60000;
+    const std::size_t sizeAt = bytes.size() - decoded.rgba.size() - 16;  // width, height, checksum before the pixels
+    std::memcpy(bytes.data() + sizeAt, &huge, 4);
+    std::memcpy(bytes.data() + sizeAt + 4, &huge, 4);
+    spit(entry, bytes);
+    resetPeak();
+    const long before = currentMegabytes();
+    EXPECT_TRUE(loadImage(source).rgba == decoded.rgba);
+    EXPECT_LT(peakMegabytes() - before, 100);
+    EXPECT_EQ(slurp(entry).size(), fs::file_size(entry));
+    EXPECT_NE(slurp(entry), bytes) << "the bad entry was not rebuilt";
+}
+
+TEST_F(Cache, AFlippedPixelFailsTheChecksumAndIsRebuilt)
+{
+    std::string bytes = slurp(entry);
+    bytes[bytes.size() - 5] ^= 0x40;  // a plausible entry with one wrong byte
+    spit(entry, bytes);
+    EXPECT_TRUE(loadImage(source).rgba == decoded.rgba);
+    EXPECT_NE(slurp(entry), bytes);
+}
+
+TEST_F(Cache, AFifoInPlaceOfAnEntryDoesNotHang)
+{
+    fs::remove(entry);
+    ASSERT_EQ(mkfifo(entry.c_str(), 0644), 0);
+    EXPECT_TRUE(loadImage(source).rgba == decoded.rgba);
+    EXPECT_TRUE(fs::is_regular_file(entry)) << "the FIFO was not replaced by a real entry";
+}
+
+TEST_F(Cache, AFileReplacedWithTheSameSizeAndMtimeIsNoticed)
+{
+    struct stat before {};
+    ASSERT_EQ(stat(source.c_str(), &before), 0);
+    const fs::path other = makeWithOiio("other.png", 64, 32, 777);  // new content, a new inode
+    ASSERT_EQ(fs::file_size(other), fs::file_size(source));
+    const Image otherPixels = loadImage(other);
+    ASSERT_FALSE(otherPixels.rgba == decoded.rgba);
+    fs::rename(other, source);
+    const timespec times[2] = {before.st_atim, before.st_mtim};  // same mtime, to the nanosecond
+    ASSERT_EQ(utimensat(AT_FDCWD, source.c_str(), times, 0), 0);
+    EXPECT_TRUE(loadImage(source).rgba == otherPixels.rgba) << "showed the old map";
+}
+
+TEST_F(HostileImages, APermissionProblemSaysPermissionDenied)
+{
+    const fs::path path = makeWithOiio("private.png", 8, 8);
+    fs::permissions(path, fs::perms::none);
+    std::string error;
+    if (geteuid() == 0) {
+        // Root reads anything: ask as nobody, in a child that only runs the file check.
+        int fds[2];
+        ASSERT_EQ(pipe(fds), 0);
+        const pid_t child = fork();
+        if (child == 0) {
+            close(fds[0]);
+            std::string what = "(no error)";
+            if (setgid(65534) == 0 && setuid(65534) == 0) what = errorOf(path);
+            (void)!write(fds[1], what.data(), what.size());
+            _exit(0);
+        }
+        close(fds[1]);
+        char buffer[1024];
+        for (ssize_t n; (n = read(fds[0], buffer, sizeof buffer)) > 0;) error.append(buffer, std::size_t(n));
+        close(fds[0]);
+        waitpid(child, nullptr, 0);
+    } else {
+        error = errorOf(path);
+    }
+    EXPECT_NE(error.find("permission denied"), std::string::npos) << error;
+    EXPECT_NE(error.find(path.string()), std::string::npos) << error;
+    EXPECT_EQ(error.find("use a PNG"), std::string::npos) << error;
+}
+
+TEST_F(HostileImages, AnUnwritableOutputSaysWhy)
+{
+    spit(dir / "a-file", "x");
+    Image image(2, 2);
+    for (const char* name : {"a-file/out.png", "a-file/out.ppm"}) {
+        SCOPED_TRACE(name);
+        try {
+            writeImage(dir / name, image);
+            FAIL() << "no error";
+        } catch (const InputError& e) {
+            const std::string what = e.what();
+            EXPECT_NE(what.find("Not a directory"), std::string::npos) << what;
+            EXPECT_EQ(what.find("unknown error"), std::string::npos) << what;
+        }
+    }
+}
