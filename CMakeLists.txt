@@ -56,6 +56,7 @@ add_custom_command(
 add_library(spheremap_app STATIC
   app/image.cpp
   app/texture_cache.cpp
+  app/decoder.cpp
   app/install_paths.cpp
   app/mesh.cpp
   app/mesh_io.cpp
@@ -77,8 +78,10 @@ add_library(spheremap_app STATIC
   app/bench.cpp
   ${CMAKE_BINARY_DIR}/generated/shaders.cpp)
 target_include_directories(spheremap_app PUBLIC app)
+# The child decoder's system-call filter (app/decoder.hpp).
+pkg_check_modules(SECCOMP REQUIRED IMPORTED_TARGET libseccomp)
 target_link_libraries(spheremap_app PUBLIC
-  glm::glm tomlplusplus::tomlplusplus CLI11::CLI11
+  PkgConfig::SECCOMP glm::glm tomlplusplus::tomlplusplus CLI11::CLI11
   tinyobjloader::tinyobjloader TinyGLTF::TinyGLTF Threads::Threads ${CMAKE_DL_LIBS})
 
 # OpenImageIO lives in a module loaded on first use (app/image_codec.hpp says why).

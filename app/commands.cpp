@@ -7,6 +7,7 @@
 
 #include "bake.hpp"
 #include "bench.hpp"
+#include "decoder.hpp"
 #include "gallery.hpp"
 #include "loop.hpp"
 #include "session.hpp"
@@ -143,6 +144,9 @@ int bake(const std::string& folder)
 
 int runCommandLine(int argc, char** argv, const Platform& platform)
 {
+    // The child decoder (decoder.hpp): hidden, and outside CLI11 so it stays small.
+    if (argc >= 2 && std::string_view(argv[1]) == "decode-child") return runDecoderChild(argc, argv);
+    useChildDecoder("/proc/self/exe");
     const OpenDisplay& openDisplay = platform.openDisplay;
     CLI::App app{"spheremap: a sphere-mapped object for kiosk displays"};
     app.require_subcommand(0, 1);

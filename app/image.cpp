@@ -16,6 +16,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "decoder.hpp"
 #include "image_codec.hpp"
 #include "install_paths.hpp"
 #include "texture_cache.hpp"
@@ -148,7 +149,16 @@ Image loadImage(const fs::path& path)
     const fs::path folder = textureCacheFolder();
     const std::string key = folder.empty() ? std::string{} : textureCacheKey(path, kTextureCacheVariant);
     if (auto cached = readCachedTexture(folder, key)) return std::move(*cached);
-    Image image = decodeImageFile(path);
+    // A cache miss: the file is decoded by a confined child (decoder.hpp), never here.
+    CodecModule& module = CodecModule::get();
+    if (!module.failure.empty()) throw ImageModuleMissing(module.failure, false);
+    Image image;
+    try {
+        image = decodeImageAtArmsLength(path);
+    } catch (const ImageModuleMissing& e) {
+        module.failure = e.what();  // the child found no module: neither will the next one
+        throw;
+    }
     writeCachedTexture(folder, key, image);
     return image;
 }
@@ -202,8 +212,10 @@ void writePpm(const fs::path& path, const Image& image)
 void writeImage(const fs::path& path, const Image& image)
 {
     if (image.empty()) throw InputError(path.string() + ": nothing to write (the image is empty)");
-    checkWritable(path);
-    if (path.extension() == ".ppm") return writePpm(path, image);
+    if (path.extension() == ".ppm") {
+        checkWritable(path);
+        return writePpm(path, image);
+    }
     const ImageCodec* codec = nullptr;
     try {
         codec = &CodecModule::get().require();
@@ -211,6 +223,7 @@ void writeImage(const fs::path& path, const Image& image)
         throw ImageModuleMissing(path.string() + ": cannot write a PNG: " + e.what() + " (or write a .ppm)",
                                  e.firstReport);
     }
+    checkWritable(path);
     std::string failure;
     if (!codec->write(path.string(), image, failure)) throw InputError(failure);
 }

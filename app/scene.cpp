@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include "bake.hpp"
+#include "decoder.hpp"
 #include "install_paths.hpp"
 
 namespace spheremap {
@@ -92,7 +93,7 @@ Image loadMask(const std::filesystem::path& path, const Warn& warn)
 Mesh loadSceneMesh(const std::string& nameOrPath, const Warn& warn)
 {
     try {
-        return makeNamedMesh(nameOrPath);
+        return loadNamedMeshAtArmsLength(nameOrPath);
     } catch (const InputError& e) {
         warn(std::string(e.what()) + "; showing the built-in torus knot");
         return makeNamedMesh("torus-knot");

@@ -51,6 +51,10 @@ spheremap_test(test_image_hostile unit test_image_hostile.cpp)
 target_link_libraries(test_image_hostile PRIVATE PkgConfig::OIIO ZLIB::ZLIB)
 add_dependencies(test_image_hostile spheremap_oiio)
 
+# The child decoder, with the real binary as the child (crash, spin, sleep, flood).
+spheremap_test(test_decoder unit test_decoder.cpp)
+add_dependencies(test_decoder spheremap)
+
 # What a package ships (the binary without its debug info) names no path of this build.
 if(NOT SPHEREMAP_DEV_PATHS)
   add_test(NAME release_binary_has_no_build_paths COMMAND sh -c

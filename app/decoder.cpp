@@ -1,0 +1,433 @@
+#include "decoder.hpp"
+
+#include <cerrno>
+#include <cmath>
+#include <functional>
+#include <chrono>
+#include <csignal>
+#include <cstdlib>
+#include <cstring>
+#include <thread>
+
+#include <fcntl.h>
+#include <poll.h>
+#include <seccomp.h>
+#include <spawn.h>
+#include <sys/prctl.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include "image_codec.hpp"
+
+extern char** environ;
+
+namespace spheremap {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// The reply: this header, then `payloadBytes` of pixels, vertices + indices, or a message.
+enum class Status : std::uint32_t { Ok = 0, Refused = 1, ModuleMissing = 2 };
+struct ReplyHeader {
+    char magic[4] = {'S', 'M', 'D', '1'};
+    Status status = Status::Ok;
+    std::uint64_t first = 0;   // image width, or vertex count
+    std::uint64_t second = 0;  // image height, or index count
+    std::uint64_t flags = 0;   // mesh: 1 if closed
+    std::uint64_t payloadBytes = 0;
+};
+constexpr std::uint64_t kMaxMessage = 4096;
+
+const char* misbehaviourName(Misbehaviour m)
+{
+    switch (m) {
+    case Misbehaviour::Crash: return "crash";
+    case Misbehaviour::Spin: return "spin";
+    case Misbehaviour::Sleep: return "sleep";
+    case Misbehaviour::Flood: return "flood";
+    default: return "none";
+    }
+}
+
+struct DecoderSetting {
+    fs::path executable;
+};
+DecoderSetting& decoderSetting()
+{
+    static DecoderSetting setting;  // process-wide, like the image module it stands in for
+    return setting;
+}
+
+bool writeAll(int fd, const void* data, std::size_t size)
+{
+    const auto* at = static_cast<const char*>(data);
+    while (size > 0) {
+        const ssize_t n = write(fd, at, size);
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0) return false;
+        at += n;
+        size -= std::size_t(n);
+    }
+    return true;
+}
+
+// The running child; killed and reaped on every way out.
+class Child {
+public:
+    Child(const fs::path& executable, const std::vector<std::string>& args)
+    {
+        int fds[2];
+        if (pipe2(fds, O_CLOEXEC) != 0) throw std::runtime_error(std::string("pipe: ") + std::strerror(errno));
+        output_ = fds[0];
+        posix_spawn_file_actions_t actions;
+        posix_spawn_file_actions_init(&actions);
+        posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
+        posix_spawn_file_actions_adddup2(&actions, fds[1], 1);
+        posix_spawn_file_actions_addopen(&actions, 2, "/dev/null", O_WRONLY, 0);
+        posix_spawnattr_t attributes;
+        posix_spawnattr_init(&attributes);
+        sigset_t none, all;
+        sigemptyset(&none);
+        sigfillset(&all);
+        posix_spawnattr_setsigmask(&attributes, &none);   // the loop may block signals it reads itself
+        posix_spawnattr_setsigdefault(&attributes, &all);
+        posix_spawnattr_setflags(&attributes, POSIX_SPAWN_SETSIGMASK | POSIX_SPAWN_SETSIGDEF);
+        std::vector<char*> argv;
+        for (const auto& arg : args) argv.push_back(const_cast<char*>(arg.c_str()));
+        argv.push_back(nullptr);
+        const int error = posix_spawn(&pid_, executable.c_str(), &actions, &attributes, argv.data(), environ);
+        posix_spawn_file_actions_destroy(&actions);
+        posix_spawnattr_destroy(&attributes);
+        close(fds[1]);
+        if (error != 0) {
+            pid_ = -1;
+            throw std::runtime_error("cannot start the decoder " + executable.string() + ": " + std::strerror(error));
+        }
+    }
+    ~Child()
+    {
+        if (output_ >= 0) close(output_);
+        if (pid_ > 0) {
+            kill(pid_, SIGKILL);
+            waitpid(pid_, nullptr, 0);
+        }
+    }
+    Child(const Child&) = delete;
+    Child& operator=(const Child&) = delete;
+
+    int output() const { return output_; }
+
+    // Waits for the exit until `deadline`, then kills it. Returns the wait status, and
+    // whether it had to be killed.
+    int finish(std::chrono::steady_clock::time_point deadline, bool& killed)
+    {
+        killed = false;
+        int status = 0;
+        for (;;) {
+            const pid_t done = waitpid(pid_, &status, WNOHANG);
+            if (done == pid_ || (done < 0 && errno != EINTR)) break;
+            if (std::chrono::steady_clock::now() >= deadline) {
+                kill(pid_, SIGKILL);
+                waitpid(pid_, &status, 0);
+                killed = true;
+                break;
+            }
+            std::this_thread::sleep_for(std::chrono::milliseconds(2));
+        }
+        pid_ = -1;
+        return status;
+    }
+
+private:
+    pid_t pid_ = -1;
+    int output_ = -1;
+};
+
+enum class ReadResult { Done, Eof, TimedOut };
+
+// Reads exactly `size` bytes before `deadline`.
+ReadResult readUntil(int fd, void* data, std::size_t size, std::chrono::steady_clock::time_point deadline)
+{
+    auto* at = static_cast<char*>(data);
+    while (size > 0) {
+        const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
+        if (left.count() <= 0) return ReadResult::TimedOut;
+        pollfd p{fd, POLLIN, 0};
+        const int ready = poll(&p, 1, int(std::min<long long>(left.count(), 1000)));
+        if (ready < 0 && errno == EINTR) continue;
+        if (ready <= 0) continue;
+        const ssize_t n = read(fd, at, size);
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0) return ReadResult::Eof;
+        at += n;
+        size -= std::size_t(n);
+    }
+    return ReadResult::Done;
+}
+
+std::string describeEnd(int status, bool killed, const DecoderLimits& limits)
+{
+    if (killed) return "the decoder did not finish within " + std::to_string(limits.wallSeconds) + " s and was stopped";
+    if (WIFSIGNALED(status)) {
+        const int signal = WTERMSIG(status);
+        if (signal == SIGXCPU || signal == SIGKILL)
+            return "the decoder used more than " + std::to_string(limits.cpuSeconds) + " s of CPU and was stopped";
+        if (signal == SIGSYS) return "the decoder tried something it may not (a forbidden system call) and was stopped";
+        return std::string("the decoder crashed (") + sigabbrev_np(signal) + ", " + strsignal(signal) + ")";
+    }
+    if (WIFEXITED(status)) return "the decoder failed (exit status " + std::to_string(WEXITSTATUS(status)) + ")";
+    return "the decoder failed";
+}
+
+// Runs the child and returns its validated header and payload, or throws InputError.
+ReplyHeader runChild(const fs::path& executable, const std::string& kind, const fs::path& file,
+                     const DecoderLimits& limits, Misbehaviour misbehaviour, std::vector<std::uint8_t>& payload,
+                     const std::function<bool(const ReplyHeader&)>& consistent)
+{
+    using Clock = std::chrono::steady_clock;
+    const std::string name = file.string();
+    const auto deadline = Clock::now() + std::chrono::seconds(limits.wallSeconds);
+    Child child(executable, {"spheremap", "decode-child", kind, name, misbehaviourName(misbehaviour),
+                             std::to_string(limits.addressSpaceBytes), std::to_string(limits.cpuSeconds),
+                             std::to_string(limits.maxOutputBytes)});
+    auto failure = [&](const std::string& why) {
+        return InputError(name + ": " + why + "; the file may be damaged or hostile (re-export it)");
+    };
+    // The pipe ended early or the time ran out: say how the child ended.
+    auto ended = [&](ReadResult result) {
+        bool killed = false;
+        const int status = child.finish(result == ReadResult::TimedOut ? Clock::now() : deadline, killed);
+        return failure(describeEnd(status, killed || result == ReadResult::TimedOut, limits));
+    };
+    ReplyHeader header;
+    if (const auto got = readUntil(child.output(), &header, sizeof header, deadline); got != ReadResult::Done) throw ended(got);
+    const bool message = header.status != Status::Ok;
+    if (std::memcmp(header.magic, "SMD1", 4) != 0) throw failure("the decoder's reply is garbled");
+    if (header.payloadBytes > (message ? kMaxMessage : limits.maxOutputBytes))
+        throw failure("the decoder's output is larger than its limit (" + std::to_string(limits.maxOutputBytes >> 20) + " MB)");
+    if (!message && !consistent(header)) throw failure("the decoder's reply is inconsistent");
+    payload.resize(std::size_t(header.payloadBytes));  // bounded by the checks above
+    if (const auto got = readUntil(child.output(), payload.data(), payload.size(), deadline); got != ReadResult::Done)
+        throw ended(got);
+    char extra;  // nothing may follow the reply; a child that lingers after it is stopped
+    const auto grace = std::min(deadline, Clock::now() + std::chrono::seconds(2));
+    if (readUntil(child.output(), &extra, 1, grace) == ReadResult::Done) throw failure("the decoder wrote more than its reply");
+    bool killed = false;
+    child.finish(grace, killed);
+    if (header.status != Status::Ok) {
+        const std::string text(payload.begin(), payload.end());
+        if (header.status == Status::ModuleMissing) throw ImageModuleMissing(text, true);
+        throw InputError(text);
+    }
+    return header;
+}
+
+// --- the child's side ---
+
+void applyLimits(const DecoderLimits& limits)
+{
+    auto limit = [](int resource, rlim_t soft, rlim_t hard) {
+        const rlimit value{soft, hard};
+        setrlimit(resource, &value);
+    };
+#ifndef SPHEREMAP_SANITIZE  // AddressSanitizer reserves terabytes of address space
+    limit(RLIMIT_AS, limits.addressSpaceBytes, limits.addressSpaceBytes);
+#endif
+    limit(RLIMIT_CPU, rlim_t(limits.cpuSeconds), rlim_t(limits.cpuSeconds) + 1);  // SIGXCPU, then SIGKILL
+    limit(RLIMIT_FSIZE, 0, 0);  // no file may grow (pipes are not files)
+    limit(RLIMIT_NOFILE, 64, 64);
+    limit(RLIMIT_CORE, 0, 0);
+    prctl(PR_SET_NO_NEW_PRIVS, 1, 0, 0, 0);
+    prctl(PR_SET_PDEATHSIG, SIGKILL, 0, 0, 0);  // never outlive the show
+}
+
+// Allows everything a decoder needs (reading files, mapping libraries, threads) and
+// refuses writing files, changing the file system, the network, running programs and
+// signalling other processes.
+bool applySeccomp()
+{
+    scmp_filter_ctx filter = seccomp_init(SCMP_ACT_ALLOW);
+    if (!filter) return false;
+    const auto refuse = SCMP_ACT_ERRNO(EPERM);
+    for (const int call : {SCMP_SYS(socket), SCMP_SYS(socketpair), SCMP_SYS(connect), SCMP_SYS(bind), SCMP_SYS(listen),
+                           SCMP_SYS(accept), SCMP_SYS(accept4), SCMP_SYS(sendto), SCMP_SYS(sendmsg), SCMP_SYS(sendmmsg),
+                           SCMP_SYS(execve), SCMP_SYS(execveat), SCMP_SYS(ptrace), SCMP_SYS(process_vm_writev),
+                           SCMP_SYS(mkdir), SCMP_SYS(mkdirat), SCMP_SYS(unlink), SCMP_SYS(unlinkat), SCMP_SYS(rmdir),
+                           SCMP_SYS(rename), SCMP_SYS(renameat), SCMP_SYS(renameat2), SCMP_SYS(link), SCMP_SYS(linkat),
+                           SCMP_SYS(symlink), SCMP_SYS(symlinkat), SCMP_SYS(truncate), SCMP_SYS(ftruncate),
+                           SCMP_SYS(chmod), SCMP_SYS(fchmod), SCMP_SYS(fchmodat), SCMP_SYS(chown), SCMP_SYS(fchown),
+                           SCMP_SYS(lchown), SCMP_SYS(fchownat), SCMP_SYS(mknod), SCMP_SYS(mknodat), SCMP_SYS(creat),
+                           SCMP_SYS(utimensat), SCMP_SYS(utimes), SCMP_SYS(setxattr), SCMP_SYS(fsetxattr),
+                           SCMP_SYS(lsetxattr), SCMP_SYS(memfd_create), SCMP_SYS(tkill), SCMP_SYS(mount)})
+        seccomp_rule_add(filter, refuse, call, 0);  // a call this architecture lacks is skipped
+    // open(2) and openat(2) only for reading; openat2 hides its flags in a struct, so none.
+    for (const unsigned flag : {unsigned(O_WRONLY), unsigned(O_RDWR)}) {
+        seccomp_rule_add(filter, refuse, SCMP_SYS(open), 1, SCMP_A1(SCMP_CMP_MASKED_EQ, O_ACCMODE, flag));
+        seccomp_rule_add(filter, refuse, SCMP_SYS(openat), 1, SCMP_A2(SCMP_CMP_MASKED_EQ, O_ACCMODE, flag));
+    }
+    for (const unsigned flag : {unsigned(O_CREAT), unsigned(O_TRUNC)}) {
+        seccomp_rule_add(filter, refuse, SCMP_SYS(open), 1, SCMP_A1(SCMP_CMP_MASKED_EQ, flag, flag));
+        seccomp_rule_add(filter, refuse, SCMP_SYS(openat), 1, SCMP_A2(SCMP_CMP_MASKED_EQ, flag, flag));
+    }
+    seccomp_rule_add(filter, SCMP_ACT_ERRNO(ENOSYS), SCMP_SYS(openat2), 0);
+    // Writes only to the reply pipe (1) and stderr (2, /dev/null).
+    for (const int call : {SCMP_SYS(write), SCMP_SYS(writev), SCMP_SYS(pwrite64), SCMP_SYS(pwritev), SCMP_SYS(pwritev2)})
+        seccomp_rule_add(filter, refuse, call, 1, SCMP_A0(SCMP_CMP_GT, 2));
+    // Signals only to itself (abort and raise use tgkill/kill with its own pid).
+    const auto self = scmp_datum_t(getpid());
+    seccomp_rule_add(filter, refuse, SCMP_SYS(kill), 1, SCMP_A0(SCMP_CMP_NE, self));
+    seccomp_rule_add(filter, refuse, SCMP_SYS(tgkill), 1, SCMP_A0(SCMP_CMP_NE, self));
+    const bool loaded = seccomp_load(filter) == 0;
+    seccomp_release(filter);
+    return loaded;
+}
+
+void misbehave(const std::string& how, const DecoderLimits& limits)
+{
+    if (how == "crash") std::raise(SIGSEGV);
+    if (how == "spin") {
+        volatile std::uint64_t counter = 0;
+        for (;;) counter = counter + 1;
+    }
+    if (how == "sleep") std::this_thread::sleep_for(std::chrono::hours(1));
+    if (how == "flood") {
+        ReplyHeader header;
+        header.first = header.second = 1u << 20;
+        header.payloadBytes = limits.maxOutputBytes * 4;
+        writeAll(1, &header, sizeof header);
+        std::vector<char> junk(1 << 16, 'x');
+        while (writeAll(1, junk.data(), junk.size())) {
+        }
+        _exit(0);
+    }
+}
+
+int reply(Status status, std::uint64_t first, std::uint64_t second, std::uint64_t flags,
+          std::initializer_list<std::pair<const void*, std::size_t>> parts)
+{
+    ReplyHeader header;
+    header.status = status;
+    header.first = first;
+    header.second = second;
+    header.flags = flags;
+    for (const auto& part : parts) header.payloadBytes += part.second;
+    bool ok = writeAll(1, &header, sizeof header);
+    for (const auto& part : parts) ok = ok && writeAll(1, part.first, part.second);
+    return ok ? 0 : 1;
+}
+
+int replyError(Status status, std::string message)
+{
+    if (message.size() > kMaxMessage) message.resize(kMaxMessage);
+    return reply(status, 0, 0, 0, {{message.data(), message.size()}});
+}
+
+}  // namespace
+
+void useChildDecoder(const fs::path& executable) { decoderSetting().executable = executable; }
+bool childDecoderEnabled() { return !decoderSetting().executable.empty(); }
+
+Image decodeImageInChild(const fs::path& executable, const fs::path& file, const DecoderLimits& limits,
+                         Misbehaviour misbehaviour)
+{
+    std::vector<std::uint8_t> payload;
+    const ReplyHeader header = runChild(executable, "image", file, limits, misbehaviour, payload, [](const ReplyHeader& h) {
+        return h.first >= 1 && h.second >= 1 && h.first <= std::uint64_t(kMaxDecodedSide) &&
+               h.second <= std::uint64_t(kMaxDecodedSide) && h.payloadBytes == h.first * h.second * 4;
+    });
+    Image image;
+    image.width = int(header.first);
+    image.height = int(header.second);
+    image.rgba = std::move(payload);
+    return image;
+}
+
+Mesh decodeMeshInChild(const fs::path& executable, const fs::path& file, const DecoderLimits& limits,
+                       Misbehaviour misbehaviour)
+{
+    std::vector<std::uint8_t> payload;
+    const ReplyHeader header = runChild(executable, "mesh", file, limits, misbehaviour, payload, [](const ReplyHeader& h) {
+        return h.first >= 3 && h.second >= 3 && h.first <= (std::uint64_t(1) << 32) && h.second % 3 == 0 &&
+               h.payloadBytes == h.first * sizeof(Vertex) + h.second * sizeof(std::uint32_t);
+    });
+    Mesh mesh;
+    mesh.vertices.resize(std::size_t(header.first));
+    mesh.indices.resize(std::size_t(header.second));
+    std::memcpy(mesh.vertices.data(), payload.data(), mesh.vertices.size() * sizeof(Vertex));
+    std::memcpy(mesh.indices.data(), payload.data() + mesh.vertices.size() * sizeof(Vertex), mesh.indices.size() * 4);
+    mesh.closed = header.flags & 1;
+    // The arrays are the child's word: check what the GPU would trust.
+    for (const std::uint32_t index : mesh.indices)
+        if (index >= mesh.vertices.size()) throw InputError(file.string() + ": the decoder returned a bad index (re-export it)");
+    for (const Vertex& v : mesh.vertices)
+        if (!std::isfinite(v.position.x + v.position.y + v.position.z + v.normal.x + v.normal.y + v.normal.z + v.uv.x + v.uv.y))
+            throw InputError(file.string() + ": the decoder returned non-finite numbers (re-export it)");
+    return mesh;
+}
+
+static Misbehaviour misbehaviourFromEnvironment()
+{
+    const char* value = std::getenv("SPHEREMAP_DECODER_TEST");
+    const std::string how = value ? value : "";
+    for (const Misbehaviour m : {Misbehaviour::Crash, Misbehaviour::Spin, Misbehaviour::Sleep, Misbehaviour::Flood})
+        if (how == misbehaviourName(m)) return m;
+    return Misbehaviour::None;
+}
+
+Image decodeImageAtArmsLength(const fs::path& file)
+{
+    if (!childDecoderEnabled()) return decodeImageFile(file);
+    return decodeImageInChild(decoderSetting().executable, file, DecoderLimits{}, misbehaviourFromEnvironment());
+}
+
+Mesh loadNamedMeshAtArmsLength(const std::string& nameOrPath)
+{
+    const bool builtIn = nameOrPath == "sphere" || nameOrPath == "torus" || nameOrPath == "torus-knot";
+    if (builtIn || !childDecoderEnabled()) return makeNamedMesh(nameOrPath);
+    return decodeMeshInChild(decoderSetting().executable, nameOrPath, DecoderLimits{}, misbehaviourFromEnvironment());
+}
+
+int runDecoderChild(int argc, char** argv)
+{
+    if (argc != 8) return 2;
+    const std::string kind = argv[2], file = argv[3], misbehaviour = argv[4];
+    DecoderLimits limits;
+    try {
+        limits.addressSpaceBytes = std::stoull(argv[5]);
+        limits.cpuSeconds = std::stoi(argv[6]);
+        limits.maxOutputBytes = std::stoull(argv[7]);
+    } catch (const std::exception&) {
+        return 2;
+    }
+    applyLimits(limits);
+    if (!applySeccomp()) return replyError(Status::Refused, file + ": cannot confine the decoder (seccomp failed)");
+    misbehave(misbehaviour, limits);
+    try {
+        if (kind == "image") {
+            configureImageLibrary(1);
+            const Image image = decodeImageFile(file);
+            return reply(Status::Ok, std::uint64_t(image.width), std::uint64_t(image.height), 0,
+                         {{image.rgba.data(), image.rgba.size()}});
+        }
+        if (kind == "mesh") {
+            const Mesh mesh = makeNamedMesh(file);
+            return reply(Status::Ok, mesh.vertices.size(), mesh.indices.size(), mesh.closed ? 1 : 0,
+                         {{mesh.vertices.data(), mesh.vertices.size() * sizeof(Vertex)},
+                          {mesh.indices.data(), mesh.indices.size() * sizeof(std::uint32_t)}});
+        }
+        return replyError(Status::Refused, "unknown decoder kind " + kind);
+    } catch (const ImageModuleMissing& e) {
+        return replyError(Status::ModuleMissing, e.what());
+    } catch (const InputError& e) {
+        return replyError(Status::Refused, e.what());
+    } catch (const std::bad_alloc&) {
+        return replyError(Status::Refused, file + ": needs more memory than the decoder may use (" +
+                                               std::to_string(limits.addressSpaceBytes >> 20) + " MB); make it smaller");
+    } catch (const std::exception& e) {
+        return replyError(Status::Refused, file + ": " + e.what());
+    }
+}
+
+}  // namespace spheremap

@@ -1,0 +1,50 @@
+// Decoding at arm's length: images and model files come from whoever made them, so the
+// third-party parsers (OpenImageIO, tinyobjloader, tinygltf) run in a short-lived child
+// of this binary (re-executed, with a hidden subcommand) under limits on memory, CPU time,
+// files and output, with a seccomp filter that forbids writing files and the network.
+// The child hands back plain pixels or vertex/index arrays over a pipe; a crash, hang,
+// bomb or library bug in it becomes one InputError naming the file.
+#pragma once
+
+#include <filesystem>
+#include <string>
+
+#include "image.hpp"
+#include "mesh.hpp"
+
+namespace spheremap {
+
+struct DecoderLimits {
+    std::uint64_t addressSpaceBytes = std::uint64_t(3) << 30;  // the image module maps ~270 libraries
+    int cpuSeconds = 20;
+    int wallSeconds = 30;
+    std::uint64_t maxOutputBytes = std::uint64_t(256) << 20;
+};
+
+// What a test asks the child to do instead of decoding (hidden: for tests of the parent).
+enum class Misbehaviour { None, Crash, Spin, Sleep, Flood };
+
+// The binary to run as the decoder (normally /proc/self/exe of spheremap itself); empty:
+// decode in this process (library users and unit tests that link the app directly).
+void useChildDecoder(const std::filesystem::path& executable);
+bool childDecoderEnabled();
+
+// Decode in a child when enabled. Throw InputError naming the file on any failure.
+// $SPHEREMAP_DECODER_TEST (crash, spin, sleep or flood; for tests only) makes the child
+// misbehave instead of decoding, to show what the show does then.
+Image decodeImageAtArmsLength(const std::filesystem::path& file);
+// A built-in name (sphere, torus, torus-knot) is made here; a file is decoded in a child.
+Mesh loadNamedMeshAtArmsLength(const std::string& nameOrPath);
+
+// The same with explicit executable, limits and misbehaviour (for tests).
+Image decodeImageInChild(const std::filesystem::path& executable, const std::filesystem::path& file,
+                         const DecoderLimits& limits, Misbehaviour misbehaviour = Misbehaviour::None);
+Mesh decodeMeshInChild(const std::filesystem::path& executable, const std::filesystem::path& file,
+                       const DecoderLimits& limits, Misbehaviour misbehaviour = Misbehaviour::None);
+
+// The child's side, `spheremap decode-child KIND FILE MISBEHAVIOUR AS_BYTES CPU_SECONDS
+// OUTPUT_BYTES` (KIND: image or mesh): applies the limits, decodes, writes the reply to
+// stdout; returns the exit status.
+int runDecoderChild(int argc, char** argv);
+
+}  // namespace spheremap

@@ -1,0 +1,164 @@
+// The child decoder: the real binary as the child, decoding for real and misbehaving on
+// request (crash, CPU spin, sleep past the wall clock, flood of output). Each ends in one
+// InputError naming the file, and the process that asked survives; through the binary,
+// the show goes on with the built-in picture.
+#include <chrono>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+
+#include "decoder.hpp"
+#include "headless.hpp"
+
+using namespace spheremap;
+
+namespace {
+
+namespace fs = std::filesystem;
+
+class ChildDecoder : public ::testing::Test {
+protected:
+    void SetUp() override
+    {
+        dir = fs::temp_directory_path() / ("spheremap-decoder-" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+        fs::remove_all(dir);
+        fs::create_directories(dir);
+        setenv("SPHEREMAP_CACHE", "off", 1);
+        Image image(6, 4);
+        for (int y = 0; y < 4; ++y)
+            for (int x = 0; x < 6; ++x) {
+                std::uint8_t* p = image.pixel(x, y);
+                p[0] = std::uint8_t(40 * x), p[1] = std::uint8_t(60 * y), p[2] = 7, p[3] = 255;
+            }
+        picture = dir / "map.png";
+        writeImage(picture, image);
+        std::ofstream(dir / "tetra.obj") << "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n";
+    }
+    void TearDown() override
+    {
+        unsetenv("SPHEREMAP_CACHE");
+        fs::remove_all(dir);
+    }
+
+    // The error a misbehaving child ends in, and how long the parent waited for it.
+    std::string failureOf(Misbehaviour how, const DecoderLimits& limits, double& seconds)
+    {
+        const auto start = std::chrono::steady_clock::now();
+        std::string what = "(no error)";
+        try {
+            decodeImageInChild(SPHEREMAP_BINARY, picture, limits, how);
+        } catch (const InputError& e) {
+            what = e.what();
+        }
+        seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        EXPECT_NE(what.find(picture.string()), std::string::npos) << what;
+        EXPECT_EQ(what.find('\n'), std::string::npos) << what;
+        return what;
+    }
+
+    fs::path dir, picture;
+};
+
+}  // namespace
+
+TEST_F(ChildDecoder, DecodesTheSamePixelsAsThisProcess)
+{
+    const Image here = decodeImageFile(picture);
+    const Image there = decodeImageInChild(SPHEREMAP_BINARY, picture, DecoderLimits{});
+    ASSERT_EQ(there.width, 6);
+    ASSERT_EQ(there.height, 4);
+    EXPECT_TRUE(here.rgba == there.rgba);
+}
+
+TEST_F(ChildDecoder, DecodesTheSameMeshAsThisProcess)
+{
+    const Mesh here = makeNamedMesh((dir / "tetra.obj").string());
+    const Mesh there = decodeMeshInChild(SPHEREMAP_BINARY, dir / "tetra.obj", DecoderLimits{});
+    ASSERT_EQ(there.vertices.size(), here.vertices.size());
+    ASSERT_EQ(there.indices, here.indices);
+    EXPECT_EQ(there.closed, here.closed);
+    for (std::size_t i = 0; i < here.vertices.size(); ++i) EXPECT_EQ(there.vertices[i].position, here.vertices[i].position);
+}
+
+TEST_F(ChildDecoder, ABadFileIsTheDecodersOwnOneLine)
+{
+    std::ofstream(dir / "notes.png") << "not an image\n";
+    try {
+        decodeImageInChild(SPHEREMAP_BINARY, dir / "notes.png", DecoderLimits{});
+        FAIL() << "no error";
+    } catch (const InputError& e) {
+        EXPECT_NE(std::string(e.what()).find((dir / "notes.png").string()), std::string::npos) << e.what();
+    }
+}
+
+TEST_F(ChildDecoder, ACrashIsOneLine)
+{
+    double seconds = 0;
+    const std::string what = failureOf(Misbehaviour::Crash, DecoderLimits{}, seconds);
+    EXPECT_NE(what.find("crashed (SEGV"), std::string::npos) << what;
+}
+
+TEST_F(ChildDecoder, ACpuSpinIsStoppedByItsCpuLimit)
+{
+    DecoderLimits limits;
+    limits.cpuSeconds = 1;
+    limits.wallSeconds = 20;
+    double seconds = 0;
+    const std::string what = failureOf(Misbehaviour::Spin, limits, seconds);
+    EXPECT_NE(what.find("more than 1 s of CPU"), std::string::npos) << what;
+    EXPECT_LT(seconds, 15);
+}
+
+TEST_F(ChildDecoder, ASleepIsStoppedAtTheWallClockLimit)
+{
+    DecoderLimits limits;
+    limits.wallSeconds = 1;
+    double seconds = 0;
+    const std::string what = failureOf(Misbehaviour::Sleep, limits, seconds);
+    EXPECT_NE(what.find("did not finish within 1 s"), std::string::npos) << what;
+    EXPECT_LT(seconds, 5);
+}
+
+TEST_F(ChildDecoder, AFloodOfOutputIsRefusedAtItsLimit)
+{
+    DecoderLimits limits;
+    limits.maxOutputBytes = 1 << 20;
+    double seconds = 0;
+    const std::string what = failureOf(Misbehaviour::Flood, limits, seconds);
+    EXPECT_NE(what.find("larger than its limit"), std::string::npos) << what;
+    EXPECT_LT(seconds, 5);
+}
+
+// Through the binary: every file's child crashes, and still the object is on screen, each
+// file named in one line, and --strict says something fell back.
+TEST_F(ChildDecoder, TheShowSurvivesCrashingDecoders)
+{
+    spheremap::testing::Headless probe("surfaceless", {8, 8});
+    if (!probe.ok()) GTEST_SKIP() << "no headless GL here: " << probe.error;
+    const fs::path err = dir / "err.txt", frame = dir / "frame.ppm";
+    const std::string command = "SPHEREMAP_DECODER_TEST=crash " SPHEREMAP_BINARY " render --display surfaceless --size 96x72 --assets " +
+                                std::string(SPHEREMAP_SOURCE_ASSETS) + " --mesh " + (dir / "tetra.obj").string() +
+                                " --output " + frame.string() + " --strict >/dev/null 2>" + err.string();
+    const int status = std::system(command.c_str());
+    EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 3) << status;
+    std::ifstream in(err);
+    int lines = 0;
+    bool namedMesh = false;
+    for (std::string line; std::getline(in, line); ++lines) {
+        EXPECT_NE(line.find("crashed (SEGV"), std::string::npos) << line;
+        namedMesh = namedMesh || line.find("tetra.obj") != std::string::npos;
+    }
+    EXPECT_GE(lines, 2);  // the mesh and at least one map
+    EXPECT_TRUE(namedMesh);
+    std::ifstream ppm(frame, std::ios::binary);
+    std::string magic;
+    int width = 0, height = 0, maxValue = 0;
+    ppm >> magic >> width >> height >> maxValue;
+    ppm.get();
+    ASSERT_EQ(magic, "P6");
+    std::vector<unsigned char> rgb(std::size_t(width) * height * 3);
+    ppm.read(reinterpret_cast<char*>(rgb.data()), std::streamsize(rgb.size()));
+    long lit = 0;
+    for (std::size_t i = 0; i < rgb.size(); i += 3) lit += rgb[i] + rgb[i + 1] + rgb[i + 2] > 120;
+    EXPECT_GT(double(lit) / (width * height), 0.1) << "the picture is (nearly) black";
+}
