@@ -15,6 +15,7 @@
 #include <spawn.h>
 #include <sys/prctl.h>
 #include <sys/resource.h>
+#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -47,6 +48,7 @@ const char* misbehaviourName(Misbehaviour m)
     case Misbehaviour::Spin: return "spin";
     case Misbehaviour::Sleep: return "sleep";
     case Misbehaviour::Flood: return "flood";
+    case Misbehaviour::Escape: return "escape";
     default: return "none";
     }
 }
@@ -284,7 +286,9 @@ bool applySeccomp()
     return loaded;
 }
 
-void misbehave(const std::string& how, const DecoderLimits& limits)
+int replyError(Status status, std::string message);
+
+void misbehave(const std::string& how, const std::string& target, const DecoderLimits& limits)
 {
     if (how == "crash") std::raise(SIGSEGV);
     if (how == "spin") {
@@ -292,6 +296,15 @@ void misbehave(const std::string& how, const DecoderLimits& limits)
         for (;;) counter = counter + 1;
     }
     if (how == "sleep") std::this_thread::sleep_for(std::chrono::hours(1));
+    if (how == "escape") {
+        errno = 0;
+        const int file = open(target.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+        const std::string fileResult = file >= 0 ? "created" : std::strerror(errno);
+        const int socketFd = socket(AF_INET, SOCK_STREAM, 0);
+        const std::string socketResult = socketFd >= 0 ? "opened" : std::strerror(errno);
+        replyError(Status::Refused, "escape: file " + fileResult + ", socket " + socketResult);
+        _exit(0);
+    }
     if (how == "flood") {
         ReplyHeader header;
         header.first = header.second = 1u << 20;
@@ -371,7 +384,8 @@ static Misbehaviour misbehaviourFromEnvironment()
 {
     const char* value = std::getenv("SPHEREMAP_DECODER_TEST");
     const std::string how = value ? value : "";
-    for (const Misbehaviour m : {Misbehaviour::Crash, Misbehaviour::Spin, Misbehaviour::Sleep, Misbehaviour::Flood})
+    for (const Misbehaviour m : {Misbehaviour::Crash, Misbehaviour::Spin, Misbehaviour::Sleep, Misbehaviour::Flood,
+                                 Misbehaviour::Escape})
         if (how == misbehaviourName(m)) return m;
     return Misbehaviour::None;
 }
@@ -401,9 +415,10 @@ int runDecoderChild(int argc, char** argv)
     } catch (const std::exception&) {
         return 2;
     }
+    close_range(3, ~0u, 0);  // whatever the show had open (DRM, input devices) is not the child's
     applyLimits(limits);
     if (!applySeccomp()) return replyError(Status::Refused, file + ": cannot confine the decoder (seccomp failed)");
-    misbehave(misbehaviour, limits);
+    misbehave(misbehaviour, file, limits);
     try {
         if (kind == "image") {
             configureImageLibrary(1);

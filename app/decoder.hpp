@@ -22,7 +22,8 @@ struct DecoderLimits {
 };
 
 // What a test asks the child to do instead of decoding (hidden: for tests of the parent).
-enum class Misbehaviour { None, Crash, Spin, Sleep, Flood };
+// Escape tries to create the file it was given and to open a socket, and reports how that went.
+enum class Misbehaviour { None, Crash, Spin, Sleep, Flood, Escape };
 
 // The binary to run as the decoder (normally /proc/self/exe of spheremap itself); empty:
 // decode in this process (library users and unit tests that link the app directly).

@@ -129,6 +129,19 @@ TEST_F(ChildDecoder, AFloodOfOutputIsRefusedAtItsLimit)
     EXPECT_LT(seconds, 5);
 }
 
+// The seccomp filter: the child can neither create a file nor open a socket.
+TEST_F(ChildDecoder, TheChildCannotWriteFilesOrUseTheNetwork)
+{
+    const fs::path target = dir / "escaped.png";
+    try {
+        decodeImageInChild(SPHEREMAP_BINARY, target, DecoderLimits{}, Misbehaviour::Escape);
+        FAIL() << "no reply";
+    } catch (const InputError& e) {
+        EXPECT_STREQ(e.what(), "escape: file Operation not permitted, socket Operation not permitted");
+    }
+    EXPECT_FALSE(fs::exists(target));
+}
+
 // Through the binary: every file's child crashes, and still the object is on screen, each
 // file named in one line, and --strict says something fell back.
 TEST_F(ChildDecoder, TheShowSurvivesCrashingDecoders)
