@@ -174,8 +174,10 @@ std::string describeEnd(int status, bool killed, const DecoderLimits& limits)
     if (killed) return "the decoder did not finish within " + std::to_string(limits.wallSeconds) + " s and was stopped";
     if (WIFSIGNALED(status)) {
         const int signal = WTERMSIG(status);
-        if (signal == SIGXCPU || signal == SIGKILL)
+        if (signal == SIGXCPU)
             return "the decoder used more than " + std::to_string(limits.cpuSeconds) + " s of CPU and was stopped";
+        if (signal == SIGKILL)
+            return "the decoder was killed (past its " + std::to_string(limits.cpuSeconds) + " s of CPU, or out of memory)";
         if (signal == SIGSYS) return "the decoder tried something it may not (a forbidden system call) and was stopped";
         return std::string("the decoder crashed (") + sigabbrev_np(signal) + ", " + strsignal(signal) + ")";
     }
@@ -219,7 +221,11 @@ ReplyHeader runChild(const fs::path& executable, const std::string& kind, const 
     bool killed = false;
     child.finish(grace, killed);
     if (header.status != Status::Ok) {
-        const std::string text(payload.begin(), payload.end());
+        // The child's words: one line, naming the file.
+        std::string text(payload.begin(), payload.end());
+        for (char& c : text)
+            if (static_cast<unsigned char>(c) < 0x20) c = ' ';
+        if (text.find(name) == std::string::npos) text = name + ": " + text;
         if (header.status == Status::ModuleMissing) throw ImageModuleMissing(text, true);
         throw InputError(text);
     }

@@ -137,7 +137,7 @@ TEST_F(ChildDecoder, TheChildCannotWriteFilesOrUseTheNetwork)
         decodeImageInChild(SPHEREMAP_BINARY, target, DecoderLimits{}, Misbehaviour::Escape);
         FAIL() << "no reply";
     } catch (const InputError& e) {
-        EXPECT_STREQ(e.what(), "escape: file Operation not permitted, socket Operation not permitted");
+        EXPECT_EQ(std::string(e.what()), target.string() + ": escape: file Operation not permitted, socket Operation not permitted");
     }
     EXPECT_FALSE(fs::exists(target));
 }
