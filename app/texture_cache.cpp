@@ -3,6 +3,7 @@
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
+#include <vector>
 
 #include <fcntl.h>
 #include <sys/stat.h>
@@ -18,6 +19,8 @@ namespace {
 
 constexpr char kMagic[8] = {'S', 'M', 'R', 'G', 'B', 'A', '0', '2'};
 constexpr std::uint32_t kMaxKeyLength = 4096;
+// Larger sources are decoded every time rather than hashed (no real map is this big).
+constexpr off_t kMaxHashedBytes = off_t(1) << 30;
 
 // magic, key length, key, width, height, checksum, then width * height * 4 bytes.
 std::size_t entrySize(std::size_t keyLength, std::uint64_t width, std::uint64_t height)
@@ -101,9 +104,8 @@ Entry readEntry(const fs::path& file, const std::string& key, Image& image)
 
 }  // namespace
 
-std::uint64_t fnv1a64(const std::uint8_t* data, std::size_t size)
+std::uint64_t fnv1a64(const std::uint8_t* data, std::size_t size, std::uint64_t hash)
 {
-    std::uint64_t hash = 0xcbf29ce484222325ull;
     for (std::size_t i = 0; i < size; ++i) hash = (hash ^ data[i]) * 0x100000001b3ull;
     return hash;
 }
@@ -120,13 +122,26 @@ fs::path textureCacheFolder()
 
 std::string textureCacheKey(const fs::path& file, const std::string& variant)
 {
+    // O_NONBLOCK: a FIFO in the settings must not hang the start (it is refused later).
+    const Fd fd(open(file.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK));
     struct stat info {};
-    if (stat(file.c_str(), &info) != 0) return {};
+    if (fd.get() < 0 || fstat(fd.get(), &info) != 0 || !S_ISREG(info.st_mode) || info.st_size > kMaxHashedBytes) return {};
+    std::uint64_t hash = kFnvOffset;
+    std::vector<std::uint8_t> chunk(std::size_t(1) << 20);
+    std::uint64_t total = 0;
+    for (;;) {
+        const ssize_t n = read(fd.get(), chunk.data(), chunk.size());
+        if (n < 0 && errno == EINTR) continue;
+        if (n < 0) return {};
+        if (n == 0) break;
+        hash = fnv1a64(chunk.data(), std::size_t(n), hash);
+        total += std::uint64_t(n);
+    }
     std::error_code error;
     const auto absolute = fs::absolute(file, error).lexically_normal().string();
-    auto nanoseconds = [](const timespec& t) { return std::to_string(t.tv_sec) + "." + std::to_string(t.tv_nsec); };
-    return variant + "|" + absolute + "|" + std::to_string(info.st_dev) + ":" + std::to_string(info.st_ino) + "|" +
-           std::to_string(info.st_size) + "|" + nanoseconds(info.st_mtim) + "|" + nanoseconds(info.st_ctim);
+    char digest[17];
+    std::snprintf(digest, sizeof digest, "%016llx", static_cast<unsigned long long>(hash));
+    return variant + "|" + absolute + "|" + std::to_string(total) + "|" + digest;
 }
 
 fs::path cachedTexturePath(const fs::path& folder, const std::string& key)

@@ -4,6 +4,7 @@
 // checksum over the pixels; anything else is deleted and rebuilt by the caller.
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -16,10 +17,11 @@ namespace spheremap {
 // or ~/.cache/spheremap; empty when off or unknown.
 std::filesystem::path textureCacheFolder();
 
-// Names the file's content as far as the file system can tell: its absolute path, device,
-// inode, size, and modification and change times in nanoseconds (a file replaced by
-// another of the same size and mtime still gets a new ctime and usually a new inode),
-// plus `variant` (what the decoder was asked for). Empty if the file cannot be stat'ed.
+// Names the file's content: its absolute path, size and a 64-bit hash of its bytes, plus
+// `variant` (what the decoder was asked for). A file replaced by another of the same size
+// and mtime gets a new key; the same file copied elsewhere and back (a new inode and ctime,
+// as a VM's or an image's root file system gives it) keeps its entry. Reading the source
+// costs far less than decoding it. Empty if it cannot be read as a regular file.
 std::string textureCacheKey(const std::filesystem::path& file, const std::string& variant);
 
 // The cached pixels for `key`, or nothing. A damaged entry is deleted.
@@ -31,7 +33,8 @@ void writeCachedTexture(const std::filesystem::path& folder, const std::string& 
 // Where the entry for `key` lives (for tests).
 std::filesystem::path cachedTexturePath(const std::filesystem::path& folder, const std::string& key);
 
-// 64-bit FNV-1a over the bytes.
-std::uint64_t fnv1a64(const std::uint8_t* data, std::size_t size);
+// 64-bit FNV-1a over the bytes, continuing from `hash`.
+constexpr std::uint64_t kFnvOffset = 0xcbf29ce484222325ull;
+std::uint64_t fnv1a64(const std::uint8_t* data, std::size_t size, std::uint64_t hash = kFnvOffset);
 
 }  // namespace spheremap

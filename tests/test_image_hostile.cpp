@@ -261,6 +261,23 @@ TEST_F(Cache, AFileReplacedWithTheSameSizeAndMtimeIsNoticed)
     EXPECT_TRUE(loadImage(source).rgba == otherPixels.rgba) << "showed the old map";
 }
 
+// The same bytes at the same path keep their entry however they got there: copied out and
+// back (a new inode and ctime) and with another mtime, as a VM's root file system has them.
+TEST_F(Cache, TheSameContentCopiedBackKeepsItsEntry)
+{
+    const std::string key = textureCacheKey(source, kTextureCacheVariant);
+    ASSERT_FALSE(key.empty());
+    const fs::path aside = dir / "aside.png";
+    fs::copy_file(source, aside);
+    fs::remove(source);
+    fs::copy_file(aside, source);
+    const timespec times[2] = {{1'600'000'000, 0}, {1'600'000'000, 0}};
+    ASSERT_EQ(utimensat(AT_FDCWD, source.c_str(), times, 0), 0);
+    EXPECT_EQ(textureCacheKey(source, kTextureCacheVariant), key);
+    EXPECT_NE(textureCacheKey(aside, kTextureCacheVariant), key) << "another path is another entry";
+    EXPECT_TRUE(fs::is_regular_file(cachedTexturePath(dir / "cache", key)));
+}
+
 TEST_F(HostileImages, APermissionProblemSaysPermissionDenied)
 {
     const fs::path path = makeWithOiio("private.png", 8, 8);

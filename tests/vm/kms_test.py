@@ -119,9 +119,10 @@ def stop_and_check_console(vm, console, expect_status, name, start, gone):
 # --- scenarios ---------------------------------------------------------------------------
 
 def prepare_spheremap(args, cache, folder):
-    """Assets with fixed mtimes at a host path the guest mirrors, and a texture cache warmed
-    on the host, so the guest never needs the OpenImageIO module (~270 libraries): the
-    cache key is the asset's absolute path + size + mtime."""
+    """Assets at a host path the guest mirrors, and a texture cache warmed on the host, so
+    the guest never needs the OpenImageIO module (~270 libraries): the cache key is the
+    asset's absolute path, size and a hash of its bytes (mtimes are fixed too, so the
+    copies stay put between runs)."""
     assets = os.path.join(cache, "assets")
     texcache = os.path.join(cache, "texcache")
     os.makedirs(assets, exist_ok=True)
