@@ -101,6 +101,13 @@ pkg_check_modules(GBM REQUIRED IMPORTED_TARGET gbm)
 pkg_check_modules(UDEV REQUIRED IMPORTED_TARGET libudev)
 pkg_check_modules(EVDEV REQUIRED IMPORTED_TARGET libevdev)
 pkg_check_modules(GPIOD REQUIRED IMPORTED_TARGET libgpiod)
+# Same pkg-config name for both libgpiod APIs; platform/gpio_chip.hpp has one file for each.
+if(GPIOD_VERSION VERSION_LESS 2)
+  set(GPIO_CHIP_SOURCE platform/gpio_chip_v1.cpp)
+else()
+  set(GPIO_CHIP_SOURCE platform/gpio_chip_v2.cpp)
+endif()
+message(STATUS "libgpiod ${GPIOD_VERSION}: ${GPIO_CHIP_SOURCE}")
 add_library(spheremap_platform STATIC
   platform/displays.cpp
   platform/display_surfaceless.cpp
@@ -112,6 +119,7 @@ add_library(spheremap_platform STATIC
   platform/service_notify.cpp
   platform/input_evdev.cpp
   platform/input_gpio.cpp
+  ${GPIO_CHIP_SOURCE}
   platform/input_terminal.cpp
   platform/inputs.cpp)
 target_include_directories(spheremap_platform PUBLIC platform)

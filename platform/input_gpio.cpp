@@ -1,15 +1,15 @@
 // Buttons wired straight to GPIO lines, read as both-edge events through libgpiod. Every
-// way this goes wrong on a Raspberry Pi (FACTS.md §6: the chip's name moved between
-// kernels, a driver holds the line, no permission) ends in one line that says what to do.
+// way this goes wrong on a Raspberry Pi (the chip's name moved between kernels, a driver
+// holds the line, no permission) ends in one line that says what to do. The libgpiod calls
+// themselves are behind gpio_chip.hpp (one file per libgpiod API); all the rest is here.
 #include <algorithm>
 #include <cerrno>
 #include <cstring>
 
 #include <dirent.h>
-#include <fcntl.h>
-#include <gpiod.h>
-#include <unistd.h>
+#include <sys/stat.h>
 
+#include "gpio_chip.hpp"
 #include "inputs.hpp"
 
 namespace spheremap {
@@ -23,20 +23,14 @@ bool isNumber(const std::string& text)
     return !text.empty() && text.size() <= 9 && std::all_of(text.begin(), text.end(), [](char c) { return c >= '0' && c <= '9'; });
 }
 
+bool isDenied(int error) { return error == EACCES || error == EPERM; }
+
 std::string permissionHint(const std::string& what)
 {
     return "no permission to open " + what + "; add the user to the 'gpio' group (or a udev rule giving access to /dev/gpiochip*), then log in again";
 }
 
-// --- libgpiod 1.x -----------------------------------------------------------------------
-// Everything below up to the source itself is the 1.x API (Debian 12: 1.6.3, kernel uAPI
-// v1, no kernel debounce). A 2.x version (Debian 13: 2.2) would be a second copy of this
-// block behind `#if` on a version macro set from pkg-config's GPIOD_VERSION in CMake:
-// gpiod_chip_open(path) only (so resolve names, labels and numbers to a path with
-// listChips()), gpiod_chip_get_line_offset_from_name, one gpiod_chip_request_lines with
-// gpiod_line_settings (edge both, active-low, bias, debounce period), events read with
-// gpiod_line_request_read_edge_events into a gpiod_edge_event_buffer, and the holder of a
-// busy line from gpiod_chip_get_line_info + gpiod_line_info_get_consumer.
+// --- finding the chip -------------------------------------------------------------------
 
 struct ChipInfo {
     std::string name;   // gpiochip0
@@ -59,12 +53,11 @@ std::vector<ChipInfo> listChips()
     std::vector<ChipInfo> chips;
     for (const std::string& name : names) {
         ChipInfo info{name, "", 0, false};
-        if (gpiod_chip* chip = gpiod_chip_open(("/dev/" + name).c_str())) {
-            info.label = gpiod_chip_label(chip);
-            info.lines = gpiod_chip_num_lines(chip);
-            gpiod_chip_close(chip);
+        if (const auto chip = gpio::Chip::open("/dev/" + name)) {
+            info.label = chip->label();
+            info.lines = chip->lineCount();
         } else {
-            info.denied = errno == EACCES || errno == EPERM;
+            info.denied = isDenied(errno);
             info.label = info.denied ? "no permission" : std::strerror(errno);
         }
         chips.push_back(info);
@@ -93,70 +86,70 @@ std::string missingChip(const std::string& wanted)
     return message;
 }
 
-struct ChipDeleter {
-    void operator()(gpiod_chip* chip) const { gpiod_chip_close(chip); }  // releases its lines
-};
-using Chip = std::unique_ptr<gpiod_chip, ChipDeleter>;
-
-Chip openChip(const std::string& wanted)
+// A chip by number (17: /dev/gpiochip17), path (anything with a '/'), name under /dev
+// (gpiochip0) or label (pinctrl-bcm2711), the order libgpiod 1.x's gpiod_chip_open_lookup
+// used, done here so both APIs find the same chip.
+std::unique_ptr<gpio::Chip> openChip(const std::string& wanted)
 {
-    // _lookup tries a number, then a label, then a name under /dev, then a path.
-    gpiod_chip* chip = gpiod_chip_open_lookup(wanted.c_str());
-    if (chip) return Chip(chip);
-    if (errno == EACCES || errno == EPERM) throw InputError("GPIO chip '" + wanted + "': " + permissionHint("it"));
+    std::string path;
+    struct stat node {};
+    if (isNumber(wanted)) path = "/dev/gpiochip" + wanted;
+    else if (wanted.find('/') != std::string::npos) path = wanted;
+    else if (wanted.rfind("gpiochip", 0) == 0 && stat(("/dev/" + wanted).c_str(), &node) == 0) path = "/dev/" + wanted;
+    else {
+        for (const ChipInfo& chip : listChips())
+            if (!chip.denied && chip.label == wanted) path = "/dev/" + chip.name;
+        if (path.empty()) throw InputError(missingChip(wanted));
+    }
+    if (auto chip = gpio::Chip::open(path)) return chip;
+    if (isDenied(errno)) throw InputError("GPIO chip '" + wanted + "': " + permissionHint("it"));
     throw InputError(missingChip(wanted));
 }
 
-std::string chipName(gpiod_chip* chip)
-{
-    return std::string(gpiod_chip_name(chip)) + " [" + gpiod_chip_label(chip) + "]";
-}
+std::string chipName(const gpio::Chip& chip) { return chip.name() + " [" + chip.label() + "]"; }
 
-gpiod_line* findLine(gpiod_chip* chip, const std::string& spec)
+// The offset of a line given by offset or name.
+unsigned findLine(const gpio::Chip& chip, const std::string& spec)
 {
-    const unsigned count = gpiod_chip_num_lines(chip);
+    const unsigned count = chip.lineCount();
     const std::string range = count ? " (offsets 0-" + std::to_string(count - 1) + ")" : "";
     if (isNumber(spec)) {
         const unsigned long offset = std::stoul(spec);
         if (offset >= count)
             throw InputError("GPIO line " + spec + " is not on " + chipName(chip) + ", which has " + std::to_string(count) + " lines" + range);
-        if (gpiod_line* line = gpiod_chip_get_line(chip, unsigned(offset))) return line;
-        throw InputError("GPIO line " + spec + " on " + chipName(chip) + ": cannot read its info (" + std::strerror(errno) + ")");
+        return unsigned(offset);
     }
-    if (gpiod_line* line = gpiod_chip_find_line(chip, spec.c_str())) return line;
+    const int offset = chip.lineOffset(spec);
+    if (offset >= 0) return unsigned(offset);
     if (errno != ENOENT)
         throw InputError("GPIO line '" + spec + "' on " + chipName(chip) + ": cannot read line info (" + std::strerror(errno) + ")");
     throw InputError("GPIO line '" + spec + "' not found on " + chipName(chip) + ", which has " + std::to_string(count) +
-                     " lines" + range + "; give an offset or a name as `gpioinfo " + gpiod_chip_name(chip) + "` shows it");
+                     " lines" + range + "; give an offset or a name as `gpioinfo " + chip.name() + "` shows it");
 }
 
-int requestFlags(const GpioSettings& settings)
+gpio::LineOptions lineOptions(const GpioSettings& settings)
 {
-    int flags = settings.activeLow ? GPIOD_LINE_REQUEST_FLAG_ACTIVE_LOW : 0;
-    if (settings.bias == "pull-up") return flags | GPIOD_LINE_REQUEST_FLAG_BIAS_PULL_UP;
-    if (settings.bias == "pull-down") return flags | GPIOD_LINE_REQUEST_FLAG_BIAS_PULL_DOWN;
-    if (settings.bias == "none") return flags | GPIOD_LINE_REQUEST_FLAG_BIAS_DISABLE;
-    if (settings.bias == "as-is") return flags;
-    throw InputError("unknown GPIO bias '" + settings.bias + "' (use pull-up, pull-down, none or as-is)");
+    gpio::LineOptions options;
+    options.activeLow = settings.activeLow;
+    if (settings.bias == "pull-up") options.bias = gpio::Bias::PullUp;
+    else if (settings.bias == "pull-down") options.bias = gpio::Bias::PullDown;
+    else if (settings.bias == "none") options.bias = gpio::Bias::Disabled;
+    else if (settings.bias == "as-is") options.bias = gpio::Bias::AsIs;
+    else throw InputError("unknown GPIO bias '" + settings.bias + "' (use pull-up, pull-down, none or as-is)");
+    return options;
 }
 
-// Both-edge events; returns the event fd, made non-blocking so a read after a hang-up
-// (the chip went away) cannot stall the loop.
-int requestEdges(gpiod_line* line, const std::string& what, const GpioSettings& settings)
+// Both-edge events on the line, or the one-line reason why not.
+std::unique_ptr<gpio::WatchedLine> watchLine(gpio::Chip& chip, unsigned offset, const std::string& what, const GpioSettings& settings)
 {
-    if (gpiod_line_request_both_edges_events_flags(line, kConsumer, requestFlags(settings)) == 0) {
-        const int fd = gpiod_line_event_get_fd(line);
-        fcntl(fd, F_SETFL, fcntl(fd, F_GETFL) | O_NONBLOCK);
-        return fd;
-    }
+    if (auto line = chip.watch(offset, lineOptions(settings), kConsumer)) return line;
     const int error = errno;
     switch (error) {
     case EBUSY: {
-        gpiod_line_update(line);  // the holder as the kernel has it now
-        const char* holder = gpiod_line_consumer(line);
-        throw InputError(what + " is busy: held by " + (holder ? "'" + std::string(holder) + "'" : "an unnamed consumer") +
+        const std::string holder = chip.consumer(offset);
+        throw InputError(what + " is busy: held by " + (holder.empty() ? "an unnamed consumer" : "'" + holder + "'") +
                          " (a kernel driver such as gpio-keys from an overlay, or another program); free it or pick another line (`gpioinfo " +
-                         gpiod_chip_name(gpiod_line_get_chip(line)) + "` shows the holders)");
+                         chip.name() + "` shows the holders)");
     }
     case EACCES:
     case EPERM:
@@ -177,16 +170,17 @@ int requestEdges(gpiod_line* line, const std::string& what, const GpioSettings& 
 
 struct Line {
     std::string input;  // "gpio:17"
-    gpiod_line* line = nullptr;
+    unsigned offset = 0;
+    std::unique_ptr<gpio::WatchedLine> watched;
     int fd = -1;        // -1 once it failed
     bool pressed = false;
 };
 
 class GpioSource final : public InputSource {
 public:
-    GpioSource(Chip chip, Warn warn) : chip_(std::move(chip)), warn_(std::move(warn)) {}
+    GpioSource(std::unique_ptr<gpio::Chip> chip, Warn warn) : chip_(std::move(chip)), warn_(std::move(warn)) {}
 
-    std::string name() const override { return std::string("gpio ") + gpiod_chip_name(chip_.get()); }
+    std::string name() const override { return "gpio " + chip_->name(); }
 
     std::vector<int> pollFds() const override
     {
@@ -200,18 +194,17 @@ public:
     {
         for (Line& line : lines_) {
             if (line.fd != fd || fd < 0) continue;
-            gpiod_line_event events[16];
-            const int n = gpiod_line_event_read_multiple(line.line, events, 16);
-            if (n < 0 && (errno == EAGAIN || errno == EINTR)) return;
-            if (n < 0) {
+            std::vector<bool> rising;
+            if (!line.watched->readEdges(rising)) {
+                if (errno == EAGAIN || errno == EINTR) return;
                 if (warn_) warn_("gpio: " + line.input + " cannot be read (" + std::strerror(errno) + "); ignoring it from now on");
                 if (line.pressed) edges.push_back({line.input, false, now});  // do not leave it held
                 line.fd = -1;
                 return;
             }
-            // With active-low the kernel reports logical edges: rising means pressed.
-            for (int i = 0; i < n; ++i) {
-                line.pressed = events[i].event_type == GPIOD_LINE_EVENT_RISING_EDGE;
+            // The kernel reports logical edges: with active-low, rising means pressed.
+            for (const bool pressed : rising) {
+                line.pressed = pressed;
                 edges.push_back({line.input, line.pressed, now});
             }
             return;
@@ -220,24 +213,25 @@ public:
 
     void add(const std::string& spec, const GpioSettings& settings)
     {
-        gpiod_line* line = findLine(chip_.get(), spec);
-        const std::string offset = std::to_string(gpiod_line_offset(line));
-        const std::string what = "GPIO line " + (offset == spec ? spec : "'" + spec + "' (offset " + offset + ")") + " on " + chipName(chip_.get());
+        const unsigned offset = findLine(*chip_, spec);
+        const std::string number = std::to_string(offset);
+        const std::string what = "GPIO line " + (number == spec ? spec : "'" + spec + "' (offset " + number + ")") + " on " + chipName(*chip_);
         for (const Line& other : lines_)
-            if (other.line == line)
+            if (other.offset == offset)
                 throw InputError(what + " is listed twice (also as '" + other.input.substr(5) + "'); list each line once");
-        Line added{"gpio:" + spec, line, requestEdges(line, what, settings), false};
-        lines_.push_back(added);
+        auto watched = watchLine(*chip_, offset, what, settings);
+        const int fd = watched->fd();
+        const bool pressedNow = watched->value() == 1;
+        lines_.push_back({"gpio:" + spec, offset, std::move(watched), fd, false});
         // At rest a button reads released; reading pressed usually means active-low is
         // set the wrong way for the wiring.
-        if (gpiod_line_get_value(line) == 1 && warn_)
-            warn_("gpio: " + what + " reads pressed at start (held, or active-low set wrong for the wiring?)");
+        if (pressedNow && warn_) warn_("gpio: " + what + " reads pressed at start (held, or active-low set wrong for the wiring?)");
     }
 
 private:
-    Chip chip_;
+    std::unique_ptr<gpio::Chip> chip_;
     Warn warn_;
-    std::vector<Line> lines_;
+    std::vector<Line> lines_;  // after chip_: the lines are released before their chip closes
 };
 
 }  // namespace
@@ -247,7 +241,7 @@ std::unique_ptr<InputSource> openGpioSource(const GpioSettings& settings,
                                             const Warn& warn)
 {
     if (lines.empty()) return nullptr;
-    requestFlags(settings);  // a bad bias is a config error even before a chip is found
+    lineOptions(settings);  // a bad bias is a config error even before a chip is found
     auto source = std::make_unique<GpioSource>(openChip(settings.chip), warn);
     for (const std::string& spec : lines) source->add(spec, settings);
     return source;

@@ -31,6 +31,8 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 MACHINE = ["-machine", "virt,acpi=off", "-cpu", "cortex-a57", "-accel", "tcg,thread=multi",
            "-smp", "2", "-m", "512", "-display", "none"]
 SOURCES = ["tests/vm/gpio_button.cpp", "platform/input_gpio.cpp", "app/buttons.cpp", "app/show.cpp"]
+# platform/gpio_chip.hpp's implementation for the libgpiod API version, as CMake picks it.
+GPIO_CHIP_SOURCES = {1: "platform/gpio_chip_v1.cpp", 2: "platform/gpio_chip_v2.cpp"}
 LISTS_MAX_AGE = 24 * 3600  # refresh the arm64 package lists once a day
 ACTION = re.compile(r"^gpio-button: action (\S+)\n", re.M)  # \n: never a half-written line
 
@@ -109,8 +111,11 @@ def cross_build(source, cache, gpiod):
     if not cxx:
         raise guest.Skip("aarch64-linux-gnu-g++ not found (install g++-aarch64-linux-gnu: scripts/install-deps)")
     library = os.path.join(gpiod, "usr/lib/aarch64-linux-gnu/libgpiod.a")
+    with open(os.path.join(gpiod, "usr/lib/aarch64-linux-gnu/pkgconfig/libgpiod.pc")) as f:
+        version = re.search(r"^Version: *(\d+)", f.read(), re.M)
+    sources = SOURCES + [GPIO_CHIP_SOURCES[int(version.group(1))]]
     out = os.path.join(cache, "gpio-button-arm64")
-    inputs = ([os.path.join(source, s) for s in SOURCES] + [library] +
+    inputs = ([os.path.join(source, s) for s in sources] + [library] +
               glob.glob(os.path.join(source, "app/*.hpp")) + glob.glob(os.path.join(source, "platform/*.hpp")))
     if os.path.exists(out) and os.path.getmtime(out) >= max(os.path.getmtime(p) for p in inputs):
         print("vm: gpio-button-arm64 is up to date")
@@ -119,7 +124,7 @@ def cross_build(source, cache, gpiod):
     command = [cxx, "-std=c++20", "-O2", "-Wall", "-Wextra", "-static",
                "-I", os.path.join(source, "app"), "-I", os.path.join(source, "platform"),
                "-I", os.path.join(gpiod, "usr/include"),
-               *[os.path.join(source, s) for s in SOURCES], library, "-o", out + ".tmp"]
+               *[os.path.join(source, s) for s in sources], library, "-o", out + ".tmp"]
     t = time.monotonic()
     r = subprocess.run(command, capture_output=True, text=True)
     if r.returncode:
@@ -131,7 +136,7 @@ def cross_build(source, cache, gpiod):
     os.replace(out + ".tmp", out)
     if r.stderr.strip():
         print("vm: cross build warnings:\n" + r.stderr.strip()[-3000:])
-    print(f"vm: cross-built gpio-button-arm64 ({os.path.getsize(out) / 2**20:.1f} MiB, static) "
+    print(f"vm: cross-built gpio-button-arm64 with {sources[-1]} ({os.path.getsize(out) / 2**20:.1f} MiB, static) "
           f"in {time.monotonic() - t:.1f} s")
     return out
 
