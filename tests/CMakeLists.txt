@@ -46,4 +46,8 @@ if(Python3_Interpreter_FOUND)
   add_test(NAME vm_gpio COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/vm/gpio_test.py
            --source ${CMAKE_SOURCE_DIR})
   set_tests_properties(vm_gpio PROPERTIES LABELS vm SKIP_RETURN_CODE 77 TIMEOUT 900 RUN_SERIAL TRUE)
+  # The same with Debian 13's arm64 libgpiod 2, so platform/gpio_chip_v2.cpp meets a real kernel.
+  add_test(NAME vm_gpio_libgpiod2 COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/vm/gpio_test.py
+           --source ${CMAKE_SOURCE_DIR} --libgpiod-suite trixie)
+  set_tests_properties(vm_gpio_libgpiod2 PROPERTIES LABELS vm SKIP_RETURN_CODE 77 TIMEOUT 900 RUN_SERIAL TRUE)
 endif()

@@ -8,8 +8,10 @@ one proves an edge was seen, not a level stuck high.
 
 Everything arm64 comes from Debian's package registry through a private apt state under
 <cache>/apt-arm64 (the host's dpkg architectures are not touched): the kernel, busybox-static
-and libgpiod-dev (its libgpiod.a). Exit status: 0 pass, 1 fail, 77 skip. Run folder:
-<cache>/run-gpio/ (serial.log, qemu.log)."""
+and libgpiod-dev (its libgpiod.a). With --libgpiod-suite trixie, libgpiod-dev comes from
+Debian 13 instead (libgpiod 2), so the 2.x source is the one built and tested on a real
+kernel. Exit status: 0 pass, 1 fail, 77 skip. Run folder: <cache>/run-gpio[-SUITE]/
+(serial.log, qemu.log)."""
 import argparse
 import glob
 import os
@@ -33,23 +35,30 @@ MACHINE = ["-machine", "virt,acpi=off", "-cpu", "cortex-a57", "-accel", "tcg,thr
 SOURCES = ["tests/vm/gpio_button.cpp", "platform/input_gpio.cpp", "app/buttons.cpp", "app/show.cpp"]
 # platform/gpio_chip.hpp's implementation for the libgpiod API version, as CMake picks it.
 GPIO_CHIP_SOURCES = {1: "platform/gpio_chip_v1.cpp", 2: "platform/gpio_chip_v2.cpp"}
+DEBIAN_MIRROR = "http://deb.debian.org/debian"  # what the host's apt uses
 LISTS_MAX_AGE = 24 * 3600  # refresh the arm64 package lists once a day
 ACTION = re.compile(r"^gpio-button: action (\S+)\n", re.M)  # \n: never a half-written line
 
 
 class Arm64Packages:
-    """arm64 .debs fetched and unpacked under cache/arm64/<package>_<version>/root, from the
-    host's sources with arm64 lists of our own."""
+    """arm64 .debs fetched and unpacked under cache/arm64[-SUITE]/<package>_<version>/root,
+    from the host's sources (or Debian's SUITE) with arm64 lists of our own."""
 
-    def __init__(self, cache):
+    def __init__(self, cache, suite=None):
         self.cache = cache
-        state = os.path.join(cache, "apt-arm64")
+        self.base = os.path.join(cache, "arm64" + (f"-{suite}" if suite else ""))
+        state = os.path.join(cache, "apt-arm64" + (f"-{suite}" if suite else ""))
         for d in ("lists/partial", "cache/archives/partial"):
             os.makedirs(os.path.join(state, d), exist_ok=True)
         status = os.path.join(state, "status")  # empty: nothing "installed", so nothing is held back
         open(status, "a").close()
         self.lists = os.path.join(state, "lists")
-        self.options = ["-o", "APT::Architecture=arm64", "-o", "APT::Architectures=arm64",
+        sources = []
+        if suite:
+            with open(os.path.join(state, "sources.list"), "w") as f:
+                f.write(f"deb {DEBIAN_MIRROR} {suite} main\n")
+            sources = ["-o", f"Dir::Etc::SourceList={state}/sources.list", "-o", "Dir::Etc::SourceParts=/nonexistent"]
+        self.options = [*sources, "-o", "APT::Architecture=arm64", "-o", "APT::Architectures=arm64",
                         "-o", f"Dir::State::Lists={self.lists}", "-o", f"Dir::Cache={state}/cache",
                         "-o", f"Dir::State::status={status}",
                         # downloads as ourselves: apt's _apt user may not reach this folder
@@ -71,7 +80,7 @@ class Arm64Packages:
 
     def fetch(self, package):
         """The unpacked root of the package's candidate version; offline, the newest cached."""
-        base = os.path.join(self.cache, "arm64")
+        base = self.base
         os.makedirs(base, exist_ok=True)
         r = subprocess.run(["apt-cache", *self.options, "show", "--no-all-versions", package],
                            capture_output=True, text=True)
@@ -114,11 +123,11 @@ def cross_build(source, cache, gpiod):
     with open(os.path.join(gpiod, "usr/lib/aarch64-linux-gnu/pkgconfig/libgpiod.pc")) as f:
         version = re.search(r"^Version: *(\d+)", f.read(), re.M)
     sources = SOURCES + [GPIO_CHIP_SOURCES[int(version.group(1))]]
-    out = os.path.join(cache, "gpio-button-arm64")
+    out = os.path.join(cache, f"gpio-button-arm64-v{version.group(1)}")
     inputs = ([os.path.join(source, s) for s in sources] + [library] +
               glob.glob(os.path.join(source, "app/*.hpp")) + glob.glob(os.path.join(source, "platform/*.hpp")))
     if os.path.exists(out) and os.path.getmtime(out) >= max(os.path.getmtime(p) for p in inputs):
-        print("vm: gpio-button-arm64 is up to date")
+        print(f"vm: {os.path.basename(out)} is up to date")
         return out
     # The arm64 package's own gpiod.h: the host's /usr/include would bring the host's libc headers.
     command = [cxx, "-std=c++20", "-O2", "-Wall", "-Wextra", "-static",
@@ -136,7 +145,7 @@ def cross_build(source, cache, gpiod):
     os.replace(out + ".tmp", out)
     if r.stderr.strip():
         print("vm: cross build warnings:\n" + r.stderr.strip()[-3000:])
-    print(f"vm: cross-built gpio-button-arm64 with {sources[-1]} ({os.path.getsize(out) / 2**20:.1f} MiB, static) "
+    print(f"vm: cross-built {os.path.basename(out)} with {sources[-1]} ({os.path.getsize(out) / 2**20:.1f} MiB, static) "
           f"in {time.monotonic() - t:.1f} s")
     return out
 
@@ -182,11 +191,13 @@ def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--source", default=os.path.normpath(os.path.join(HERE, "../..")), help="source tree")
     p.add_argument("--cache", help="default: <source>/.cache/vm")
+    p.add_argument("--libgpiod-suite", help="the Debian suite libgpiod-dev comes from (trixie: libgpiod 2); "
+                   "default: the host's")
     args = p.parse_args()
     began = time.monotonic()
     source = os.path.abspath(args.source)
     cache = os.path.abspath(args.cache or os.path.join(source, ".cache/vm"))
-    folder = os.path.join(cache, "run-gpio")
+    folder = os.path.join(cache, "run-gpio" + (f"-{args.libgpiod_suite}" if args.libgpiod_suite else ""))
     shutil.rmtree(folder, ignore_errors=True)
     os.makedirs(folder)
     vm = None
@@ -202,7 +213,11 @@ def main():
         # The pl061 is built into Debian's arm64 kernel: no modules needed, only /boot.
         kernel, _ = guest.fetch_kernel(cache, "linux-image-arm64", packages.options, "kernel-arm64", modules=False)
         busybox = os.path.join(packages.fetch("busybox-static"), "bin/busybox")
-        gpiod = packages.fetch("libgpiod-dev")
+        gpiod_packages = packages
+        if args.libgpiod_suite:
+            gpiod_packages = Arm64Packages(cache, args.libgpiod_suite)
+            gpiod_packages.update()
+        gpiod = gpiod_packages.fetch("libgpiod-dev")
         print(f"vm: arm64 kernel {os.path.basename(kernel)}, busybox, libgpiod-dev ready ({time.monotonic() - t:.1f} s)")
         program = cross_build(source, cache, gpiod)
         initrd = build_initramfs(cache, busybox, program)
