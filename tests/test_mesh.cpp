@@ -267,8 +267,11 @@ TEST_F(MeshFile, ObjBadIndicesAreErrors)
     const std::string tri = "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvn 0 0 1\n";
     expectInputError(write("big.obj", tri + "f 1 2 3\nf 1 2 9\n"),
                      "face 2 uses vertex index 9 but the file has 3 vertices");
-    expectInputError(write("negative.obj", tri + "f 1 2 -5\n"), "vertex index -5");
-    expectInputError(write("minus_one.obj", tri + "f 1 2 -4\n"), "vertex index -4");
+    // A relative index reaching before the start: our check names it ("vertex index -5") on
+    // tinyobjloader 2.0.0rc10 (Debian 12); rc13 (Debian 13) refuses the line itself ("invalid
+    // relative vertex index").
+    expectInputError(write("negative.obj", tri + "f 1 2 -5\n"), "vertex index");
+    expectInputError(write("minus_one.obj", tri + "f 1 2 -4\n"), "vertex index");
     expectInputError(write("uv.obj", tri + "f 1/1 2/5 3/1\n"), "texture coordinate index 5");
     expectInputError(write("normal.obj", tri + "f 1//1 2//1 3//4\n"), "normal index 4");
     // tinyobjloader alone would drop this quad without an error.
