@@ -6,6 +6,7 @@
 #   ./dev.sh bench    the benchmark at 1920x1080
 #   ./dev.sh bake     regenerate assets/ (deterministic)
 #   ./dev.sh goldens  regenerate tests/golden/ (say why in the commit)
+#   ./dev.sh trixie   build and run the unit and render tests in a Debian 13 root (as root)
 set -eu
 cd "$(dirname "$0")"
 command="${1:-run}"
@@ -60,8 +61,11 @@ goldens)
     build build
     exec scripts/update-goldens build/spheremap
     ;;
+trixie)
+    exec scripts/trixie-root "$@"
+    ;;
 *)
-    echo "usage: ./dev.sh run|test|sanitize|bench|bake|goldens" >&2
+    echo "usage: ./dev.sh run|test|sanitize|bench|bake|goldens|trixie" >&2
     exit 2
     ;;
 esac
