@@ -106,6 +106,8 @@ add_library(spheremap_platform STATIC
   platform/display_surfaceless.cpp
   platform/display_kms.cpp
   platform/kms_device.cpp
+  platform/kms_card_wait.cpp
+  platform/kms_hotplug.cpp
   platform/kms_modeset.cpp
   platform/kms_select.cpp
   platform/console.cpp

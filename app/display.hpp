@@ -2,6 +2,8 @@
 // frame, and the file descriptors the main loop must watch. Backends live in platform/.
 #pragma once
 
+#include <chrono>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -30,10 +32,13 @@ public:
     // File descriptors for the main loop's poll(), and what to do when one is readable.
     virtual std::vector<int> pollFds() const { return {}; }
     virtual void handleReadable(int /*fd*/) {}
-    // How long poll() may wait with nothing readable (-1: forever), and what to do then:
-    // a display with no hotplug events re-probes on a timer.
-    virtual int pollTimeoutMs() const { return -1; }
-    virtual void handleTimeout() {}
+    // The display's own timer: when it next needs the loop's attention with nothing
+    // readable (none: never), and what to do then (re-probe for a cable, feed the
+    // watchdog while waiting for one). The loop calls handleDeadline() only once this
+    // deadline has passed, never because poll() woke up for some other timer.
+    using Deadline = std::optional<std::chrono::steady_clock::time_point>;
+    virtual Deadline nextDeadline() const { return std::nullopt; }
+    virtual void handleDeadline() {}
     // Frame-pacing figures, one line; empty where there are none.
     virtual std::string stats() const { return {}; }
 };

@@ -73,16 +73,21 @@ void Loop::drawFrame(long frame, double now)
     display_.present();
 }
 
-// Ready for a frame: don't block. Otherwise until the nearest timer.
+// Ready for a frame: don't block. Otherwise until the nearest timer: the loop's own
+// (in its clock) or the display's (in steady time).
 int Loop::timeoutMs(double now, double nextStats) const
 {
     if (display_.readyForFrame()) return 0;
-    int timeout = display_.pollTimeoutMs();
-    auto until = [&](std::optional<double> deadline) {
-        if (!deadline) return;
-        const int ms = int(std::ceil(std::max(0.0, *deadline - now) * 1000.0));
+    int timeout = -1;
+    auto within = [&](double seconds) {
+        const int ms = int(std::ceil(std::clamp(seconds, 0.0, 86400.0) * 1000.0));
         timeout = timeout < 0 ? ms : std::min(timeout, ms);
     };
+    auto until = [&](std::optional<double> deadline) {
+        if (deadline) within(*deadline - now);
+    };
+    if (const auto deadline = display_.nextDeadline())
+        within(std::chrono::duration<double>(*deadline - std::chrono::steady_clock::now()).count());
     until(buttons_.nextDeadline());
     until(attract_.nextDeadline());
     if (options_.statsInterval > 0) until(nextStats);
@@ -124,7 +129,10 @@ long Loop::run()
             break;
         }
         const double now = clock(frame);
-        if (ready == 0 && !display_.readyForFrame()) display_.handleTimeout();
+        // The display is called for its own deadline only: a wake-up for attract mode
+        // or stats says nothing about whether its flips are completing.
+        if (const auto deadline = display_.nextDeadline(); deadline && std::chrono::steady_clock::now() >= *deadline)
+            display_.handleDeadline();
         for (std::size_t i = 1; i < firstInput; ++i)
             if (fds[i].revents & POLLIN) display_.handleReadable(fds[i].fd);
         std::vector<ButtonEdge> edges;

@@ -21,10 +21,13 @@
 #include "console.hpp"
 #include "displays.hpp"
 #include "egl_error.hpp"
+#include "kms_card_wait.hpp"
 #include "kms_device.hpp"
+#include "kms_hotplug.hpp"
 #include "kms_modeset.hpp"
 #include "kms_pacing.hpp"
 #include "service_notify.hpp"
+#include "waiting_timer.hpp"
 
 namespace spheremap {
 
@@ -53,18 +56,12 @@ public:
         return fds;
     }
     void handleReadable(int fd) override;
-    int pollTimeoutMs() const override
+    // Only while waiting for a display: its timer re-probes (without udev) and feeds the
+    // watchdog. While showing, completed flips alone feed it (onFlip).
+    Deadline nextDeadline() const override { return waiting_ ? waiting_->next() : std::nullopt; }
+    void handleDeadline() override
     {
-        // Waiting for a display: re-probe every second without udev, and keep systemd's
-        // watchdog fed (waiting is not hanging).
-        const int probe = connected_ || monitor_ ? -1 : 1000;
-        const int watchdog = connected_ ? -1 : notifier_.intervalMs();
-        return probe < 0 ? watchdog : watchdog < 0 ? probe : std::min(probe, watchdog);
-    }
-    void handleTimeout() override
-    {
-        notifier_.alive();
-        if (!monitor_) reprobe();
+        if (waiting_ && waiting_->tick(std::chrono::steady_clock::now())) reprobe();
     }
     std::string stats() const override { return pacing_.describe(); }
 
@@ -101,6 +98,7 @@ private:
     udev_monitor* monitor_ = nullptr;
     FramePacing pacing_;
     ServiceNotifier notifier_;
+    std::optional<WaitingTimer> waiting_;  // runs while there is nothing to show on
 };
 
 KmsDisplay::KmsDisplay(const KmsSettings& settings, const Warn& note) : settings_(settings), note_(note)
@@ -183,7 +181,9 @@ KmsDisplay::KmsDisplay(const KmsSettings& settings, const Warn& note) : settings
         " modesetting" + (whyNot.empty() ? "" : " (" + whyNot + ")") + ", " +
         (samples ? std::to_string(samples) + "x multisampling" : "no multisampling") + ", " + console_.describe() +
         ", hotplug " + (monitor_ ? "by udev" : "by re-probing every second"));
+    waiting_.emplace(notifier_, !monitor_);
     if (choice.waiting) {
+        waiting_->start(std::chrono::steady_clock::now());
         say("kms: " + connectorName_ + " has nothing plugged in; waiting for a display");
         notifier_.ready("waiting for a display on " + connectorName_);
     } else {
@@ -278,6 +278,7 @@ void KmsDisplay::present()
         shown_ = bo;
         needsModeset_ = false;
         pacing_.shown(std::chrono::steady_clock::now());
+        notifier_.alive();  // a frame reached the screen: progress
         if (!firstShown_) {
             say("first frame shown");
             notifier_.ready("showing on " + connectorName_);
@@ -332,6 +333,7 @@ void KmsDisplay::reprobe()
         if (now == connected_) return;  // log each transition once
         connected_ = now;
         if (!now) {
+            waiting_->start(std::chrono::steady_clock::now());
             say("kms: " + connectorName_ + " disconnected; waiting for a display");
             return;
         }
@@ -339,6 +341,7 @@ void KmsDisplay::reprobe()
         const int mode = chooseMode(connector, settings_.mode, note);
         if (!note.empty()) note_(note);
         say("kms: " + connectorName_ + " connected");
+        waiting_->stop();
         useMode(card.modes[i][std::size_t(mode)]);  // sets the mode again, rotation is in rendering
         return;
     }
@@ -346,8 +349,18 @@ void KmsDisplay::reprobe()
 
 }  // namespace
 
-std::unique_ptr<Display> openKmsDisplay(const KmsSettings& settings, const Warn& note)
+std::unique_ptr<Display> openKmsDisplay(const KmsSettings& settings, const Warn& note, bool waitForCard)
 {
+    if (waitForCard) {
+        DrmHotplug hotplug;
+        ServiceNotifier notifier;
+        const CardProbe probe = [](std::vector<std::string>& problems) {
+            std::vector<KmsCard> cards;
+            for (auto& card : readAllCards(problems)) cards.push_back(std::move(card.card));
+            return cards;
+        };
+        spheremap::waitForCard(probe, {hotplug.fd(), [&] { hotplug.receive(); }}, notifier, say);
+    }
     return std::make_unique<KmsDisplay>(settings, note);
 }
 

@@ -52,7 +52,7 @@ std::unique_ptr<Display> openOffscreenDisplay(const std::string& backend, glm::i
 std::unique_ptr<Display> openDisplay(const Settings& settings, const Warn& note)
 {
     const glm::ivec2 size{settings.width, settings.height};
-    if (settings.display == "kms") return openKmsDisplay(settings.kms, note);
+    if (settings.display == "kms") return openKmsDisplay(settings.kms, note, true);
     if (settings.display != "auto") {
         for (const auto& name : offscreenBackends())
             if (name == settings.display) return openOffscreenDisplay(name, size);
@@ -62,7 +62,7 @@ std::unique_ptr<Display> openDisplay(const Settings& settings, const Warn& note)
     }
     // auto: the kiosk display when there is one to show on, else headless.
     try {
-        return openKmsDisplay(settings.kms, note);
+        return openKmsDisplay(settings.kms, note, false);
     } catch (const NoKmsDisplay& e) {
         note(std::string("no kiosk display: ") + e.what() + "; rendering headless (choose with --display kms|surfaceless)");
     }

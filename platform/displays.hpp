@@ -28,7 +28,9 @@ std::string probeDisplays(bool json);
 // The backends, one file each.
 std::unique_ptr<Display> openSurfacelessDisplay(glm::ivec2 size);
 std::unique_ptr<Display> openOsmesaDisplay(glm::ivec2 size);
-std::unique_ptr<Display> openKmsDisplay(const KmsSettings& settings, const Warn& note);
+// waitForCard: with no card that has a connector yet, wait for one (the service's
+// --display kms) instead of throwing NoKmsDisplay (auto, which falls back to headless).
+std::unique_ptr<Display> openKmsDisplay(const KmsSettings& settings, const Warn& note, bool waitForCard);
 
 // Thrown by openKmsDisplay when there is no card to show on at all (as opposed to one
 // that failed): "auto" then falls back to headless.

@@ -31,7 +31,8 @@ void ServiceNotifier::send(const std::string& message) const
     std::memcpy(address.sun_path, socket_.data(), socket_.size());
     if (address.sun_path[0] == '@') address.sun_path[0] = '\0';  // abstract namespace
     const auto length = socklen_t(offsetof(sockaddr_un, sun_path) + socket_.size());
-    sendto(fd_, message.data(), message.size(), MSG_NOSIGNAL, reinterpret_cast<const sockaddr*>(&address), length);
+    // Never blocks: with systemd's queue full a ping is dropped, the kiosk goes on.
+    sendto(fd_, message.data(), message.size(), MSG_NOSIGNAL | MSG_DONTWAIT, reinterpret_cast<const sockaddr*>(&address), length);
 }
 
 void ServiceNotifier::ready(const std::string& status) { send("READY=1\nSTATUS=" + status); }

@@ -3,45 +3,12 @@
 #include <filesystem>
 
 #include <gtest/gtest.h>
-#include <sys/socket.h>
-#include <sys/un.h>
-#include <unistd.h>
 
+#include "notify_socket.hpp"
 #include "service_notify.hpp"
 
 using spheremap::ServiceNotifier;
-
-namespace {
-
-class NotifySocket {
-public:
-    explicit NotifySocket(const std::string& path) : path_(path)
-    {
-        std::filesystem::remove(path_);
-        fd_ = socket(AF_UNIX, SOCK_DGRAM | SOCK_NONBLOCK, 0);
-        sockaddr_un address{};
-        address.sun_family = AF_UNIX;
-        path_.copy(address.sun_path, sizeof address.sun_path - 1);
-        bind(fd_, reinterpret_cast<sockaddr*>(&address), sizeof address);
-    }
-    ~NotifySocket()
-    {
-        close(fd_);
-        std::filesystem::remove(path_);
-    }
-    std::string receive() const
-    {
-        char buffer[512];
-        const auto n = recv(fd_, buffer, sizeof buffer, 0);
-        return n > 0 ? std::string(buffer, std::size_t(n)) : std::string();
-    }
-
-private:
-    std::string path_;
-    int fd_ = -1;
-};
-
-}  // namespace
+using spheremap::testing::NotifySocket;
 
 TEST(ServiceNotifier, SendsReadyAndWatchdogPingsAtHalfTheInterval)
 {

@@ -1,0 +1,64 @@
+#include "kms_card_wait.hpp"
+
+#include <algorithm>
+#include <cerrno>
+#include <cstring>
+#include <stdexcept>
+
+#include <poll.h>
+
+#include "waiting_timer.hpp"
+
+namespace spheremap {
+
+bool hasDisplayCard(const std::vector<KmsCard>& cards)
+{
+    return std::any_of(cards.begin(), cards.end(), [](const KmsCard& card) { return !card.connectors.empty(); });
+}
+
+int waitForCard(const CardProbe& probe, const CardEvents& events, ServiceNotifier& notifier,
+                const std::function<void(const std::string&)>& say)
+{
+    std::vector<std::string> problems;
+    int probes = 1;
+    std::vector<KmsCard> cards = probe(problems);
+    if (hasDisplayCard(cards)) return probes;
+
+    std::string found;
+    for (const auto& card : cards) found += (found.empty() ? "" : ", ") + card.path + " (" + card.driver + ", no connectors)";
+    for (const auto& problem : problems) found += (found.empty() ? "" : ", ") + problem;
+    say("kms: no DRM card with a connector yet" + (found.empty() ? "" : " (found: " + found + ")") + "; waiting for one");
+    notifier.ready("waiting for a DRM card with a connector");
+
+    using Clock = std::chrono::steady_clock;
+    WaitingTimer timer(notifier, false);  // feeds the watchdog
+    timer.start(Clock::now());
+    Clock::time_point nextProbe = Clock::now() + events.reprobe;
+    for (;;) {
+        Clock::time_point wake = events.fd < 0 ? nextProbe : Clock::time_point::max();
+        if (timer.next()) wake = std::min(wake, *timer.next());
+        int timeout = -1;
+        if (wake != Clock::time_point::max())
+            timeout = int(std::max<long>(0, std::chrono::ceil<std::chrono::milliseconds>(wake - Clock::now()).count()));
+        pollfd fd{events.fd, POLLIN, 0};
+        const int ready = poll(&fd, events.fd < 0 ? 0 : 1, timeout);
+        if (ready < 0 && errno != EINTR) throw std::runtime_error(std::string("poll failed: ") + std::strerror(errno));
+        const auto now = Clock::now();
+        if (timer.next() && now >= *timer.next()) timer.tick(now);
+        bool look = false;
+        if (ready > 0 && (fd.revents & POLLIN)) {
+            events.receive();
+            look = true;
+        }
+        if (events.fd < 0 && now >= nextProbe) {
+            nextProbe = now + events.reprobe;
+            look = true;
+        }
+        if (!look) continue;
+        problems.clear();
+        ++probes;
+        if (hasDisplayCard(probe(problems))) return probes;
+    }
+}
+
+}  // namespace spheremap

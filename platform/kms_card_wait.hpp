@@ -1,0 +1,36 @@
+// Waiting for a DRM card under the service: the Pi's vc4 often probes after the unit has
+// started, and a kiosk must then wait, not exit. It waits before the display opens (the
+// GL context lives on the card), woken by udev's drm add/change events or, without udev,
+// by a re-probe every second. The wait says so in one line, tells systemd READY=1 with a
+// STATUS naming what it waits for, and feeds the watchdog from its own timer: waiting by
+// design is not a hang. SIGTERM ends it the default way (nothing is held yet).
+#pragma once
+
+#include <chrono>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "kms_select.hpp"
+#include "service_notify.hpp"
+
+namespace spheremap {
+
+// What the kernel offers now; cards that cannot be opened go to `problems`.
+using CardProbe = std::function<std::vector<KmsCard>(std::vector<std::string>& problems)>;
+
+struct CardEvents {
+    int fd = -1;                    // readable when a card may have come; -1: none, re-probe on a timer
+    std::function<void()> receive;  // takes one event off fd
+    std::chrono::milliseconds reprobe{1000};  // the timer without events
+};
+
+// True when `cards` has one with a connector: something the kiosk can show on.
+bool hasDisplayCard(const std::vector<KmsCard>& cards);
+
+// Returns at once if probe() finds a card with a connector, else once it does. Returns
+// how many times it probed.
+int waitForCard(const CardProbe& probe, const CardEvents& events, ServiceNotifier& notifier,
+                const std::function<void(const std::string&)>& say);
+
+}  // namespace spheremap

@@ -1,0 +1,129 @@
+// Waiting for a DRM card (platform/kms_card_wait): the probe replays recorded resource
+// lists (tests/data/kms) as a Pi boots: first nothing, then only the render-only v3d,
+// then the vc4 display card. A pipe stands in for udev; systemd's notify socket is ours.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+
+#include <unistd.h>
+
+#include "kms_card_wait.hpp"
+#include "kms_recordings.hpp"
+#include "notify_socket.hpp"
+
+using namespace spheremap;
+using namespace spheremap::testing;
+
+namespace {
+
+// The Pi 4 as it comes up: no card, then v3d (render-only) alone, then both cards.
+struct BootingPi {
+    std::vector<KmsCard> full = loadCards("pi4-two-hdmi");
+    int probes = 0, displayCardAt;
+    explicit BootingPi(int displayCardAt) : displayCardAt(displayCardAt) {}
+    std::vector<KmsCard> operator()(std::vector<std::string>&)
+    {
+        ++probes;
+        if (probes == 1) return {};
+        if (probes < displayCardAt) return {full.at(0)};  // card0: v3d, no connectors
+        return full;
+    }
+};
+
+struct Notify {
+    NotifySocket socket{(std::filesystem::temp_directory_path() / ("spheremap-wait-" + std::to_string(getpid()))).string()};
+    std::unique_ptr<ServiceNotifier> notifier;
+    explicit Notify(const char* watchdogUsec)
+    {
+        setenv("NOTIFY_SOCKET", socket.path().c_str(), 1);
+        setenv("WATCHDOG_USEC", watchdogUsec, 1);
+        notifier = std::make_unique<ServiceNotifier>();
+        unsetenv("NOTIFY_SOCKET");
+        unsetenv("WATCHDOG_USEC");
+    }
+};
+
+}  // namespace
+
+TEST(KmsCardWait, RecordingsWithAndWithoutADisplayCard)
+{
+    ASSERT_FALSE(loadCards("pi4-two-hdmi").empty());
+    EXPECT_TRUE(hasDisplayCard(loadCards("pi4-two-hdmi")));
+    EXPECT_TRUE(hasDisplayCard(loadCards("nothing-plugged")));  // a connector, nothing on it: the display waits
+    EXPECT_FALSE(hasDisplayCard({loadCards("pi4-two-hdmi").at(0)}));
+    EXPECT_FALSE(hasDisplayCard({}));
+}
+
+TEST(KmsCardWait, ACardAlreadyThereIsNoWait)
+{
+    Notify notify("0");
+    std::vector<std::string> said;
+    BootingPi pi(1);
+    pi.probes = 5;  // past the empty start
+    EXPECT_EQ(waitForCard(std::ref(pi), {}, *notify.notifier, [&](const std::string& l) { said.push_back(l); }), 1);
+    EXPECT_TRUE(said.empty());
+    EXPECT_TRUE(notify.socket.drain().empty());
+}
+
+TEST(KmsCardWait, WithoutUdevItReprobesEverySecondTickAndFeedsTheWatchdog)
+{
+    Notify notify("40000");  // a ping every 20 ms while waiting
+    std::vector<std::string> said;
+    BootingPi pi(6);
+    const auto began = std::chrono::steady_clock::now();
+    const int probes = waitForCard(std::ref(pi), {-1, {}, std::chrono::milliseconds(50)}, *notify.notifier,
+                                   [&](const std::string& l) { said.push_back(l); });
+    const double waited = std::chrono::duration<double>(std::chrono::steady_clock::now() - began).count();
+    EXPECT_EQ(probes, 6);
+    EXPECT_GE(waited, 0.25);  // five re-probes, 50 ms apart
+    ASSERT_EQ(said.size(), 1u);
+    EXPECT_EQ(said[0], "kms: no DRM card with a connector yet; waiting for one");
+    const auto messages = notify.socket.drain();
+    ASSERT_FALSE(messages.empty());
+    EXPECT_EQ(messages[0], "READY=1\nSTATUS=waiting for a DRM card with a connector");
+    long pings = std::count(messages.begin(), messages.end(), "WATCHDOG=1");
+    EXPECT_GE(pings, 5);
+}
+
+TEST(KmsCardWait, UdevEventsWakeItAndNothingElseProbes)
+{
+    Notify notify("0");  // no watchdog: nothing but the events may wake it
+    int pipeFds[2];
+    ASSERT_EQ(pipe(pipeFds), 0);
+    int received = 0;
+    const CardEvents events{pipeFds[0],
+                            [&] {
+                                char byte;
+                                received += read(pipeFds[0], &byte, 1) == 1;
+                            },
+                            std::chrono::milliseconds(1)};  // would probe constantly if used
+    ASSERT_EQ(write(pipeFds[1], "ab", 2), 2);  // two drm events: v3d, then vc4
+    std::vector<std::string> said;
+    BootingPi pi(3);
+    EXPECT_EQ(waitForCard(std::ref(pi), events, *notify.notifier, [&](const std::string& l) { said.push_back(l); }), 3);
+    EXPECT_EQ(received, 2);
+    ASSERT_EQ(said.size(), 1u);
+    EXPECT_EQ(notify.socket.drain(), std::vector<std::string>{"READY=1\nSTATUS=waiting for a DRM card with a connector"});
+    close(pipeFds[0]);
+    close(pipeFds[1]);
+}
+
+TEST(KmsCardWait, WhatWasFoundIsInTheOneLine)
+{
+    Notify notify("0");
+    std::vector<std::string> said;
+    int probes = 0;
+    const CardProbe probe = [&](std::vector<std::string>& problems) {
+        const auto full = loadCards("pi4-two-hdmi");
+        if (++probes == 1) {
+            problems.push_back("/dev/dri/card1: Permission denied (add the user to the 'video' group)");
+            return std::vector<KmsCard>{full.at(0)};
+        }
+        return full;
+    };
+    waitForCard(probe, {-1, {}, std::chrono::milliseconds(5)}, *notify.notifier, [&](const std::string& l) { said.push_back(l); });
+    ASSERT_EQ(said.size(), 1u);
+    EXPECT_EQ(said[0], "kms: no DRM card with a connector yet (found: /dev/dri/card0 (v3d, no connectors), /dev/dri/card1: "
+                       "Permission denied (add the user to the 'video' group)); waiting for one");
+}
