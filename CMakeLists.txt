@@ -104,10 +104,13 @@ pkg_check_modules(GPIOD REQUIRED IMPORTED_TARGET libgpiod)
 add_library(spheremap_platform STATIC
   platform/displays.cpp
   platform/display_surfaceless.cpp
+  platform/egl_context.cpp
   platform/display_kms.cpp
   platform/kms_device.cpp
   platform/kms_card_wait.cpp
   platform/kms_hotplug.cpp
+  platform/kms_output.cpp
+  platform/kms_window.cpp
   platform/kms_modeset.cpp
   platform/kms_select.cpp
   platform/console.cpp

@@ -1,50 +1,29 @@
 // Headless display: Mesa's EGL surfaceless platform, no window and no device; the app
 // draws into its own framebuffer object. Works on llvmpipe with no GPU at all.
-#include <cstdio>
 #include <cstring>
 #include <stdexcept>
 #include <string>
 
-#include <EGL/egl.h>
-#include <EGL/eglext.h>
-
 #include "displays.hpp"
-#include "egl_error.hpp"
+#include "egl_context.hpp"
 
 namespace spheremap {
 
 namespace {
 
+void requireSurfacelessPlatform()
+{
+    const char* clientExtensions = eglQueryString(EGL_NO_DISPLAY, EGL_EXTENSIONS);
+    if (!clientExtensions || !std::strstr(clientExtensions, "EGL_MESA_platform_surfaceless"))
+        throw std::runtime_error("EGL has no surfaceless platform (install Mesa: libegl-mesa0)");
+}
+
 class SurfacelessDisplay final : public Display {
 public:
-    explicit SurfacelessDisplay(glm::ivec2 size) : size_(size)
+    explicit SurfacelessDisplay(glm::ivec2 size)
+        : size_(size), egl_((requireSurfacelessPlatform(), EglCalls::real()), EGL_PLATFORM_SURFACELESS_MESA,
+                            EGL_DEFAULT_DISPLAY, {}, "the surfaceless platform")
     {
-        const char* clientExtensions = eglQueryString(EGL_NO_DISPLAY, EGL_EXTENSIONS);
-        if (!clientExtensions || !std::strstr(clientExtensions, "EGL_MESA_platform_surfaceless"))
-            throw std::runtime_error("EGL has no surfaceless platform (install Mesa: libegl-mesa0)");
-        auto getPlatformDisplay = reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(
-            eglGetProcAddress("eglGetPlatformDisplayEXT"));
-        display_ = getPlatformDisplay(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
-        if (display_ == EGL_NO_DISPLAY || !eglInitialize(display_, nullptr, nullptr))
-            throw std::runtime_error(eglErrorText("eglInitialize on the surfaceless platform"));
-        if (!eglBindAPI(EGL_OPENGL_ES_API)) throw std::runtime_error(eglErrorText("eglBindAPI"));
-        const EGLint contextAttributes[] = {EGL_CONTEXT_CLIENT_VERSION, 2, EGL_NONE};
-        // No config: EGL_KHR_no_config_context; we render into an FBO, not a surface.
-        context_ = eglCreateContext(display_, EGL_NO_CONFIG_KHR, EGL_NO_CONTEXT, contextAttributes);
-        if (context_ == EGL_NO_CONTEXT) throw std::runtime_error(eglErrorText("eglCreateContext (GLES 2)"));
-        if (!eglMakeCurrent(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, context_))
-            throw std::runtime_error(eglErrorText("eglMakeCurrent without a surface"));
-    }
-
-    ~SurfacelessDisplay() override
-    {
-        eglMakeCurrent(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
-        eglDestroyContext(display_, context_);
-#ifndef SPHEREMAP_SANITIZE
-        // eglTerminate unloads the DRI driver, which LeakSanitizer then reports as a
-        // leak it cannot symbolise (FACTS.md §3); the process exits right after anyway.
-        eglTerminate(display_);
-#endif
     }
 
     std::string name() const override { return "surfaceless"; }
@@ -57,8 +36,7 @@ public:
 
 private:
     glm::ivec2 size_;
-    EGLDisplay display_ = EGL_NO_DISPLAY;
-    EGLContext context_ = EGL_NO_CONTEXT;
+    EglContext egl_;
 };
 
 }  // namespace

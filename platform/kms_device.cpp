@@ -1,4 +1,5 @@
 #include "kms_device.hpp"
+#include "kms_handles.hpp"
 
 #include <algorithm>
 #include <cerrno>
@@ -14,13 +15,9 @@ namespace spheremap {
 
 namespace {
 
-template <typename T, void (*Free)(T*)>
-struct DrmFree {
-    void operator()(T* p) const { Free(p); }
-};
-using Resources = std::unique_ptr<drmModeRes, DrmFree<drmModeRes, drmModeFreeResources>>;
-using Connector = std::unique_ptr<drmModeConnector, DrmFree<drmModeConnector, drmModeFreeConnector>>;
-using Encoder = std::unique_ptr<drmModeEncoder, DrmFree<drmModeEncoder, drmModeFreeEncoder>>;
+using Resources = DrmPtr<drmModeRes, drmModeFreeResources>;
+using Connector = DrmPtr<drmModeConnector, drmModeFreeConnector>;
+using Encoder = DrmPtr<drmModeEncoder, drmModeFreeEncoder>;
 
 std::string connectorName(const drmModeConnector& connector)
 {

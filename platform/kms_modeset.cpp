@@ -6,6 +6,8 @@
 
 #include <xf86drm.h>
 
+#include "kms_handles.hpp"
+
 namespace spheremap {
 
 namespace {
@@ -53,32 +55,24 @@ std::map<std::string, std::uint32_t> propertyIds(int fd, std::uint32_t object, s
 // The primary plane that can scan out on this CRTC.
 std::uint32_t primaryPlane(int fd, std::uint32_t crtc)
 {
-    drmModeResPtr resources = drmModeGetResources(fd);
-    if (!resources) return 0;
     int crtcIndex = -1;
-    for (int i = 0; i < resources->count_crtcs; ++i)
-        if (resources->crtcs[i] == crtc) crtcIndex = i;
-    drmModeFreeResources(resources);
-    drmModePlaneResPtr planes = drmModeGetPlaneResources(fd);
+    if (const DrmPtr<drmModeRes, drmModeFreeResources> resources{drmModeGetResources(fd)})
+        for (int i = 0; i < resources->count_crtcs; ++i)
+            if (resources->crtcs[i] == crtc) crtcIndex = i;
+    const DrmPtr<drmModePlaneRes, drmModeFreePlaneResources> planes{drmModeGetPlaneResources(fd)};
     if (!planes || crtcIndex < 0) return 0;
-    std::uint32_t found = 0;
-    for (std::uint32_t i = 0; i < planes->count_planes && !found; ++i) {
-        drmModePlanePtr plane = drmModeGetPlane(fd, planes->planes[i]);
-        if (!plane) continue;
-        if (plane->possible_crtcs & (1u << crtcIndex)) {
-            drmModeObjectPropertiesPtr props = drmModeObjectGetProperties(fd, plane->plane_id, DRM_MODE_OBJECT_PLANE);
-            for (std::uint32_t p = 0; props && p < props->count_props; ++p)
-                if (drmModePropertyPtr prop = drmModeGetProperty(fd, props->props[p])) {
-                    if (std::strcmp(prop->name, "type") == 0 && props->prop_values[p] == DRM_PLANE_TYPE_PRIMARY)
-                        found = plane->plane_id;
-                    drmModeFreeProperty(prop);
-                }
-            drmModeFreeObjectProperties(props);
+    for (std::uint32_t i = 0; i < planes->count_planes; ++i) {
+        const DrmPtr<drmModePlane, drmModeFreePlane> plane{drmModeGetPlane(fd, planes->planes[i])};
+        if (!plane || !(plane->possible_crtcs & (1u << crtcIndex))) continue;
+        const DrmPtr<drmModeObjectProperties, drmModeFreeObjectProperties> props{
+            drmModeObjectGetProperties(fd, plane->plane_id, DRM_MODE_OBJECT_PLANE)};
+        for (std::uint32_t p = 0; props && p < props->count_props; ++p) {
+            const DrmPtr<drmModePropertyRes, drmModeFreeProperty> prop{drmModeGetProperty(fd, props->props[p])};
+            if (prop && std::strcmp(prop->name, "type") == 0 && props->prop_values[p] == DRM_PLANE_TYPE_PRIMARY)
+                return plane->plane_id;
         }
-        drmModeFreePlane(plane);
     }
-    drmModeFreePlaneResources(planes);
-    return found;
+    return 0;
 }
 
 class AtomicModesetter final : public Modesetter {

@@ -220,7 +220,41 @@ def scenario_spheremap(vm, console, references, assets):
     if not line or int(line.group(1)) < 3:
         raise Failure(f"{name}: frames stopped flipping: {line.group(0) if line else 'no frames line'}")
     pacing.append(f"{name}: {line.group(0).strip()}")
+    scenario_card_wait(vm)  # last: it unbinds and rebinds the card under fbcon
     return pacing
+
+
+def scenario_card_wait(vm):
+    """--display kms with no DRM card yet (the Pi's vc4 often probes after the unit starts)
+    waits for one, says so in one line, and shows the picture once the card is there: the
+    bochs device is unbound from its driver, spheremap started, then the device bound again.
+    No udev daemon in the guest: the wait re-probes every second."""
+    name = "spheremap-card-wait"
+    vm.run('card=$(readlink -f /sys/class/drm/card0/device); driver=$(readlink -f "$card/driver"); '
+           'echo "${card##*/}" > "$driver/unbind"')
+    if vm.run("test -e /dev/dri/card0") == 0:
+        raise Failure(f"{name}: /dev/dri/card0 is still there after unbinding its driver")
+    start = vm.log_size()
+    gone = vm.start("spheremap run --display kms --speed 0 --samples 0")
+    m = vm.wait_for(r"spheremap: kms: no DRM card with a connector yet; waiting for one|" + gone, 120, start)
+    if m.group(0).startswith("@@"):
+        raise Failure(f"{name}: ended instead of waiting for a card:\n{vm.log(start).strip()}")
+    time.sleep(2)
+    if gone in vm.log(start) or "first frame shown" in vm.log(start):
+        raise Failure(f"{name}: did not keep waiting:\n{vm.log(start).strip()}")
+    vm.run('echo "${card##*/}" > "$driver/bind"')
+    m = vm.wait_for(r"spheremap: first frame shown|" + gone, 180, start)
+    if m.group(0).startswith("@@"):
+        raise Failure(f"{name}: ended before its first frame once the card came:\n{vm.log(start).strip()}")
+    if vm.log(start).count("waiting for one") != 1:
+        raise Failure(f"{name}: the wait was not said in exactly one line:\n{vm.log(start).strip()}")
+    shot = vm.screendump(name)
+    print(f"vm: {name}: shown once the card came ({shot.varied_fraction() * 100:.0f} % of pixels unlike the background)")
+    if shot.lit_fraction() < 0.01:
+        raise Failure(f"{name}: the screen is black after the card came")
+    status = vm.run("stop", timeout=90)
+    if status != 0:
+        raise Failure(f"{name} exited with status {status} (expected 0)")
 
 
 def scenario_keys(vm, console, references):
