@@ -25,6 +25,23 @@ public:
                             EGL_DEFAULT_DISPLAY, {}, "the surfaceless platform")
     {
     }
+    ~SurfacelessDisplay() override
+    {
+        if (previous_ != EGL_NO_SYNC) eglDestroySync(egl_.display(), previous_);
+    }
+
+    // llvmpipe draws on its own threads: with nothing waiting for them, queued frames pile
+    // up (tens of KB each, without bound). Each present waits for the frame before it; one
+    // frame of lag keeps the threads busy while the next is drawn.
+    void present() override
+    {
+        const EGLSync fence = eglCreateSync(egl_.display(), EGL_SYNC_FENCE, nullptr);
+        if (previous_ != EGL_NO_SYNC) {
+            eglClientWaitSync(egl_.display(), previous_, EGL_SYNC_FLUSH_COMMANDS_BIT, EGL_FOREVER);
+            eglDestroySync(egl_.display(), previous_);
+        }
+        previous_ = fence;  // EGL_NO_SYNC if fences fail: then nothing waits, as before
+    }
 
     std::string name() const override { return "surfaceless"; }
     glm::ivec2 size() const override { return size_; }
@@ -37,6 +54,7 @@ public:
 private:
     glm::ivec2 size_;
     EglContext egl_;
+    EGLSync previous_ = EGL_NO_SYNC;  // the fence after the last frame presented
 };
 
 }  // namespace
