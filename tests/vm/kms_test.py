@@ -287,9 +287,17 @@ def scenario_keys(vm, console, references):
 
     for key, qcode, expect in (("matte", "e", r"spheremap: NextEnvironment: environment matte, roughness off"),
                                ("matte-rough", "d", r"spheremap: ToggleRoughness: environment matte, roughness on")):
+        before = vm.screendump(f"{name}-before-{key}")
         press(qcode, expect)
         if isinstance(references[key], Failure):
             raise references[key]
+        # The frame in flight when the key came still shows the old state, and under TCG a
+        # frame takes a second or more: wait for the picture to change, then let it settle.
+        deadline = time.monotonic() + 60
+        while vm.screendump(f"{name}-{key}").rgb == before.rgb:
+            if time.monotonic() > deadline:
+                raise Failure(f"{name}: the screen did not change within 60 s of key {qcode}")
+            time.sleep(0.5)
         check_image(vm.settled_screen(f"{name}-{key}"), references[key], f"after key {qcode} vs headless {key}")
     mark = vm.log_size()
     # Bound to the display, so input-send-event can aim at it alone.
