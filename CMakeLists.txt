@@ -131,6 +131,15 @@ target_link_libraries(spheremap PRIVATE spheremap_platform)
 install(TARGETS spheremap RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(TARGETS spheremap_oiio LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/spheremap)
 install(DIRECTORY assets/ DESTINATION ${CMAKE_INSTALL_DATADIR}/spheremap/assets)
+# The example settings (every key, commented) and the man pages. The systemd unit,
+# sysusers.d entry and udev rule are installed by debian/ (dh_installsystemd & co.).
+install(FILES packaging/spheremap.toml DESTINATION ${CMAKE_INSTALL_FULL_SYSCONFDIR})
+install(FILES packaging/spheremap.1 DESTINATION ${CMAKE_INSTALL_MANDIR}/man1)
+install(FILES packaging/spheremap.toml.5 DESTINATION ${CMAKE_INSTALL_MANDIR}/man5)
 
-enable_testing()
-add_subdirectory(tests)
+# BUILD_TESTING=OFF builds without the tests (and without GoogleTest).
+option(BUILD_TESTING "Build the tests" ON)
+if(BUILD_TESTING)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -6,6 +6,7 @@
 #   ./dev.sh bench    the benchmark at 1920x1080
 #   ./dev.sh bake     regenerate assets/ (deterministic)
 #   ./dev.sh goldens  regenerate tests/golden/ (say why in the commit)
+#   ./dev.sh package [amd64|arm64|all]  the Debian packages, into dist/ (scripts/build-package)
 set -eu
 cd "$(dirname "$0")"
 command="${1:-run}"
@@ -60,8 +61,11 @@ goldens)
     build build
     exec scripts/update-goldens build/spheremap
     ;;
+package)
+    exec scripts/build-package "$@"
+    ;;
 *)
-    echo "usage: ./dev.sh run|test|sanitize|bench|bake|goldens" >&2
+    echo "usage: ./dev.sh run|test|sanitize|bench|bake|goldens|package" >&2
     exit 2
     ;;
 esac

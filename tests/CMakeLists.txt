@@ -10,7 +10,8 @@ function(spheremap_test name label)
   target_compile_definitions(${name} PRIVATE
     SPHEREMAP_TESTS="${CMAKE_CURRENT_SOURCE_DIR}"
     SPHEREMAP_BINARY="$<TARGET_FILE:spheremap>")
-  gtest_discover_tests(${name} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 120)
+  # PRE_TEST: listed when ctest runs, not at build time (a cross build cannot run them).
+  gtest_discover_tests(${name} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 120 DISCOVERY_MODE PRE_TEST)
 endfunction()
 
 spheremap_test(test_sphere_map unit test_sphere_map.cpp)
@@ -32,6 +33,11 @@ spheremap_test(test_buttons unit test_buttons.cpp)
 spheremap_test(test_inputs unit test_inputs.cpp)
 spheremap_test(test_settings_input unit test_settings_input.cpp)
 spheremap_test(test_input_choice unit test_input_choice.cpp)
+spheremap_test(test_packaged_settings unit test_packaged_settings.cpp)
+
+# The systemd unit: systemd-analyze verify is clean, security exposure <= 2.0.
+add_test(NAME packaging_unit COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/packaging/unit_test.sh ${CMAKE_SOURCE_DIR})
+set_tests_properties(packaging_unit PROPERTIES LABELS unit SKIP_RETURN_CODE 77)
 
 # The KMS display in a QEMU guest (TCG, bochs display, Debian's kernel): tests/vm/README.md.
 # Skips (77) without qemu-system-x86_64, busybox-static or a kernel from the package registry.
