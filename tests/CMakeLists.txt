@@ -46,4 +46,10 @@ if(Python3_Interpreter_FOUND)
   add_test(NAME vm_gpio COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/vm/gpio_test.py
            --source ${CMAKE_SOURCE_DIR})
   set_tests_properties(vm_gpio PROPERTIES LABELS vm SKIP_RETURN_CODE 77 TIMEOUT 900 RUN_SERIAL TRUE)
+  # The whole system on arm64: Debian 12 from mmdebstrap, the arm64 package installed with apt,
+  # systemd, virtio-gpu and the pl061 button: tests/vm/system_test.py. Packages from
+  # `dev.sh package arm64`; skips (77) when a tool cannot be installed (a failure under CI=true).
+  add_test(NAME vm_system COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/vm/system_test.py
+           --binary $<TARGET_FILE:spheremap> --source ${CMAKE_SOURCE_DIR})
+  set_tests_properties(vm_system PROPERTIES LABELS vm SKIP_RETURN_CODE 77 TIMEOUT 1800 RUN_SERIAL TRUE)
 endif()

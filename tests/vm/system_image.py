@@ -1,0 +1,218 @@
+"""The whole-system guest's disks (system_test.py): a Debian 12 arm64 root filesystem made
+with mmdebstrap (its maintainer scripts run under qemu-user through binfmt_misc), Debian's
+arm64 kernel unpacked beside it with a small initrd of our own, and a second disk that
+carries the packages to install. The root image is cached under
+$HOME/.cache/spheremap-vm-system-<key>, the key made of the package list and IMAGE_VERSION."""
+import glob
+import hashlib
+import json
+import os
+import re
+import shutil
+import subprocess
+import time
+
+import guest
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+IMAGE_VERSION = 1  # raise it when the way the image is made changes
+SUITE, MIRROR = "bookworm", "http://deb.debian.org/debian"
+# What a kiosk board runs, minus the package under test: systemd + udev as PID 1 and device
+# manager, Mesa for llvmpipe on the virtio-gpu card, gpiod (gpioinfo) and the guest agent
+# through which the host runs commands; kmscube for the stand-in package (--standin).
+PACKAGES = ["systemd", "systemd-sysv", "udev", "kmod", "libgl1-mesa-dri", "libegl1", "libgbm1", "libgles2",
+            "gpiod", "qemu-guest-agent", "busybox-static", "procps", "kmscube"]
+# The initrd's modules: the root disk (virtio-blk on PCI) and ext4 with its checksum.
+INITRD_MODULES = ["virtio_pci", "virtio_blk", "crc32c_generic", "ext4"]
+TOOLS = {"qemu-system-aarch64": "qemu-system-arm", "mmdebstrap": "mmdebstrap", "mkfs.ext4": "e2fsprogs",
+         "update-binfmts": "binfmt-support", "qemu-aarch64-static": "qemu-user-static", "depmod": "kmod",
+         "dpkg-deb": "dpkg"}
+BINFMT = "/proc/sys/fs/binfmt_misc"
+# QEMU virt wires pl061 line 3 to the power button, and its device tree binds the line to
+# gpio-keys (KEY_POWER): with the module loaded libgpiod gets EBUSY and logind powers off.
+MODPROBE = "# The kiosk's GPIO button is pl061 line 3: keep gpio-keys off it.\nblacklist gpio_keys\ninstall gpio_keys /bin/false\n"
+
+
+def _run(args, **kw):
+    return subprocess.run(args, check=True, capture_output=True, text=True, **kw).stdout
+
+
+def ensure_tools():
+    """Installs the missing host tools with apt (as root), and registers qemu-aarch64 with
+    binfmt_misc; Skip when that is not possible."""
+    missing = sorted({pkg for tool, pkg in TOOLS.items() if not shutil.which(tool)})
+    if missing and os.geteuid() == 0:
+        print(f"vm: installing {' '.join(missing)}")
+        r = subprocess.run(["apt-get", "-o", "DPkg::Lock::Timeout=900", "install", "-y", "--no-install-recommends",
+                            *missing], capture_output=True, text=True, env=dict(os.environ, DEBIAN_FRONTEND="noninteractive"))
+        if r.returncode:
+            print(r.stdout[-1500:] + r.stderr[-1500:])
+    still = sorted(tool for tool in TOOLS if not shutil.which(tool))
+    if still:
+        raise guest.Skip(f"{', '.join(still)} not found (apt-get install {' '.join(TOOLS[t] for t in still)})")
+
+
+def ensure_binfmt():
+    """qemu-user for arm64 programs, so mmdebstrap can run the root's maintainer scripts."""
+    if not os.path.exists(os.path.join(BINFMT, "register")):
+        subprocess.run(["mount", "-t", "binfmt_misc", "binfmt_misc", BINFMT], capture_output=True)
+    entry = os.path.join(BINFMT, "qemu-aarch64")
+    if not os.path.exists(entry) or "enabled" not in open(entry).read():
+        subprocess.run(["update-binfmts", "--enable", "qemu-aarch64"], capture_output=True)
+    if not os.path.exists(entry) or "enabled" not in open(entry).read():
+        raise guest.Skip(f"cannot register qemu-aarch64 in {BINFMT} (mount binfmt_misc; "
+                         "update-binfmts --enable qemu-aarch64)")
+
+
+def deb_depends(debs):
+    """The packages the given .debs depend on (first of each alternative, no versions),
+    less the ones among them: preinstalled in the cached root, apt then installs offline."""
+    own, depends = set(), set()
+    for deb in debs:
+        own.add(_run(["dpkg-deb", "-f", deb, "Package"]).strip())
+        for field in ("Depends", "Pre-Depends"):
+            for item in _run(["dpkg-deb", "-f", deb, field]).replace("\n", " ").split(","):
+                name = re.sub(r"\(.*?\)|:\S+", "", item.split("|")[0]).strip()
+                if name:
+                    depends.add(name)
+    return sorted(depends - own)
+
+
+class BaseImage:
+    """root.ext4, vmlinuz and initrd.cpio in the cache folder for these packages."""
+
+    def __init__(self, extra_packages=()):
+        self.packages = sorted(set(PACKAGES) | set(extra_packages))
+        h = hashlib.sha256(json.dumps([IMAGE_VERSION, SUITE, MIRROR, self.packages, INITRD_MODULES, MODPROBE]).encode())
+        with open(os.path.join(HERE, "init_system.sh"), "rb") as f:
+            h.update(f.read())
+        self.key = h.hexdigest()[:12]
+        self.folder = os.path.join(os.path.expanduser("~"), ".cache", f"spheremap-vm-system-{self.key}")
+        self.root_image = os.path.join(self.folder, "root.ext4")
+        self.kernel = os.path.join(self.folder, "vmlinuz")
+        self.initrd = os.path.join(self.folder, "initrd.cpio")
+
+    def ready(self):
+        return os.path.exists(os.path.join(self.folder, "ok"))
+
+    def build(self):
+        if os.geteuid() != 0:
+            raise guest.Skip("building the arm64 root filesystem needs root (mmdebstrap, binfmt_misc)")
+        ensure_binfmt()
+        work = self.folder + ".tmp"
+        with open("/proc/mounts") as f:  # an interrupted mmdebstrap may leave /proc, /sys mounted
+            for mount in sorted((l.split()[1] for l in f if l.split()[1].startswith(work + "/")), reverse=True):
+                subprocess.run(["umount", "-l", mount], capture_output=True)
+        shutil.rmtree(work, ignore_errors=True)
+        root, kernel = os.path.join(work, "root"), os.path.join(work, "kernel")
+        os.makedirs(kernel)
+        t = time.monotonic()
+        print(f"vm: building the arm64 root ({len(self.packages)} packages) with mmdebstrap: a few minutes")
+        # The kernel package comes from the same lists, downloaded and unpacked beside the
+        # root: installing it would build Debian's initrd under qemu-user (over 12 minutes).
+        fetch_kernel = ('chroot "$1" sh -c \'cd /root && apt-get download "$(apt-cache depends linux-image-arm64'
+                        ' | sed -n "s/^ *Depends: \\(linux-image-[0-9].*\\)/\\1/p")"\' && '
+                        f'mv "$1"/root/linux-image-*.deb {kernel}/')
+        r = subprocess.run(["mmdebstrap", "--variant=minbase", "--arch=arm64", "--include=" + ",".join(self.packages),
+                            "--customize-hook=" + fetch_kernel, SUITE, root, MIRROR], capture_output=True, text=True)
+        if r.returncode:
+            raise guest.Skip(f"mmdebstrap failed ({r.returncode}): {r.stderr.strip()[-1500:]}")
+        print(f"vm: mmdebstrap {time.monotonic() - t:.0f} s")
+        deb = glob.glob(os.path.join(kernel, "linux-image-*.deb"))[0]
+        _run(["dpkg-deb", "-x", deb, kernel])
+        release = os.listdir(os.path.join(kernel, "lib/modules"))[0]
+        modules = os.path.join(root, "usr/lib/modules", release)
+        shutil.copytree(os.path.join(kernel, "lib/modules", release), modules, symlinks=True)
+        _run(["depmod", "-b", root, release])  # the package ships no modules.dep
+        self._configure(root)
+        os.makedirs(self.folder, exist_ok=True)
+        self._initrd(root, modules, self.initrd)
+        shutil.copy(os.path.join(kernel, "boot", f"vmlinuz-{release}"), self.kernel)
+        size = int(_run(["du", "-s", "--block-size=1M", root]).split()[0])
+        _run(["mkfs.ext4", "-q", "-F", "-L", "root", "-d", root, self.root_image, f"{size * 13 // 10 + 400}M"])
+        shutil.rmtree(work)
+        open(os.path.join(self.folder, "ok"), "w").write(f"{release}\n")
+        for old in glob.glob(os.path.join(os.path.dirname(self.folder), "spheremap-vm-system-*")):
+            if re.fullmatch(r"[0-9a-f]{12}(\.tmp)?", old.rsplit("-", 1)[1]) and old != self.folder:
+                shutil.rmtree(old, ignore_errors=True)
+        print(f"vm: base image {self.key} ({size} MB, kernel {release}) built in {time.monotonic() - t:.0f} s")
+
+    @staticmethod
+    def _configure(root):
+        def write(path, text):
+            path = os.path.join(root, path.lstrip("/"))
+            os.makedirs(os.path.dirname(path), exist_ok=True)
+            with open(path, "w") as f:
+                f.write(text)
+
+        write("/etc/fstab", "/dev/vda / ext4 rw,noatime 0 0\n")
+        write("/etc/hostname", "kiosk\n")
+        write("/etc/modprobe.d/spheremap-vm.conf", MODPROBE)
+        for unit in ("serial-getty@ttyAMA0.service",  # it hangs up ttyAMA0, killing its writers
+                     "apt-daily.timer", "apt-daily-upgrade.timer"):  # they would hold dpkg's lock
+            os.symlink("/dev/null", os.path.join(root, "etc/systemd/system", unit))
+
+    @staticmethod
+    def _initrd(root, modules, out):
+        with open(os.path.join(modules, "modules.builtin")) as f:
+            builtin = {os.path.basename(line.strip())[:-3].replace("-", "_") for line in f}
+        names = [m for m in INITRD_MODULES if m not in builtin]
+        initrd = guest.Initramfs()
+        initrd.file("/bin/busybox", os.path.join(root, "usr/bin/busybox"))
+        for d in ("/proc", "/sys", "/dev"):
+            initrd.dir(d)
+        initrd.node("/dev/console", 5, 1)
+        order = guest.module_order(modules, names)
+        for i, ko in enumerate(order):
+            initrd.file(f"/modules/{i:02d}-{os.path.basename(ko)}", ko)
+        initrd.data("/modules/order", "".join(f"{i:02d}-{os.path.basename(k)}\n" for i, k in enumerate(order)))
+        with open(os.path.join(HERE, "init_system.sh")) as f:
+            initrd.data("/init", f.read(), 0o755)
+        initrd.write(out)
+
+
+def payload_disk(folder, texts, files):
+    """A small ext4 disk (the guest's /dev/vdb) with the given texts (name -> content) and
+    host files at its top."""
+    top = os.path.join(folder, "payload")
+    shutil.rmtree(top, ignore_errors=True)
+    os.makedirs(top)
+    for name, text in texts.items():
+        with open(os.path.join(top, name), "w") as f:
+            f.write(text)
+    for path in files:
+        shutil.copy(path, top)
+    size = 32 + sum(os.path.getsize(p) for p in files) // 2**20
+    image = os.path.join(folder, "payload.ext4")
+    _run(["mkfs.ext4", "-q", "-F", "-L", "payload", "-d", top, image, f"{size * 2}M"])
+    return image
+
+
+def standin_deb(folder):
+    """A package named spheremap whose unit runs Debian's kmscube on tty1 (Type=simple), for
+    proving the harness before the real package exists: install, tty1, stop and remove."""
+    top = os.path.join(folder, "standin")
+    shutil.rmtree(top, ignore_errors=True)
+    files = {
+        "DEBIAN/control": "Package: spheremap\nVersion: 0~standin\nArchitecture: arm64\nMaintainer: test <test@localhost>\n"
+                          "Depends: kmscube, systemd\nDescription: stand-in for the spheremap kiosk (kmscube)\n",
+        "DEBIAN/postinst": "#!/bin/sh\nset -e\nsystemd-sysusers spheremap.conf\nsystemctl daemon-reload\n"
+                           "systemctl enable --now spheremap.service\n",
+        "DEBIAN/prerm": "#!/bin/sh\nset -e\nsystemctl disable --now spheremap.service\n",
+        "DEBIAN/postrm": "#!/bin/sh\nsystemctl daemon-reload || true\n",
+        "usr/lib/sysusers.d/spheremap.conf": "u spheremap - \"spheremap kiosk\" /nonexistent\nm spheremap video\nm spheremap render\n",
+        "usr/lib/systemd/system/spheremap.service":
+            "[Unit]\nDescription=kmscube as a stand-in kiosk\nConflicts=getty@tty1.service\nAfter=getty@tty1.service\nOnSuccess=getty@tty1.service\n"
+            "[Service]\nExecStart=/usr/bin/kmscube -D /dev/dri/card0\n"
+            "User=spheremap\nSupplementaryGroups=video render\nTTYPath=/dev/tty1\nStandardInput=tty\nStandardOutput=journal\n"
+            "TTYReset=yes\nTTYVHangup=yes\n[Install]\nWantedBy=multi-user.target\n",
+    }
+    for path, text in files.items():
+        full = os.path.join(top, path)
+        os.makedirs(os.path.dirname(full), exist_ok=True)
+        with open(full, "w") as f:
+            f.write(text)
+        os.chmod(full, 0o755 if path.startswith("DEBIAN/p") else 0o644)
+    out = os.path.join(folder, "spheremap_0~standin_arm64.deb")
+    _run(["dpkg-deb", "--root-owner-group", "--build", top, out])
+    return out

@@ -1,0 +1,322 @@
+#!/usr/bin/env python3
+"""The whole system on arm64: Debian 12 made with mmdebstrap, the arm64 spheremap package
+installed in it with apt, booted with Debian's arm64 kernel and systemd as PID 1 in QEMU's
+virt board (TCG) with a virtio-gpu display and the pl061 GPIO. On that system it checks:
+
+- the unit reaches READY=1 on tty1 as user spheremap (journal, systemctl show);
+- a QMP screendump equals a headless render of the same state on the host (vm_kms's tolerance);
+- a GPIO press (QMP system_powerdown: pl061 line 3) switches the environment once per press;
+- kill -STOP of the main process: the watchdog restarts the service, the picture comes back;
+- systemctl stop gives tty1 back to the getty; apt remove leaves no process, the getty returns.
+
+Packages: --deb PATH... or, by default, `<source>/dev.sh package arm64` and dist/*_arm64.deb.
+--standin installs a package of our own whose unit runs Debian's kmscube instead (the
+harness alone: install, tty1, picture, stop, remove). Exit status 0 pass, 1 fail, 77 skip
+(under CI=true a skip is a failure). Cache and run folder: $HOME/.cache/spheremap-vm-system-*
+(root.ext4, vmlinuz, initrd.cpio; run/ with serial.log, agent.log, screendumps, references)."""
+import argparse
+import glob
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+
+sys.dont_write_bytecode = True  # no __pycache__ in the source tree
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import guest  # noqa: E402
+import images  # noqa: E402
+import system_image  # noqa: E402
+from agent import Agent  # noqa: E402
+from kms_test import MAX_BAD, TOLERANCE, check_image  # noqa: E402
+from machine import VM, Failure, failed  # noqa: E402
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+# virtio-gpu offers 1280x800 preferred and the usual smaller modes: a small one, since
+# llvmpipe under TCG is slow. Still and fixed, so a screendump can be compared.
+WIDTH, HEIGHT = 640, 480
+CHIP = "9030000.pl061"  # the pl061's label in the device tree of QEMU's virt board
+SETTINGS = f"""# Written by tests/vm/system_test.py
+display = "kms"
+[scene]
+rotation_speed = 0
+[kms]
+mode = "{WIDTH}x{HEIGHT}"
+[gpio]
+chip = "{CHIP}"
+bias = "as-is"
+[[buttons]]
+input = "gpio:3"
+press = "NextEnvironment"
+"""
+
+
+def machine(root, payload, qga):
+    return ["-machine", "virt,acpi=off", "-cpu", "cortex-a57", "-accel", "tcg,thread=multi", "-smp", "2",
+            "-m", "1024", "-display", "none",
+            "-drive", f"if=none,id=root,file={root},format=raw,snapshot=on", "-device", "virtio-blk-pci,drive=root",
+            "-drive", f"if=none,id=payload,file={payload},format=raw", "-device", "virtio-blk-pci,drive=payload",
+            "-device", "virtio-gpu-pci",
+            "-device", "virtio-serial-pci", "-chardev", f"socket,id=qga,path={qga},server=on,wait=off",
+            "-device", "virtserialport,chardev=qga,name=org.qemu.guest_agent.0"]
+
+
+def packages(args):
+    """The .debs to install: --deb, else what `dev.sh package arm64` makes."""
+    if args.standin:
+        return []
+    if args.deb:
+        return [os.path.abspath(d) for d in args.deb]
+    t = time.monotonic()
+    r = subprocess.run([os.path.join(args.source, "dev.sh"), "package", "arm64"], cwd=args.source,
+                       capture_output=True, text=True)
+    if r.returncode:
+        tail = (r.stdout + r.stderr).strip()[-1500:]
+        if "usage:" in tail:
+            raise guest.Skip("dev.sh has no 'package arm64' command (give --deb PATH)")
+        raise Failure(f"dev.sh package arm64 failed ({r.returncode}):\n{tail}")
+    debs = sorted(glob.glob(os.path.join(args.source, "dist", "*_arm64.deb")))
+    if not debs:
+        raise Failure("dev.sh package arm64 made no dist/*_arm64.deb")
+    print(f"vm: dev.sh package arm64: {', '.join(map(os.path.basename, debs))} ({time.monotonic() - t:.0f} s)")
+    return debs
+
+
+def references(binary, folder, settings, names):
+    """Headless renders on the host with the same settings file at the mode's size."""
+    out = {}
+    for name in names:
+        path = os.path.join(folder, f"reference-{name or 'start'}.png")
+        cmd = [binary, "render", "--config", settings, "--display", "surfaceless", "--size", f"{WIDTH}x{HEIGHT}",
+               "--speed", "0", "--strict", "--output", path] + (["--environment", name] if name else [])
+        r = subprocess.run(cmd, capture_output=True, text=True)
+        if r.returncode:
+            raise Failure(f"host reference render failed ({r.returncode}): {' '.join(cmd[1:])}: {(r.stderr or r.stdout).strip()}")
+        out[name] = images.read(path)
+    return out
+
+
+class System:
+    """The booted guest: QMP through machine.VM, commands through the guest agent."""
+
+    def __init__(self, vm, agent):
+        self.vm, self.agent = vm, agent
+
+    def show(self, unit="spheremap"):
+        text = self.agent.out(f"systemctl show {unit} -p ActiveState,SubState,MainPID,User,StatusText,NRestarts")
+        return dict(line.split("=", 1) for line in text.splitlines() if "=" in line)
+
+    def wait_unit(self, unit, timeout, want=("active", "running"), other_pid=None):
+        deadline, state = time.monotonic() + timeout, {}
+        while time.monotonic() < deadline:
+            state = self.show(unit)
+            if (state.get("ActiveState"), state.get("SubState")) == want and state.get("MainPID") != other_pid:
+                return state
+            time.sleep(1)
+        raise Failure(f"{unit} not {'/'.join(want)} within {timeout} s: {state}\n{self.journal(unit)[-2500:]}")
+
+    def journal(self, unit="spheremap"):
+        return self.agent.out(f"journalctl -b --no-pager -o short-monotonic -u {unit}")
+
+    def picture(self, name, size, timeout=60):
+        """A screendump once the display is at `size` and two shots in a row agree."""
+        deadline, previous = time.monotonic() + timeout, None
+        while True:
+            shot = self.vm.screendump(name)
+            if shot.size() == size and previous is not None and shot.rgb == previous.rgb:
+                return shot
+            if time.monotonic() > deadline:
+                raise Failure(f"no settled {size} picture within {timeout} s ({name}: {shot.size()})")
+            previous = shot if shot.size() == size else None
+            time.sleep(0.5)
+
+    def getty_back(self, console, what, timeout=30):
+        self.wait_unit("getty@tty1", timeout)
+        shot = self.picture(f"console-after-{what}", console.size(), timeout)
+        bad, _ = images.compare(shot, console, TOLERANCE)
+        print(f"vm: {what}: getty@tty1 active, the console is back ({bad * 100:.2f} % unlike before)")
+        if bad > MAX_BAD:
+            raise Failure(f"{what}: the screen is not the login console: {bad * 100:.1f} % of pixels differ")
+
+    def no_process(self, what):
+        code, out = self.agent.sh("pgrep -a -u spheremap; pgrep -a -x spheremap", check=False)
+        if out.strip():
+            raise Failure(f"{what}: spheremap processes remain:\n{out}")
+
+
+def check_ready(system):
+    """READY=1 on tty1 as user spheremap: a Type=notify unit is active only after READY=1."""
+    state = system.wait_unit("spheremap", 300)
+    pid = state["MainPID"]
+    user = system.agent.out(f"ps -o user= -p {pid}").strip()
+    stdin = system.agent.out(f"readlink /proc/{pid}/fd/0").strip()
+    kind = system.agent.out("systemctl show spheremap -p Type --value").strip()
+    print(f"vm: spheremap {state['ActiveState']}/{state['SubState']}, Type={kind}, pid {pid}, user {user}, "
+          f"stdin {stdin}, status '{state.get('StatusText', '')}'")
+    if state.get("User") != "spheremap" or user != "spheremap":
+        raise Failure(f"the kiosk runs as '{user}' (unit User={state.get('User')}), expected spheremap")
+    if stdin != "/dev/tty1":
+        raise Failure(f"the kiosk's stdin is {stdin}, expected /dev/tty1")
+    if kind != "notify":
+        raise Failure(f"the unit is Type={kind}: active does not mean READY=1")
+    journal = system.journal()
+    for line in journal.splitlines():
+        if "spheremap:" in line and ("kms:" in line or "first frame" in line or "gpio" in line):
+            print("vm: journal: " + line.strip())
+    if "first frame shown" not in journal:
+        raise Failure("no 'first frame shown' in the journal:\n" + journal[-2500:])
+    return state
+
+
+def check_picture(system, reference, what):
+    shot = system.picture(what, reference.size())
+    check_image(shot, reference, f"{what} vs headless render")
+
+
+def environment_lines(system):
+    return re.findall(r"NextEnvironment: environment (\S+?),", system.journal())
+
+
+def check_press(system, number, refs, binary, folder, settings):
+    """One system_powerdown: the pl061 pulses line 3; exactly one NextEnvironment."""
+    before = environment_lines(system)
+    system.vm.qmp("system_powerdown")
+    deadline = time.monotonic() + 30
+    while len(environment_lines(system)) == len(before):
+        if time.monotonic() > deadline:
+            raise Failure(f"press {number}: no NextEnvironment within 30 s:\n{system.journal()[-2500:]}")
+        time.sleep(0.5)
+    time.sleep(2)  # past the release edge and its debounce: a second action would be here now
+    after = environment_lines(system)
+    if len(after) != len(before) + 1:
+        raise Failure(f"press {number}: {len(after) - len(before)} NextEnvironment actions, expected 1: {after[len(before):]}")
+    name = after[-1]
+    print(f"vm: press {number}: environment {name}")
+    if name not in refs:
+        refs.update(references(binary, folder, settings, [name]))
+    check_picture(system, refs[name], f"press-{number}-{name}")
+
+
+def check_watchdog(system, state, refs):
+    pid, restarts = state["MainPID"], int(state.get("NRestarts", 0))
+    t = time.monotonic()
+    system.agent.out(f"kill -STOP {pid}")
+    new = system.wait_unit("spheremap", 240, other_pid=pid)
+    took = time.monotonic() - t
+    journal = system.journal()
+    if "Watchdog timeout" not in journal:
+        raise Failure("restarted without 'Watchdog timeout' in the journal:\n" + journal[-2500:])
+    if int(new.get("NRestarts", 0)) <= restarts:
+        raise Failure(f"NRestarts {restarts} -> {new.get('NRestarts')}: not restarted by systemd")
+    line = next(l for l in journal.splitlines() if "Watchdog timeout" in l)
+    print(f"vm: watchdog: pid {pid} stopped -> restarted as pid {new['MainPID']} after {took:.0f} s ({line.strip()})")
+    check_picture(system, refs[None], "after-watchdog")
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--binary", help="the host's spheremap build (for the headless references)")
+    p.add_argument("--source", default=os.path.normpath(os.path.join(HERE, "../..")), help="source tree")
+    p.add_argument("--deb", nargs="+", help="arm64 package(s) to install (default: dev.sh package arm64)")
+    p.add_argument("--standin", action="store_true", help="a kmscube package instead of spheremap (the harness alone)")
+    args = p.parse_args()
+    args.source = os.path.abspath(args.source)
+    began = time.monotonic()
+    vm = agent = None
+    folder = os.path.join(os.path.expanduser("~"), ".cache", "spheremap-vm-system-run")
+    shutil.rmtree(folder, ignore_errors=True)
+    os.makedirs(folder)
+    sockets = tempfile.mkdtemp(prefix="spheremap-vm-")
+    try:
+        system_image.ensure_tools()
+        if not args.standin and not (args.binary and os.access(args.binary, os.X_OK)):
+            raise guest.Skip(f"no host spheremap binary at {args.binary} for the references (give --binary)")
+        debs = packages(args) or [system_image.standin_deb(folder)]
+        base = system_image.BaseImage(system_image.deb_depends(debs))
+        if base.ready():
+            print(f"vm: base image {base.folder} (cached)")
+        else:
+            base.build()
+        settings = os.path.join(folder, "spheremap.toml")
+        with open(settings, "w") as f:
+            f.write(SETTINGS)
+        refs = {} if args.standin else references(args.binary, folder, settings, [None])
+        payload = system_image.payload_disk(folder, {"spheremap.toml": SETTINGS}, debs)
+
+        t = time.monotonic()
+        qga = os.path.join(sockets, "qga")
+        vm = VM(shutil.which("qemu-system-aarch64"), base.kernel, base.initrd, folder, console="ttyAMA0",
+                control=False, machine=machine(base.root_image, payload, qga), append="root=/dev/vda")
+        agent = Agent(qga, folder)
+        agent.connect(vm, 240)
+        system = System(vm, agent)
+        state = agent.sh("systemctl is-system-running --wait", timeout=180, check=False)[1].strip()
+        boot = time.monotonic() - t
+        print(f"vm: boot {boot:.0f} s to the guest agent and system {state}; "
+              f"{agent.out('uname -r').strip()}, {agent.out('systemd-analyze time | head -1').strip()}")
+        console = system.picture("console-before", "1280x800")
+        system.wait_unit("getty@tty1", 30)
+        print("vm: gpio: " + agent.out(f"gpiodetect; gpioinfo {CHIP} | grep 'line *3:'; "
+                                       "lsmod | grep gpio_keys || echo 'gpio_keys not loaded'").strip().replace("\n", "; "))
+
+        t = time.monotonic()
+        agent.out("mount -o ro /dev/vdb /mnt && cp /mnt/spheremap.toml /etc/spheremap.toml && "
+                  "DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends "
+                  "-o Dpkg::Options::=--force-confold " + " ".join(f"/mnt/{os.path.basename(d)}" for d in debs), 600)
+        print(f"vm: apt-get install {' '.join(map(os.path.basename, debs))}: {time.monotonic() - t:.0f} s")
+
+        if args.standin:
+            state = system.wait_unit("spheremap", 120)
+            deadline = time.monotonic() + 180
+            while True:  # a turning cube: never two shots alike
+                shot = vm.screendump("standin")
+                if shot.varied_fraction() > 0.01 and images.compare(shot, console, TOLERANCE)[0] > 0.01:
+                    break
+                if time.monotonic() > deadline:
+                    raise Failure("the stand-in shows no picture within 180 s")
+                time.sleep(1)
+            print(f"vm: stand-in {state['ActiveState']}/{state['SubState']} as {state['User']}: a picture on tty1 "
+                  "(not checked with a stand-in: READY=1, render comparison, GPIO, watchdog)")
+        else:
+            state = check_ready(system)
+            check_picture(system, refs[None], "first")
+            for number in (1, 2):
+                check_press(system, number, refs, args.binary, folder, settings)
+            check_watchdog(system, system.show(), refs)
+        agent.out("systemctl stop spheremap", 120)
+        system.getty_back(console, "systemctl stop")
+        agent.out("systemctl start spheremap", 120)
+        system.wait_unit("spheremap", 300)
+        agent.out("DEBIAN_FRONTEND=noninteractive apt-get remove -y spheremap", 300)
+        system.no_process("apt remove")
+        system.getty_back(console, "apt remove")
+        vm.quit()
+        print(f"vm: PASS system{' (stand-in)' if args.standin else ''}: boot {boot:.0f} s, "
+              f"whole test {time.monotonic() - began:.0f} s")
+        return 0
+    except guest.Skip as e:
+        if os.environ.get("CI") == "true":
+            print(f"vm: FAIL (a skip under CI=true): {e}")
+            return 1
+        print(f"vm: SKIP: {e}")
+        return 77
+    except (Failure, subprocess.CalledProcessError, OSError, ValueError) as e:
+        if agent and agent.sock:
+            try:
+                print("vm: guest journal tail:\n" + agent.sh("journalctl -b --no-pager -o short-monotonic | tail -60",
+                                                             timeout=30, check=False)[1])
+            except (Failure, OSError):
+                pass
+        return failed("system", e, vm, folder, began)
+    finally:
+        if agent:
+            agent.close()
+        if vm:
+            vm.kill()
+        shutil.rmtree(sockets, ignore_errors=True)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
