@@ -19,9 +19,12 @@ IMAGE_VERSION = 1  # raise it when the way the image is made changes
 SUITE, MIRROR = "bookworm", "http://deb.debian.org/debian"
 # What a kiosk board runs, minus the package under test: systemd + udev as PID 1 and device
 # manager, Mesa for llvmpipe on the virtio-gpu card, gpiod (gpioinfo) and the guest agent
-# through which the host runs commands; kmscube for the stand-in package (--standin).
+# through which the host runs commands; kmscube for the stand-in package (--standin); the
+# libraries the spheremap packages link (OpenImageIO for spheremap-images is most of it);
+# what else a package depends on comes with it on the second disk (fetch_missing).
 PACKAGES = ["systemd", "systemd-sysv", "udev", "kmod", "libgl1-mesa-dri", "libegl1", "libgbm1", "libgles2",
-            "gpiod", "qemu-guest-agent", "busybox-static", "procps", "kmscube"]
+            "gpiod", "qemu-guest-agent", "busybox-static", "procps", "kmscube",
+            "libdrm2", "libudev1", "libevdev2", "libgpiod2", "libopenimageio2.4"]
 # The initrd's modules: the root disk (virtio-blk on PCI) and ext4 with its checksum.
 INITRD_MODULES = ["virtio_pci", "virtio_blk", "crc32c_generic", "ext4"]
 TOOLS = {"qemu-system-aarch64": "qemu-system-arm", "mmdebstrap": "mmdebstrap", "mkfs.ext4": "e2fsprogs",
@@ -81,9 +84,8 @@ def deb_depends(debs):
 class BaseImage:
     """root.ext4, vmlinuz and initrd.cpio in the cache folder for these packages."""
 
-    def __init__(self, extra_packages=()):
-        self.packages = sorted(set(PACKAGES) | set(extra_packages))
-        h = hashlib.sha256(json.dumps([IMAGE_VERSION, SUITE, MIRROR, self.packages, INITRD_MODULES, MODPROBE]).encode())
+    def __init__(self):
+        h = hashlib.sha256(json.dumps([IMAGE_VERSION, SUITE, MIRROR, PACKAGES, INITRD_MODULES, MODPROBE]).encode())
         with open(os.path.join(HERE, "init_system.sh"), "rb") as f:
             h.update(f.read())
         self.key = h.hexdigest()[:12]
@@ -94,6 +96,11 @@ class BaseImage:
 
     def ready(self):
         return os.path.exists(os.path.join(self.folder, "ok"))
+
+    def held(self):
+        """The packages installed in the root (listed in its ok file)."""
+        with open(os.path.join(self.folder, "ok")) as f:
+            return set(f.read().split())
 
     def build(self):
         if os.geteuid() != 0:
@@ -107,13 +114,13 @@ class BaseImage:
         root, kernel = os.path.join(work, "root"), os.path.join(work, "kernel")
         os.makedirs(kernel)
         t = time.monotonic()
-        print(f"vm: building the arm64 root ({len(self.packages)} packages) with mmdebstrap: a few minutes")
+        print(f"vm: building the arm64 root ({len(PACKAGES)} packages asked for) with mmdebstrap: many minutes")
         # The kernel package comes from the same lists, downloaded and unpacked beside the
         # root: installing it would build Debian's initrd under qemu-user (over 12 minutes).
         fetch_kernel = ('chroot "$1" sh -c \'cd /root && apt-get download "$(apt-cache depends linux-image-arm64'
                         ' | sed -n "s/^ *Depends: \\(linux-image-[0-9].*\\)/\\1/p")"\' && '
                         f'mv "$1"/root/linux-image-*.deb {kernel}/')
-        r = subprocess.run(["mmdebstrap", "--variant=minbase", "--arch=arm64", "--include=" + ",".join(self.packages),
+        r = subprocess.run(["mmdebstrap", "--variant=minbase", "--arch=arm64", "--include=" + ",".join(PACKAGES),
                             "--customize-hook=" + fetch_kernel, SUITE, root, MIRROR], capture_output=True, text=True)
         if r.returncode:
             raise guest.Skip(f"mmdebstrap failed ({r.returncode}): {r.stderr.strip()[-1500:]}")
@@ -130,12 +137,14 @@ class BaseImage:
         shutil.copy(os.path.join(kernel, "boot", f"vmlinuz-{release}"), self.kernel)
         size = int(_run(["du", "-s", "--block-size=1M", root]).split()[0])
         _run(["mkfs.ext4", "-q", "-F", "-L", "root", "-d", root, self.root_image, f"{size * 13 // 10 + 400}M"])
+        held = _run(["dpkg-query", f"--admindir={root}/var/lib/dpkg", "-W", "-f", "${Package}\\n"])
+        with open(os.path.join(self.folder, "ok"), "w") as f:  # what ready() checks
+            f.write(held)
         shutil.rmtree(work)
-        open(os.path.join(self.folder, "ok"), "w").write(f"{release}\n")
         for old in glob.glob(os.path.join(os.path.dirname(self.folder), "spheremap-vm-system-*")):
             if re.fullmatch(r"[0-9a-f]{12}(\.tmp)?", old.rsplit("-", 1)[1]) and old != self.folder:
                 shutil.rmtree(old, ignore_errors=True)
-        print(f"vm: base image {self.key} ({size} MB, kernel {release}) built in {time.monotonic() - t:.0f} s")
+        print(f"vm: base image {self.folder} ({size} MB, kernel {release}) built in {time.monotonic() - t:.0f} s")
 
     @staticmethod
     def _configure(root):
@@ -169,6 +178,32 @@ class BaseImage:
         with open(os.path.join(HERE, "init_system.sh")) as f:
             initrd.data("/init", f.read(), 0o755)
         initrd.write(out)
+
+
+def fetch_missing(held, debs, folder):
+    """arm64 .debs of what the packages depend on and the root lacks, with their own
+    dependencies, from the package registry through a private apt state (the host's dpkg
+    architectures are untouched): the guest's apt installs them with the packages, offline."""
+    from gpio_test import Arm64Packages
+    wanted = set(deb_depends(debs)) - held
+    if not wanted:
+        return []
+    apt = Arm64Packages(os.path.join(os.path.expanduser("~"), ".cache", "spheremap-vm-system-apt"))
+    apt.update()
+    closure, todo = set(), sorted(wanted)
+    while todo:
+        name = todo.pop()
+        if name in closure or name in held:
+            continue
+        closure.add(name)
+        out = _run(["apt-cache", *apt.options, "depends", "--no-recommends", "--no-suggests", "--no-conflicts",
+                    "--no-breaks", "--no-replaces", "--no-enhances", name])
+        todo += re.findall(r"^\s*\|?(?:Pre)?Depends: ([^\s<]+)", out, re.M)
+    out = os.path.join(folder, "depends")
+    os.makedirs(out, exist_ok=True)
+    _run(["apt-get", *apt.options, "download", *sorted(closure)], cwd=out)
+    print(f"vm: not in the cached root, fetched for the guest's apt: {' '.join(sorted(closure))}")
+    return sorted(glob.glob(os.path.join(out, "*.deb")))
 
 
 def payload_disk(folder, texts, files):

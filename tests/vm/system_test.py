@@ -46,7 +46,8 @@ rotation_speed = 0
 mode = "{WIDTH}x{HEIGHT}"
 [gpio]
 chip = "{CHIP}"
-bias = "as-is"
+bias = "as-is"       # the pl061 has no bias control
+active_low = false   # QEMU raises line 3 for the press
 [[buttons]]
 input = "gpio:3"
 press = "NextEnvironment"
@@ -234,16 +235,17 @@ def main():
         if not args.standin and not (args.binary and os.access(args.binary, os.X_OK)):
             raise guest.Skip(f"no host spheremap binary at {args.binary} for the references (give --binary)")
         debs = packages(args) or [system_image.standin_deb(folder)]
-        base = system_image.BaseImage(system_image.deb_depends(debs))
+        base = system_image.BaseImage()
         if base.ready():
             print(f"vm: base image {base.folder} (cached)")
         else:
             base.build()
+        depends = system_image.fetch_missing(base.held(), debs, folder)
         settings = os.path.join(folder, "spheremap.toml")
         with open(settings, "w") as f:
             f.write(SETTINGS)
         refs = {} if args.standin else references(args.binary, folder, settings, [None])
-        payload = system_image.payload_disk(folder, {"spheremap.toml": SETTINGS}, debs)
+        payload = system_image.payload_disk(folder, {"spheremap.toml": SETTINGS}, debs + depends)
 
         t = time.monotonic()
         qga = os.path.join(sockets, "qga")
@@ -264,7 +266,7 @@ def main():
         t = time.monotonic()
         agent.out("mount -o ro /dev/vdb /mnt && cp /mnt/spheremap.toml /etc/spheremap.toml && "
                   "DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends "
-                  "-o Dpkg::Options::=--force-confold " + " ".join(f"/mnt/{os.path.basename(d)}" for d in debs), 600)
+                  "-o Dpkg::Options::=--force-confold " + " ".join(f"/mnt/{os.path.basename(d)}" for d in debs + depends), 600)
         print(f"vm: apt-get install {' '.join(map(os.path.basename, debs))}: {time.monotonic() - t:.0f} s")
 
         if args.standin:
