@@ -187,7 +187,9 @@ def check_press(system, number, refs, binary, folder, settings):
     deadline = time.monotonic() + 30
     while len(environment_lines(system)) == len(before):
         if time.monotonic() > deadline:
-            raise Failure(f"press {number}: no NextEnvironment within 30 s:\n{system.journal()[-2500:]}")
+            holder = system.agent.sh(f"gpioinfo {CHIP} | grep 'line *3:'; ls -l /dev/gpiochip*; id spheremap", check=False)[1]
+            raise Failure(f"press {number}: no NextEnvironment within 30 s; line 3 and who may open it:\n{holder}"
+                          f"journal:\n{system.journal()[-2500:]}")
         time.sleep(0.5)
     time.sleep(2)  # past the release edge and its debounce: a second action would be here now
     after = environment_lines(system)
