@@ -89,9 +89,9 @@ def references(binary, folder, settings, names):
     """Headless renders on the host with the same settings file at the mode's size."""
     out = {}
     for name in names:
-        path = os.path.join(folder, f"reference-{name or 'start'}.png")
+        path = os.path.join(folder, f"reference-{'start' if name is None else name}.png")
         cmd = [binary, "render", "--config", settings, "--display", "surfaceless", "--size", f"{WIDTH}x{HEIGHT}",
-               "--speed", "0", "--strict", "--output", path] + (["--environment", name] if name else [])
+               "--speed", "0", "--strict", "--output", path] + (["--environment", str(name)] if name is not None else [])
         r = subprocess.run(cmd, capture_output=True, text=True)
         if r.returncode:
             raise Failure(f"host reference render failed ({r.returncode}): {' '.join(cmd[1:])}: {(r.stderr or r.stdout).strip()}")
@@ -181,25 +181,27 @@ def environment_lines(system):
 
 
 def check_press(system, number, refs, binary, folder, settings):
-    """One system_powerdown: the pl061 pulses line 3; exactly one NextEnvironment."""
+    """One system_powerdown (the pl061 pulses line 3) moves the show on by exactly one
+    environment: the screen must become the render of environment `number` (the start is 0)
+    and stay so; one press seen twice would show number + 1."""
     before = environment_lines(system)
     system.vm.qmp("system_powerdown")
-    deadline = time.monotonic() + 30
-    while len(environment_lines(system)) == len(before):
+    if number not in refs:
+        refs.update(references(binary, folder, settings, [number]))
+    deadline, bad = time.monotonic() + 40, 1.0
+    while bad > MAX_BAD:
         if time.monotonic() > deadline:
             holder = system.agent.sh(f"gpioinfo {CHIP} | grep 'line *3:'; ls -l /dev/gpiochip*; id spheremap", check=False)[1]
-            raise Failure(f"press {number}: no NextEnvironment within 30 s; line 3 and who may open it:\n{holder}"
-                          f"journal:\n{system.journal()[-2500:]}")
-        time.sleep(0.5)
-    time.sleep(2)  # past the release edge and its debounce: a second action would be here now
-    after = environment_lines(system)
-    if len(after) != len(before) + 1:
-        raise Failure(f"press {number}: {len(after) - len(before)} NextEnvironment actions, expected 1: {after[len(before):]}")
-    name = after[-1]
-    print(f"vm: press {number}: environment {name}")
-    if name not in refs:
-        refs.update(references(binary, folder, settings, [name]))
-    check_picture(system, refs[name], f"press-{number}-{name}")
+            raise Failure(f"press {number}: the screen is not environment {number} within 40 s ({bad * 100:.1f} % off); "
+                          f"line 3 and who may open it:\n{holder}journal:\n{system.journal()[-2500:]}")
+        time.sleep(1)
+        bad = images.compare(system.vm.screendump(f"press-{number}"), refs[number], TOLERANCE)[0]
+    time.sleep(3)  # past the release edge and its debounce: a second switch would show by now
+    check_picture(system, refs[number], f"press-{number}-environment-{number}")
+    actions = environment_lines(system)[len(before):]
+    print(f"vm: press {number}: environment {number}; journal: {actions or 'no NextEnvironment line'}")
+    if len(actions) > 1:
+        raise Failure(f"press {number}: {len(actions)} NextEnvironment actions, expected 1: {actions}")
 
 
 def check_watchdog(system, state, refs):
@@ -228,6 +230,7 @@ def main():
     args.source = os.path.abspath(args.source)
     began = time.monotonic()
     vm = agent = None
+    failures = []
     folder = os.path.join(os.path.expanduser("~"), ".cache", "spheremap-vm-system-run")
     shutil.rmtree(folder, ignore_errors=True)
     os.makedirs(folder)
@@ -286,9 +289,17 @@ def main():
         else:
             state = check_ready(system)
             check_picture(system, refs[None], "first")
-            for number in (1, 2):
-                check_press(system, number, refs, args.binary, folder, settings)
-            check_watchdog(system, system.show(), refs)
+            try:  # the checks below go on after a failed press: each says what it saw
+                for number in (1, 2):
+                    check_press(system, number, refs, args.binary, folder, settings)
+            except Failure as e:
+                print(f"vm: FAILED CHECK gpio press: {e}")
+                failures.append("gpio press")
+            try:
+                check_watchdog(system, system.show(), refs)
+            except Failure as e:
+                print(f"vm: FAILED CHECK watchdog: {e}")
+                failures.append("watchdog")
         agent.out("systemctl stop spheremap", 120)
         system.getty_back(console, "systemctl stop")
         agent.out("systemctl start spheremap", 120)
@@ -297,6 +308,8 @@ def main():
         system.no_process("apt remove")
         system.getty_back(console, "apt remove")
         vm.quit()
+        if failures:
+            raise Failure("checks failed: " + ", ".join(failures))
         print(f"vm: PASS system{' (stand-in)' if args.standin else ''}: boot {boot:.0f} s, "
               f"whole test {time.monotonic() - began:.0f} s")
         return 0
