@@ -314,11 +314,7 @@ def main():
               f"whole test {time.monotonic() - began:.0f} s")
         return 0
     except guest.Skip as e:
-        if os.environ.get("CI") == "true":
-            print(f"vm: FAIL (a skip under CI=true): {e}")
-            return 1
-        print(f"vm: SKIP: {e}")
-        return 77
+        return guest.skipped(e)
     except (Failure, subprocess.CalledProcessError, OSError, ValueError) as e:
         if agent and agent.sock:
             try:
