@@ -43,7 +43,7 @@ sanitize)
     # LeakSanitizer: OSMesa and OpenImageIO leak a little by themselves (tests/lsan.supp);
     # print_suppressions=0 keeps the tests' one-line stderr checks meaningful.
     # LP_NUM_THREADS=0: llvmpipe rasterises on the calling thread (images are bit-identical,
-    # FACTS.md §3); with its worker threads LeakSanitizer's stop-the-world tracer crashed
+    # docs/platform-notes.md, Headless Mesa); with its worker threads LeakSanitizer's stop-the-world tracer crashed
     # at exit now and then.
     LP_NUM_THREADS=0 ASAN_OPTIONS=detect_leaks=1 \
     LSAN_OPTIONS=suppressions=$(pwd)/tests/lsan.supp:print_suppressions=0 \

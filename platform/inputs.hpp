@@ -13,7 +13,7 @@
 namespace spheremap {
 
 struct EvdevSettings {
-    // Empty: every device that has at least one of the keys (FACTS.md §7: a gpio-keys
+    // Empty: every device that has at least one of the keys (docs/platform-notes.md, evdev: a gpio-keys
     // device has one or two, so "looks like a keyboard" would miss it). Otherwise device
     // names as evtest shows them ("gpio-keys") or paths (/dev/input/event3,
     // /dev/input/by-id/...).

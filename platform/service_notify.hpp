@@ -1,6 +1,6 @@
 // Telling systemd how we are (Type=notify, WatchdogSec=): READY=1 once the first frame
 // is on screen, WATCHDOG=1 while frames keep flipping. Without $NOTIFY_SOCKET it does
-// nothing. No libsystemd: the protocol is one datagram (FACTS.md §8).
+// nothing. No libsystemd: the protocol is one datagram (docs/platform-notes.md, systemd).
 #pragma once
 
 #include <chrono>

@@ -23,7 +23,7 @@ chmod 600 /dev/gpiochip0
 GPIO_BUTTON_UID=1000 gpio-button 9030000.pl061 3
 echo "@@ permission exited $?"
 (sleep 3; gpio-button 9030000.pl061 3; echo "@@ busy line exited $?") &
-# By label, as FACTS.md §6 advises: the chip's number is the kernel's choice.
+# By label, as docs/platform-notes.md, GPIO advises: the chip's number is the kernel's choice.
 gpio-button 9030000.pl061 3
 echo "@@ gpio-button exited $?"
 poweroff -f
