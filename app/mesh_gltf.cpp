@@ -68,6 +68,32 @@ bool noWrite(std::string* error, const std::string&, const std::vector<unsigned 
     return false;
 }
 
+[[maybe_unused]] bool fileSize(std::size_t* size, std::string* error, const std::string& path, void*)
+{
+    struct stat info {};
+    if (stat(path.c_str(), &info) != 0 || !S_ISREG(info.st_mode)) {
+        *error = path + ": not a readable file";
+        return false;
+    }
+    *size = std::size_t(info.st_size);
+    return true;
+}
+
+// Our file callbacks, whichever tinygltf this is: newer ones (Debian 13) also ask for the
+// size of a file, and refuse callbacks with that one missing.
+template <typename Callbacks>
+Callbacks confinedCallbacks(void* confinement)
+{
+    Callbacks callbacks{};
+    callbacks.FileExists = confinedExists;
+    callbacks.ExpandFilePath = unexpanded;
+    callbacks.ReadWholeFile = confinedRead;
+    callbacks.WriteWholeFile = noWrite;
+    if constexpr (requires { callbacks.GetFileSizeInBytes; }) callbacks.GetFileSizeInBytes = fileSize;
+    callbacks.user_data = confinement;
+    return callbacks;
+}
+
 bool ignoreImage(tinygltf::Image*, const int, std::string*, std::string*, int, int, const unsigned char*, int, void*)
 {
     return true;  // textures never matter for the shape
@@ -302,7 +328,7 @@ Mesh readGltf(const std::string& bytes, const fs::path& path, bool binary)
     if (confinement.folder.empty() || confinement.folder.back() != '/') confinement.folder += '/';
     tinygltf::TinyGLTF gltf;
     gltf.SetImageLoader(ignoreImage, nullptr);
-    gltf.SetFsCallbacks({confinedExists, unexpanded, confinedRead, noWrite, &confinement});
+    gltf.SetFsCallbacks(confinedCallbacks<tinygltf::FsCallbacks>(&confinement));
     tinygltf::Model model;
     std::string error, warning;
     bool ok = false;
