@@ -269,6 +269,10 @@ def main():
                                        "lsmod | grep gpio_keys || echo 'gpio_keys not loaded'").strip().replace("\n", "; "))
 
         t = time.monotonic()
+        # Under TCG, llvmpipe frames and the decoder's children (cold texture cache) run tens
+        # of times slower than on a board: the watchdog gets a minute here, not 10 s.
+        agent.out("mkdir -p /etc/systemd/system/spheremap.service.d && "
+                  "printf '[Service]\\nWatchdogSec=60\\n' > /etc/systemd/system/spheremap.service.d/tcg.conf")
         agent.out("mount -o ro /dev/vdb /mnt && cp /mnt/spheremap.toml /etc/spheremap.toml && "
                   "DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends "
                   "-o Dpkg::Options::=--force-confold " + " ".join(f"/mnt/{os.path.basename(d)}" for d in debs + depends), 600)
