@@ -43,7 +43,8 @@ spheremap_test(test_packaged_settings unit test_packaged_settings.cpp)
 
 # The systemd unit: systemd-analyze verify is clean, security exposure <= 2.0.
 add_test(NAME packaging_unit COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/packaging/unit_test.sh ${CMAKE_SOURCE_DIR})
-set_tests_properties(packaging_unit PROPERTIES LABELS unit SKIP_RETURN_CODE 77)
+# Label packaging: it checks the unit with the host's systemd, which a build root lacks.
+set_tests_properties(packaging_unit PROPERTIES LABELS packaging SKIP_RETURN_CODE 77)
 
 # The binary copied out of its build tree, with its image module missing, broken or in
 # its installed place (relative to the binary, as GNUInstallDirs lays it out).
