@@ -27,9 +27,13 @@ public:
     WatchedLine& operator=(const WatchedLine&) = delete;
 
     int fd() const;  // non-blocking: poll it, then readEdges()
-    // Appends the pending edges (true: rising); false with errno when nothing could be read
-    // (EAGAIN: nothing pending).
-    bool readEdges(std::vector<bool>& rising);
+    struct Edge {
+        bool rising;
+        long long monotonicNs;  // when the kernel saw it, on CLOCK_MONOTONIC
+    };
+    // Appends the pending edges; false with errno when nothing could be read (EAGAIN:
+    // nothing pending).
+    bool readEdges(std::vector<Edge>& edges);
     int value() const;  // the logical level now: 1, 0, or -1 with errno
 
     struct Handle;

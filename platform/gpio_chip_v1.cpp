@@ -24,12 +24,16 @@ WatchedLine::~WatchedLine() = default;
 
 int WatchedLine::fd() const { return gpiod_line_event_get_fd(handle_->line); }
 
-bool WatchedLine::readEdges(std::vector<bool>& rising)
+bool WatchedLine::readEdges(std::vector<Edge>& edges)
 {
     gpiod_line_event events[16];
     const int n = gpiod_line_event_read_multiple(handle_->line, events, 16);
     if (n < 0) return false;
-    for (int i = 0; i < n; ++i) rising.push_back(events[i].event_type == GPIOD_LINE_EVENT_RISING_EDGE);
+    // The uAPI v1 stamps events with CLOCK_MONOTONIC since Linux 5.7 (CLOCK_REALTIME
+    // before: the caller then sees an implausible age and uses its own clock).
+    for (int i = 0; i < n; ++i)
+        edges.push_back({events[i].event_type == GPIOD_LINE_EVENT_RISING_EDGE,
+                         events[i].ts.tv_sec * 1'000'000'000LL + events[i].ts.tv_nsec});
     return true;
 }
 

@@ -64,13 +64,14 @@ WatchedLine::~WatchedLine() = default;
 
 int WatchedLine::fd() const { return gpiod_line_request_get_fd(handle_->request); }
 
-bool WatchedLine::readEdges(std::vector<bool>& rising)
+bool WatchedLine::readEdges(std::vector<Edge>& edges)
 {
     const int n = gpiod_line_request_read_edge_events(handle_->request, handle_->events.get(), kEventsPerRead);
     if (n < 0) return false;
-    for (int i = 0; i < n; ++i) {
+    for (int i = 0; i < n; ++i) {  // the request's event clock is CLOCK_MONOTONIC (the default)
         gpiod_edge_event* event = gpiod_edge_event_buffer_get_event(handle_->events.get(), unsigned(i));
-        rising.push_back(gpiod_edge_event_get_event_type(event) == GPIOD_EDGE_EVENT_RISING_EDGE);
+        edges.push_back({gpiod_edge_event_get_event_type(event) == GPIOD_EDGE_EVENT_RISING_EDGE,
+                         static_cast<long long>(gpiod_edge_event_get_timestamp_ns(event))});
     }
     return true;
 }

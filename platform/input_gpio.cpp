@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <cstring>
+#include <ctime>
 
 #include <dirent.h>
 #include <sys/stat.h>
@@ -174,6 +175,7 @@ struct Line {
     std::unique_ptr<gpio::WatchedLine> watched;
     int fd = -1;        // -1 once it failed
     bool pressed = false;
+    double lastEdge = -1e300;  // edges of a line never go back in time
 };
 
 class GpioSource final : public InputSource {
@@ -194,18 +196,26 @@ public:
     {
         for (Line& line : lines_) {
             if (line.fd != fd || fd < 0) continue;
-            std::vector<bool> rising;
-            if (!line.watched->readEdges(rising)) {
+            std::vector<gpio::WatchedLine::Edge> read;
+            if (!line.watched->readEdges(read)) {
                 if (errno == EAGAIN || errno == EINTR) return;
                 if (warn_) warn_("gpio: " + line.input + " cannot be read (" + std::strerror(errno) + "); ignoring it from now on");
                 if (line.pressed) edges.push_back({line.input, false, now});  // do not leave it held
                 line.fd = -1;
                 return;
             }
-            // The kernel reports logical edges: with active-low, rising means pressed.
-            for (const bool pressed : rising) {
-                line.pressed = pressed;
-                edges.push_back({line.input, line.pressed, now});
+            // Each edge at the kernel's time, not at our read: while the loop was busy (a
+            // decode, a slow frame) a press and its release can wait in the queue together,
+            // and read at one instant they would look like a glitch the debounce drops.
+            timespec clock{};
+            clock_gettime(CLOCK_MONOTONIC, &clock);
+            const long long readNs = clock.tv_sec * 1'000'000'000LL + clock.tv_nsec;
+            for (const auto& edge : read) {
+                const double age = double(readNs - edge.monotonicNs) * 1e-9;
+                const double at = std::max(line.lastEdge, age >= 0.0 && age < 10.0 ? now - age : now);
+                line.lastEdge = at;
+                line.pressed = edge.rising;  // logical edges: with active-low, rising means pressed
+                edges.push_back({line.input, line.pressed, at});
             }
             return;
         }
