@@ -19,6 +19,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "fd_io.hpp"
 #include "image_codec.hpp"
 
 extern char** environ;
@@ -60,19 +61,6 @@ DecoderSetting& decoderSetting()
 {
     static DecoderSetting setting;  // process-wide, like the image module it stands in for
     return setting;
-}
-
-bool writeAll(int fd, const void* data, std::size_t size)
-{
-    const auto* at = static_cast<const char*>(data);
-    while (size > 0) {
-        const ssize_t n = write(fd, at, size);
-        if (n < 0 && errno == EINTR) continue;
-        if (n <= 0) return false;
-        at += n;
-        size -= std::size_t(n);
-    }
-    return true;
 }
 
 // The running child; killed and reaped on every way out.

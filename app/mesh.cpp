@@ -170,18 +170,24 @@ void computeNormals(Mesh& mesh)
     for (std::size_t i = 0; i < normals.size(); ++i) mesh.vertices[i].normal = normals[i];
 }
 
-void fitToUnitSphere(Mesh& mesh)
+BoundingSphere boundingSphere(const Mesh& mesh)
 {
-    if (mesh.vertices.empty()) return;
-    // In double: the box of coordinates near the float limit overflows a float.
+    if (mesh.vertices.empty()) return {};
     glm::dvec3 lo(std::numeric_limits<double>::max()), hi(std::numeric_limits<double>::lowest());
     for (const Vertex& v : mesh.vertices) {
         lo = glm::min(lo, glm::dvec3(v.position));
         hi = glm::max(hi, glm::dvec3(v.position));
     }
-    const glm::dvec3 centre = 0.5 * (lo + hi);
-    double radius = 0.0;
-    for (const Vertex& v : mesh.vertices) radius = std::max(radius, glm::length(glm::dvec3(v.position) - centre));
+    BoundingSphere sphere{0.5 * (lo + hi), 0.0};
+    for (const Vertex& v : mesh.vertices)
+        sphere.radius = std::max(sphere.radius, glm::length(glm::dvec3(v.position) - sphere.centre));
+    return sphere;
+}
+
+void fitToUnitSphere(Mesh& mesh)
+{
+    if (mesh.vertices.empty()) return;
+    const auto [centre, radius] = boundingSphere(mesh);
     const double scale = radius > 0.0 ? 1.0 / radius : 1.0;  // a single point: centred, nothing to scale
     for (Vertex& v : mesh.vertices) v.position = glm::vec3((glm::dvec3(v.position) - centre) * scale);
 }

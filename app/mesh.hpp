@@ -50,6 +50,13 @@ void computeNormals(Mesh& mesh);  // the same, written into the mesh
 
 // Moves the bounding-box centre to the origin and scales so the bounding sphere about it
 // has radius 1: every mesh fits the same view.
+// The centre of the mesh's bounding box and the largest distance of a vertex from it, in
+// double: float coordinates near 3e38 overflow a float box.
+struct BoundingSphere {
+    glm::dvec3 centre{0.0};
+    double radius = 0.0;
+};
+BoundingSphere boundingSphere(const Mesh& mesh);
 void fitToUnitSphere(Mesh& mesh);
 
 // "sphere", "torus", "torus-knot" make a procedural mesh; anything else is a file path.

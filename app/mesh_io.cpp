@@ -117,14 +117,7 @@ Mesh finish(Mesh mesh, const fs::path& path)
         fail(path, "the file has no triangles", "export triangle faces, not points or lines");
 
     // In double: float coordinates near 3e38 overflow a float box or a float cross product.
-    glm::dvec3 lo(std::numeric_limits<double>::max()), hi(std::numeric_limits<double>::lowest());
-    for (const Vertex& v : mesh.vertices) {
-        lo = glm::min(lo, glm::dvec3(v.position));
-        hi = glm::max(hi, glm::dvec3(v.position));
-    }
-    const glm::dvec3 centre = 0.5 * (lo + hi);
-    double radius = 0.0;
-    for (const Vertex& v : mesh.vertices) radius = std::max(radius, glm::length(glm::dvec3(v.position) - centre));
+    const auto [centre, radius] = boundingSphere(mesh);
     // Smaller than the smallest normal float: scaled up it would be a few coarse steps.
     if (!(radius >= double(FLT_MIN)))
         fail(path, "the mesh has no visible size (every vertex lies within 1e-38 of one point)",

@@ -9,6 +9,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "fd_io.hpp"
 #include "image_codec.hpp"
 
 namespace spheremap {
@@ -26,47 +27,6 @@ constexpr off_t kMaxHashedBytes = off_t(1) << 30;
 std::size_t entrySize(std::size_t keyLength, std::uint64_t width, std::uint64_t height)
 {
     return 8 + 4 + keyLength + 4 + 4 + 8 + width * height * 4;
-}
-
-class Fd {
-public:
-    explicit Fd(int fd) : fd_(fd) {}
-    ~Fd()
-    {
-        if (fd_ >= 0) close(fd_);
-    }
-    Fd(const Fd&) = delete;
-    Fd& operator=(const Fd&) = delete;
-    int get() const { return fd_; }
-
-private:
-    int fd_;
-};
-
-bool readAll(int fd, void* data, std::size_t size)
-{
-    auto* at = static_cast<char*>(data);
-    while (size > 0) {
-        const ssize_t n = read(fd, at, size);
-        if (n < 0 && errno == EINTR) continue;
-        if (n <= 0) return false;
-        at += n;
-        size -= std::size_t(n);
-    }
-    return true;
-}
-
-bool writeAll(int fd, const void* data, std::size_t size)
-{
-    const auto* at = static_cast<const char*>(data);
-    while (size > 0) {
-        const ssize_t n = write(fd, at, size);
-        if (n < 0 && errno == EINTR) continue;
-        if (n <= 0) return false;
-        at += n;
-        size -= std::size_t(n);
-    }
-    return true;
 }
 
 enum class Entry { Good, Missing, OtherKey, Damaged };
