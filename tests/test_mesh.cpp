@@ -15,11 +15,13 @@
 
 #include "image.hpp"
 #include "mesh.hpp"
+#include "base64.hpp"
 
 namespace spheremap {
 namespace {
 
 namespace fs = std::filesystem;
+using testing::base64;
 constexpr float kTau = 2.0f * std::numbers::pi_v<float>;
 
 // Indices in range, unit normals, UVs in [0, uvMax].
@@ -297,21 +299,6 @@ void append(std::string& bytes, std::initializer_list<T> values)
     for (T v : values) bytes.append(reinterpret_cast<const char*>(&v), sizeof v);
 }
 
-std::string base64(const std::string& bytes)
-{
-    const char* digits = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-    std::string out;
-    for (std::size_t i = 0; i < bytes.size(); i += 3) {
-        std::uint32_t n = std::uint8_t(bytes[i]) << 16;
-        if (i + 1 < bytes.size()) n |= std::uint8_t(bytes[i + 1]) << 8;
-        if (i + 2 < bytes.size()) n |= std::uint8_t(bytes[i + 2]);
-        out += digits[n >> 18 & 63];
-        out += digits[n >> 12 & 63];
-        out += i + 1 < bytes.size() ? digits[n >> 6 & 63] : '=';
-        out += i + 2 < bytes.size() ? digits[n & 63] : '=';
-    }
-    return out;
-}
 
 // Positions (48 bytes), u16 indices (24 bytes), then constant UVs (32 bytes) with `badIndex`
 // in the last index when it is not 0.
