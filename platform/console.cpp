@@ -1,5 +1,6 @@
 #include "console.hpp"
 
+#include <cerrno>
 #include <csignal>
 #include <cstring>
 
@@ -56,7 +57,12 @@ Console::Console()
 {
     fd_ = findVirtualTerminal(note_);
     if (fd_ < 0) return;
-    ioctl(fd_, KDGKBMODE, &savedKeyboardMode_);
+    if (ioctl(fd_, KDGKBMODE, &savedKeyboardMode_) != 0) {  // nothing to restore it to: leave it all alone
+        note_ = std::string("console: keyboard mode unreadable (") + std::strerror(errno) + "), left alone";
+        close(fd_);
+        fd_ = -1;
+        return;
+    }
     restore.keyboardMode = savedKeyboardMode_;
     restore.fd = fd_;
     for (const int signal : kFatalSignals) std::signal(signal, onFatalSignal);

@@ -128,7 +128,13 @@ void KmsDisplay::useMode(const drmModeModeInfo& mode)
 void KmsDisplay::present()
 {
     gbm_bo* bo = window_->swap();
-    const std::uint32_t fb = GbmWindow::framebufferFor(output_.fd(), bo);
+    std::uint32_t fb = 0;
+    try {
+        fb = GbmWindow::framebufferFor(output_.fd(), bo);
+    } catch (...) {
+        window_->refused(bo);  // locked by swap(): back to the surface
+        throw;
+    }
     const std::string& connector = output_.connectorName();
     std::string error;
     if (needsModeset_) {

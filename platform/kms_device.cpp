@@ -4,9 +4,9 @@
 #include <algorithm>
 #include <cerrno>
 #include <cstring>
-#include <filesystem>
 #include <memory>
 
+#include <dirent.h>
 #include <fcntl.h>
 #include <unistd.h>
 #include <xf86drm.h>
@@ -38,11 +38,13 @@ ConnectorStatus status(drmModeConnection connection)
 
 std::vector<std::string> listCardPaths()
 {
+    // POSIX calls rather than std::filesystem: tests/test_kms_faults.cpp replaces them at
+    // link time to list its fake card, which a call inside libstdc++ would not allow.
     std::vector<std::pair<int, std::string>> cards;
-    std::error_code error;
-    for (const auto& entry : std::filesystem::directory_iterator("/dev/dri", error)) {
-        const std::string name = entry.path().filename().string();
-        if (name.rfind("card", 0) == 0 && name.size() > 4) cards.emplace_back(std::atoi(name.c_str() + 4), entry.path().string());
+    const std::unique_ptr<DIR, int (*)(DIR*)> dir(opendir("/dev/dri"), closedir);
+    while (const dirent* entry = dir ? readdir(dir.get()) : nullptr) {
+        const std::string name = entry->d_name;
+        if (name.rfind("card", 0) == 0 && name.size() > 4) cards.emplace_back(std::atoi(name.c_str() + 4), "/dev/dri/" + name);
     }
     std::sort(cards.begin(), cards.end());
     std::vector<std::string> paths;

@@ -104,3 +104,23 @@ if(Python3_Interpreter_FOUND)
            --binary $<TARGET_FILE:spheremap> --source ${CMAKE_SOURCE_DIR})
   set_tests_properties(vm_system PROPERTIES LABELS vm SKIP_RETURN_CODE 77 TIMEOUT 1800 RUN_SERIAL TRUE)
 endif()
+
+# The KMS display against a fake card, GBM, EGL and virtual console (tests/fake_kms.hpp):
+# the production files link unchanged, their libdrm, GBM, EGL and libc calls redirected
+# to the fake by --wrap. A call the fake lacks fails the link (no __wrap_ symbol).
+spheremap_test(test_kms_faults unit test_kms_faults.cpp fake_kms_system.cpp fake_kms_drm.cpp fake_kms_gbm_egl.cpp)
+set(KMS_FAKE_SYMBOLS
+  open close dup isatty ioctl access opendir readdir closedir
+  drmGetVersion drmFreeVersion drmModeGetResources drmModeFreeResources drmModeGetConnector drmModeFreeConnector
+  drmModeGetEncoder drmModeFreeEncoder drmModeGetCrtc drmModeFreeCrtc drmSetClientCap drmModeGetPlaneResources
+  drmModeFreePlaneResources drmModeGetPlane drmModeFreePlane drmModeObjectGetProperties drmModeFreeObjectProperties
+  drmModeGetProperty drmModeFreeProperty drmModeCreatePropertyBlob drmModeDestroyPropertyBlob drmModeAddFB2 drmModeRmFB
+  drmModeSetCrtc drmModePageFlip drmModeAtomicAlloc drmModeAtomicFree drmModeAtomicAddProperty drmModeAtomicCommit
+  drmHandleEvent
+  gbm_create_device gbm_device_destroy gbm_device_get_fd gbm_surface_create gbm_surface_destroy
+  gbm_surface_lock_front_buffer gbm_surface_release_buffer gbm_bo_get_handle gbm_bo_get_stride gbm_bo_get_width
+  gbm_bo_get_height gbm_bo_get_device gbm_bo_get_user_data gbm_bo_set_user_data
+  eglGetProcAddress eglInitialize eglTerminate eglBindAPI eglChooseConfig eglGetConfigAttrib eglCreateContext
+  eglDestroyContext eglMakeCurrent eglCreateWindowSurface eglDestroySurface eglSwapBuffers eglGetError)
+list(TRANSFORM KMS_FAKE_SYMBOLS PREPEND "LINKER:--wrap=")
+target_link_options(test_kms_faults PRIVATE ${KMS_FAKE_SYMBOLS})
