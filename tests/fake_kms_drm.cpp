@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cstdio>
 #include <cstring>
 
 #include <xf86drm.h>
@@ -110,7 +111,8 @@ drmVersionPtr __wrap_drmGetVersion(int fd)
     Kms& kms = onCard(fd, "drmGetVersion");
     if (kms.fails("drmGetVersion")) return errno = EINVAL, nullptr;
     auto* version = kms.acquire<drmVersion>("drmVersion");
-    version->name = copyArray({'f', 'a', 'k', 'e', 'd', 'r', 'm', '\0'});
+    version->name = new char[8];
+    std::memcpy(version->name, "fakedrm", 8);
     version->name_len = 7;
     return version;
 }
@@ -272,7 +274,6 @@ int __wrap_drmModeCreatePropertyBlob(int fd, const void*, std::size_t size, std:
     Kms& kms = onCard(fd, "drmModeCreatePropertyBlob");
     if (kms.fails("drmModeCreatePropertyBlob")) return errno = ENOMEM, -ENOMEM;
     if (size != sizeof(drmModeModeInfo)) kms.misuse("a mode blob of the wrong size");
-    static_assert(sizeof(std::uint32_t) == 4);
     *id = 500 + std::uint32_t(kms.events.size());
     kms.blobs.push_back(*id);
     kms.event("create blob");
@@ -310,8 +311,10 @@ int __wrap_drmModeRmFB(int fd, std::uint32_t id)
         return -ENOENT;
     }
     // The kernel turns the CRTC off when its framebuffer goes: a black screen, not fbcon.
-    if (kms.screen == id) kms.event("screen blanked");
-    if (kms.screen == id) kms.screen = 0;
+    if (kms.screen == id) {
+        kms.screen = 0;
+        kms.event("screen blanked");
+    }
     if (kms.pendingFlip && kms.pendingFlip->fb == id) kms.misuse("removed framebuffer that a flip is waiting to show");
     kms.event("remove fb");
     return 0;

@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include <csignal>
+#include <iostream>
 #include <memory>
 #include <string>
 
@@ -299,6 +300,11 @@ void failEachStepInTurn(bool atomic)
             }
             expectCleanTeardown(kms);
         }
+    std::string summary;
+    int total = 0;
+    for (const auto& step : steps) summary += " " + step + "×" + std::to_string(calls[step]), total += calls[step];
+    std::cout << (atomic ? "atomic" : "legacy") << ": " << total << " calls of " << steps.size()
+              << " steps each failed alone:" << summary << std::endl;
 }
 
 TEST(KmsFaults, EachAtomicBringUpStepFailingAloneLeaksNothingAndRestoresTheConsole) { failEachStepInTurn(true); }
