@@ -87,8 +87,25 @@ add_library(spheremap_app STATIC
   app/session.cpp
   app/gallery.cpp
   app/bench.cpp
+  app/log.cpp
+  app/check.cpp
+  app/reload.cpp
   ${CMAKE_BINARY_DIR}/generated/shaders.cpp)
 target_include_directories(spheremap_app PUBLIC app)
+# spheremap --version: the project's version and, built from a git checkout, `git describe`
+# (taken when CMake configures).
+set(SPHEREMAP_VERSION_TEXT "${PROJECT_VERSION}")
+find_package(Git QUIET)
+if(GIT_FOUND AND EXISTS "${CMAKE_SOURCE_DIR}/.git")
+  execute_process(COMMAND "${GIT_EXECUTABLE}" describe --always --dirty --tags
+    WORKING_DIRECTORY "${CMAKE_SOURCE_DIR}" OUTPUT_VARIABLE SPHEREMAP_GIT_DESCRIBE
+    OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET RESULT_VARIABLE SPHEREMAP_GIT_RESULT)
+  if(SPHEREMAP_GIT_RESULT EQUAL 0 AND SPHEREMAP_GIT_DESCRIBE)
+    string(APPEND SPHEREMAP_VERSION_TEXT " (git ${SPHEREMAP_GIT_DESCRIBE})")
+  endif()
+endif()
+message(STATUS "spheremap --version: ${SPHEREMAP_VERSION_TEXT}")
+set_property(SOURCE app/commands.cpp APPEND PROPERTY COMPILE_DEFINITIONS SPHEREMAP_VERSION="${SPHEREMAP_VERSION_TEXT}")
 # The child decoder's system-call filter (app/decoder.hpp).
 pkg_check_modules(SECCOMP REQUIRED IMPORTED_TARGET libseccomp)
 target_link_libraries(spheremap_app PUBLIC

@@ -14,6 +14,8 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "log.hpp"
+
 namespace spheremap {
 
 namespace {
@@ -124,8 +126,7 @@ int bench(const char* self, const BenchOptions& options)
         results[i] = i < 3 ? runCase(self, names[i], options)
                            : runCase(self, names[i], meshOptions, {"--mesh", meshFile.string()});
         if (!results[i].ok) {
-            std::cerr << "spheremap: bench case '" << names[i] << "' failed (run 'spheremap bench-case "
-                      << names[i] << "' to see why)\n";
+            logError("bench case '" + std::string(names[i]) + "' failed (run 'spheremap bench-case " + names[i] + "' to see why)");
             std::filesystem::remove_all(folder);
             return 1;
         }

@@ -7,9 +7,12 @@
 
 #include "bake.hpp"
 #include "bench.hpp"
+#include "check.hpp"
 #include "decoder.hpp"
 #include "gallery.hpp"
+#include "log.hpp"
 #include "loop.hpp"
+#include "reload.hpp"
 #include "session.hpp"
 
 namespace spheremap {
@@ -83,8 +86,9 @@ int render(const Overrides& overrides, const RenderOptions& r, const OpenDisplay
 // says where the pictures are.
 int run(const Overrides& overrides, const std::string& outputFolder, const Platform& platform)
 {
+    holdReloadSignal();  // from here on SIGHUP is a reload, even before the loop runs
     WarningLog log;
-    const Settings settings = resolveSettings(overrides, log.warn());
+    Settings settings = resolveSettings(overrides, log.warn());
     Session session(settings, platform.openDisplay, log.warn(), overrides.environment);
     if (session.offscreen) {
         std::cout << "No display to show on (display '" << session.display->name()
@@ -106,22 +110,40 @@ int run(const Overrides& overrides, const std::string& outputFolder, const Platf
     Loop loop(*session.display, *session.stage, show, options, settings.input.buttons);
     const auto inputs = platform.openInputs(settings, log.warn());
     for (const auto& input : inputs) loop.addSource(*input);
+    const auto notify = [&](const std::string& message) {
+        if (platform.notify) platform.notify(message);
+    };
+    // STATUS= (systemctl status) says what is shown; sent after the first frame is up
+    // (the display's READY=1 comes with it) and after each change.
+    bool statusDue = true;
+    loop.onReload([&] {
+        notify("RELOADING=1");
+        reloadShow(overrides, settings, *session.stage, show);
+        notify("READY=1");
+        statusDue = true;
+    });
     // Screenshot: the next frame's pixels, read before it is shown.
     bool screenshot = false;
     loop.onAction([&](Action action, long) {
         screenshot = screenshot || action == Action::Screenshot;
+        statusDue = true;
         const ShowState& state = show.state();  // one line per action: the kiosk's journal
-        std::cout << "spheremap: " << actionName(action) << ": environment " << session.stage->environmentName(state.environment)
-                  << ", roughness " << (state.roughness ? "on" : "off") << (state.paused ? ", paused" : "") << std::endl;
+        logNotice(std::string(actionName(action)) + ": environment " + session.stage->environmentName(state.environment) +
+                  ", roughness " + (state.roughness ? "on" : "off") + (state.paused ? ", paused" : ""));
     });
-    loop.onFrameDone([&](long, const ShowState&) {
+    loop.onFrameDone([&](long frame, const ShowState& state) {
+        if (statusDue && frame > 0) {
+            statusDue = false;
+            notify("STATUS=showing " + session.stage->environmentName(state.environment) + ", roughness " +
+                   (state.roughness ? "on" : "off") + (state.paused ? ", paused" : ""));
+        }
         if (!screenshot) return;
         screenshot = false;
         const auto stamp = std::chrono::system_clock::now().time_since_epoch() / std::chrono::milliseconds(1);
         const auto path = settings.input.screenshots / ("spheremap-" + std::to_string(stamp) + ".png");
         try {
             writeImage(path, readPixels(*session.gl, session.size()));
-            std::cout << "spheremap: screenshot " << path.string() << std::endl;
+            logNotice("screenshot " + path.string());
         } catch (const InputError& e) {
             log.warn()(std::string(e.what()) + "; no screenshot");
         }
@@ -180,6 +202,7 @@ int runCommandLine(int argc, char** argv, const Platform& platform)
     CLI::App app{"spheremap: a sphere-mapped object for kiosk displays"};
     app.require_subcommand(0, 1);
     Overrides overrides;
+    app.set_version_flag("--version", std::string("spheremap ") + SPHEREMAP_VERSION);
 
     std::string runOutput = "spheremap-out";
     CLI::App* runCommand = app.add_subcommand("run", "Show the turning object (the default command)");
@@ -221,12 +244,16 @@ int runCommandLine(int argc, char** argv, const Platform& platform)
     benchCase->add_option("case", b.caseName, "clear, quad or scene")->required();
     benchCase->add_option("--frames", b.frames, "Frames");
 
+    std::filesystem::path checkConfig = kServiceSettingsFile;
+    CLI::App* checkCommand = app.add_subcommand("check", "Report every problem in a settings file and the files it names; exit 0 or 1");
+    checkCommand->add_option("-c,--config", checkConfig, "Settings file (default: " + kServiceSettingsFile.string() + ")");
+
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
-        if (e.get_exit_code() == 0) return app.exit(e);  // --help: the help text, status 0
-        std::cerr << "spheremap: " << usageLine(e.what()) << " (spheremap --help lists the commands and options)\n";
-        return 2;
+        if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version: to stdout, status 0
+        logError(usageLine(e.what()) + " (spheremap --help lists the commands and options)");
+        return 2;  // a usage error, whatever CLI11's own code for it
     }
     try {
         if (r.seconds && !(*r.seconds > 0.0 && *r.seconds <= 86400.0))  // written so NaN fails too
@@ -234,6 +261,7 @@ int runCommandLine(int argc, char** argv, const Platform& platform)
                              ": expected a number of seconds above 0 and at most 86400");
         if (*renderCommand) return render(overrides, r, openDisplay);
         if (*bakeCommand) return bake(bakeOutput);
+        if (*checkCommand) return runCheck(checkConfig, platform.openInputs, std::cout);
         if (*probeCommand) {
             std::cout << platform.probe(probeJson);
             return 0;
@@ -246,10 +274,10 @@ int runCommandLine(int argc, char** argv, const Platform& platform)
         if (*benchCase) return benchOneCase(overrides, b, openDisplay);
         return run(overrides, runOutput, platform);
     } catch (const InputError& e) {
-        std::cerr << "spheremap: " << e.what() << "\n";
+        logError(e.what());
         return 2;
     } catch (const std::exception& e) {
-        std::cerr << "spheremap: " << e.what() << "\n";
+        logError(e.what());
         return 1;
     }
 }

@@ -28,6 +28,8 @@ struct Platform {
     OpenDisplay openDisplay;
     std::function<std::string(bool json)> probe;  // the displays found, for people or as JSON
     OpenInputs openInputs;
+    // One sd_notify message to systemd ("STATUS=...", "RELOADING=1", "READY=1"); may be empty.
+    std::function<void(const std::string& message)> notify;
 };
 
 // Parses argv and runs the chosen command; returns the process exit status.

@@ -5,19 +5,20 @@
 #include <cmath>
 #include <csignal>
 #include <cstring>
-#include <iostream>
 #include <stdexcept>
 
 #include <poll.h>
 #include <sys/signalfd.h>
 #include <unistd.h>
 
+#include "log.hpp"
+
 namespace spheremap {
 
 namespace {
 
-// SIGINT and SIGTERM arrive as a readable fd, so shutdown is one more poll event; the
-// old mask comes back when the loop ends.
+// SIGINT, SIGTERM and SIGHUP (reload) arrive as a readable fd, so shutdown and reload
+// are poll events; the old mask comes back when the loop ends.
 class SignalFd {
 public:
     SignalFd()
@@ -26,6 +27,7 @@ public:
         sigemptyset(&set);
         sigaddset(&set, SIGINT);
         sigaddset(&set, SIGTERM);
+        sigaddset(&set, SIGHUP);
         if (sigprocmask(SIG_BLOCK, &set, &previous_) != 0) throw std::runtime_error("sigprocmask failed");
         fd_ = signalfd(-1, &set, SFD_CLOEXEC | SFD_NONBLOCK);
         if (fd_ < 0) throw std::runtime_error("signalfd failed");
@@ -50,6 +52,14 @@ double steadySeconds()
 
 }  // namespace
 
+void holdReloadSignal()
+{
+    sigset_t set;
+    sigemptyset(&set);
+    sigaddset(&set, SIGHUP);
+    sigprocmask(SIG_BLOCK, &set, nullptr);
+}
+
 Loop::Loop(Display& display, Stage& stage, Show& show, LoopOptions options, std::vector<ButtonConfig> buttons)
     : display_(display), stage_(stage), show_(show), options_(std::move(options)), buttons_(std::move(buttons)),
       attract_(options_.attractAfter, options_.attractInterval)
@@ -58,6 +68,7 @@ Loop::Loop(Display& display, Stage& stage, Show& show, LoopOptions options, std:
 
 void Loop::apply(Action action, long frame)
 {
+    if (action == Action::Reload && onReload_) onReload_();
     show_.apply(action);
     if (onAction_) onAction_(action, frame);
 }
@@ -125,8 +136,12 @@ long Loop::run()
             // us) the moment the old mask comes back, before the displays clean up.
             signalfd_siginfo info{};
             [[maybe_unused]] const auto bytes = read(signals.fd(), &info, sizeof info);
-            stoppedBySignal_ = true;
-            break;
+            if (info.ssi_signo == SIGHUP && onReload_) {
+                apply(Action::Reload, frame);
+            } else {
+                stoppedBySignal_ = true;
+                break;
+            }
         }
         const double now = clock(frame);
         // The display is called for its own deadline only: a wake-up for attract mode
@@ -143,7 +158,7 @@ long Loop::run()
         for (int steps = attract_.advance(now, buttons_.lastPress().value_or(0.0)); steps > 0; --steps)
             apply(Action::NextEnvironment, frame);
         if (options_.statsInterval > 0 && now >= nextStats) {
-            if (const auto line = display_.stats(); !line.empty()) std::cout << "spheremap: " << line << std::endl;
+            if (const auto line = display_.stats(); !line.empty()) logInfo(line);
             nextStats += options_.statsInterval;
         }
 

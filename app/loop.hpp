@@ -17,6 +17,11 @@
 
 namespace spheremap {
 
+// Blocks SIGHUP for the rest of the process: a reload asked for while the show starts
+// (decoding maps, waiting for a card) waits for the loop, which reads it, instead of
+// ending the process. Call it first thing in a command whose loop has onReload.
+void holdReloadSignal();
+
 struct LoopOptions {
     long maxFrames = -1;        // stop after this many frames; -1 = until a signal
     bool fixedTimestep = true;  // frame N happens at N / fps: the same picture every run
@@ -40,8 +45,12 @@ public:
     void addSource(InputSource& source) { sources_.push_back(&source); }
     void onFrameDone(FrameDone callback) { frameDone_ = std::move(callback); }
     void onAction(OnAction callback) { onAction_ = std::move(callback); }
+    // Action::Reload (SIGHUP, a button, `ctl reload`): re-read the settings and apply
+    // them. Without this callback SIGHUP stops the loop, as SIGTERM does.
+    void onReload(std::function<void()> callback) { onReload_ = std::move(callback); }
 
-    // Runs until maxFrames or SIGINT/SIGTERM; returns the number of frames drawn.
+    // Runs until maxFrames or SIGINT/SIGTERM (or SIGHUP without onReload); returns the
+    // number of frames drawn.
     long run();
     bool stoppedBySignal() const { return stoppedBySignal_; }
 
@@ -59,6 +68,7 @@ private:
     std::vector<InputSource*> sources_;
     FrameDone frameDone_;
     OnAction onAction_;
+    std::function<void()> onReload_;
     std::size_t nextScripted_ = 0;
     double lastTime_ = 0.0;
     bool stoppedBySignal_ = false;

@@ -2,8 +2,16 @@
 #include "commands.hpp"
 #include "displays.hpp"
 #include "inputs.hpp"
+#include "service_notify.hpp"
 
 int main(int argc, char** argv)
 {
-    return spheremap::runCommandLine(argc, argv, {spheremap::openDisplay, spheremap::probeDisplays, spheremap::openInputSources});
+    spheremap::ServiceNotifier notifier;
+    const auto notify = [&notifier](const std::string& message) {
+        // RELOADING=1 carries the time systemd 253 wants with it (service_notify.hpp).
+        if (message == "RELOADING=1") notifier.reloading();
+        else notifier.send(message);
+    };
+    return spheremap::runCommandLine(argc, argv,
+                                     {spheremap::openDisplay, spheremap::probeDisplays, spheremap::openInputSources, notify});
 }

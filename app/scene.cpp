@@ -1,6 +1,8 @@
 #include "scene.hpp"
 
 #include <cstdlib>
+
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "bake.hpp"
@@ -29,6 +31,21 @@ void reportFallback(const Warn& warn, const InputError& error, const std::string
         return;
     }
     warn(std::string(error.what()) + "; " + instead);
+}
+
+// Path, device, inode, size and mtime: a file replaced or rewritten reads differently.
+std::string fileIdentity(const std::filesystem::path& path)
+{
+    struct stat status {};
+    if (path.empty() || stat(path.c_str(), &status) != 0) return path.string() + ":-;";
+    return path.string() + ":" + std::to_string(status.st_dev) + "," + std::to_string(status.st_ino) + "," +
+           std::to_string(status.st_size) + "," + std::to_string(status.st_mtim.tv_sec) + "." +
+           std::to_string(status.st_mtim.tv_nsec) + ";";
+}
+
+std::string environmentIdentity(const EnvironmentSource& source)
+{
+    return source.name + "|" + fileIdentity(source.sharp) + fileIdentity(source.blurred);
 }
 
 }  // namespace
@@ -107,19 +124,47 @@ Stage::Stage(const GlApi& gl, const Settings& settings, const Warn& warn)
     if (assets.empty() && settings.environments.empty())
         warn("no default assets found (set SPHEREMAP_ASSETS or scene.assets); showing built-in ones");
     sources_ = environmentSources(settings, assets);
+    meshFiles_ = settings.mesh + "|" + fileIdentity(settings.mesh);
     renderer_.setMesh(loadSceneMesh(settings.mesh, warn));
     renderer_.setMask(loadMask(settings.mask.empty() ? assets / "mask.png" : settings.mask, warn));
+}
+
+void Stage::reload(const Settings& settings)
+{
+    const auto assets = findAssets(settings.assets);
+    if (assets.empty() && settings.environments.empty())
+        warn_("no default assets found (set SPHEREMAP_ASSETS or scene.assets); showing built-in ones");
+    std::vector<EnvironmentSource> sources = environmentSources(settings, assets);
+    std::map<int, Loaded> kept;
+    for (std::size_t i = 0; i < sources.size(); ++i) {
+        const std::string files = environmentIdentity(sources[i]);
+        for (auto it = loaded_.begin(); it != loaded_.end(); ++it)
+            if (it->second.files == files) {
+                kept.emplace(int(i), std::move(it->second));
+                loaded_.erase(it);
+                break;
+            }
+    }
+    const std::string meshFiles = settings.mesh + "|" + fileIdentity(settings.mesh);
+    if (meshFiles != meshFiles_) renderer_.setMesh(loadSceneMesh(settings.mesh, warn_));
+    meshFiles_ = meshFiles;
+    renderer_.setMask(loadMask(settings.mask.empty() ? assets / "mask.png" : settings.mask, warn_));
+    settings_ = settings;
+    sources_ = std::move(sources);
+    loaded_ = std::move(kept);  // the rest are released here
 }
 
 const GpuEnvironment& Stage::environment(int index)
 {
     auto found = loaded_.find(index);
-    if (found != loaded_.end()) return found->second;
-    const EnvironmentImages images = loadEnvironment(sources_.at(std::size_t(index)), warn_);
+    if (found != loaded_.end()) return found->second.gpu;
+    const EnvironmentSource& source = sources_.at(std::size_t(index));
+    const std::string files = environmentIdentity(source);  // before reading: a later change is seen
+    const EnvironmentImages images = loadEnvironment(source, warn_);
     const GlApi& gl = renderer_.gl();
     GpuEnvironment gpu{uploadTexture(gl, images.sharp, TextureUse::SphereMap),
                        uploadTexture(gl, images.blurred, TextureUse::SphereMap)};
-    return loaded_.emplace(index, std::move(gpu)).first->second;
+    return loaded_.emplace(index, Loaded{std::move(gpu), files}).first->second.gpu;
 }
 
 bool Stage::preloadOne()

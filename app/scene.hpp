@@ -46,6 +46,10 @@ public:
 
     void draw(const ShowState& state, glm::ivec2 viewport);
     bool preloadOne();  // loads one environment not yet loaded; false when all are
+    // New settings in place (a reload): the environments, mesh and mask again, keeping on
+    // the GPU each environment whose files are the same (path, inode, size, mtime) and the
+    // mesh if its file is unchanged. Same GL context, so nothing on screen goes black.
+    void reload(const Settings& settings);
     int environmentCount() const { return int(sources_.size()); }
     const std::string& environmentName(int index) const { return sources_.at(std::size_t(index)).name; }
     Renderer& renderer() { return renderer_; }
@@ -56,8 +60,13 @@ private:
     Renderer renderer_;
     Settings settings_;
     Warn warn_;
+    struct Loaded {
+        GpuEnvironment gpu;
+        std::string files;  // fileIdentity() of its maps when they were read
+    };
     std::vector<EnvironmentSource> sources_;
-    std::map<int, GpuEnvironment> loaded_;
+    std::map<int, Loaded> loaded_;
+    std::string meshFiles_;
 };
 
 }  // namespace spheremap

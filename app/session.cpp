@@ -2,7 +2,8 @@
 
 #include <algorithm>
 #include <charconv>
-#include <iostream>
+
+#include "log.hpp"
 
 namespace spheremap {
 
@@ -10,7 +11,7 @@ Warn WarningLog::warn()
 {
     return [this](const std::string& line) {
         ++count;
-        std::cerr << "spheremap: " << line << "\n";
+        logWarning(line);
     };
 }
 
@@ -29,14 +30,22 @@ glm::ivec2 parseSize(const std::string& text)
     return {w, h};
 }
 
-Settings resolveSettings(const Overrides& o, const Warn& warn)
+Settings resolveSettings(const Overrides& overrides, const Warn& warn)
+{
+    std::vector<SettingsMistake> mistakes;
+    Settings settings = resolveSettings(overrides, mistakes);
+    for (const auto& mistake : mistakes) warn(mistake.line());
+    return settings;
+}
+
+Settings resolveSettings(const Overrides& o, std::vector<SettingsMistake>& mistakes)
 {
     Settings settings;
     if (!o.config.empty()) {
         try {
-            loadSettingsFile(o.config, settings);
+            mistakes = loadSettingsFile(o.config, settings);
         } catch (const InputError& e) {
-            warn(std::string(e.what()) + "; using the built-in settings");
+            mistakes = {{e.what(), "using the built-in settings", 0}};
             settings = Settings{};
         }
     }

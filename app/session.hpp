@@ -27,12 +27,15 @@ struct Overrides {
     std::optional<std::filesystem::path> assets;
 };
 
-// Defaults, then the file, then the flags. A bad settings file is reported in one line
-// and the built-in settings are used (the kiosk must keep showing something); a bad flag
-// is the caller's to report: it throws InputError.
+// Defaults, then the file, then the flags. Each mistake in the settings file is reported
+// in one line and that key keeps its default; a file that cannot be read at all (or is not
+// TOML) is reported in one line and the built-in settings are used (the kiosk must keep
+// showing something). A bad flag is the caller's to report: it throws InputError.
 Settings resolveSettings(const Overrides& overrides, const Warn& warn);
+// The same, with the file's mistakes handed back instead of reported (reload, check).
+Settings resolveSettings(const Overrides& overrides, std::vector<SettingsMistake>& mistakes);
 
-// Prints one line to stderr as "spheremap: ..." and counts it.
+// Logs one line at warning priority (log.hpp) and counts it.
 struct WarningLog {
     int count = 0;
     Warn warn();

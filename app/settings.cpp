@@ -31,16 +31,24 @@ std::string typeName(const toml::node& node)
 
 // Walks one table, checking each key's type; remembers which keys it has seen so the
 // unknown ones can be reported.
+// A mistake is recorded and the key keeps the value it had (its default); reading goes on.
 class Reader {
 public:
-    Reader(const toml::table& table, std::string prefix, const std::filesystem::path& origin)
-        : table_(table), prefix_(std::move(prefix)), origin_(origin) {}
+    Reader(const toml::table& table, std::string prefix, const std::filesystem::path& origin,
+           std::vector<SettingsMistake>& mistakes)
+        : table_(table), prefix_(std::move(prefix)), origin_(origin), mistakes_(mistakes) {}
 
-    InputError error(const toml::node& node, const std::string& key, const std::string& what) const
+    void mistake(const toml::node& node, const std::string& key, const std::string& what,
+                 const char* fallback = "using its default")
     {
-        return InputError(origin_.string() + ":" + std::to_string(node.source().begin.line) + ": " +
-                          prefix_ + key + ": " + what);
+        mistakes_.push_back({origin_.string() + ":" + std::to_string(node.source().begin.line) + ": " + prefix_ + key +
+                                 ": " + what,
+                             fallback, int(node.source().begin.line)});
+        ++valueMistakes_;
     }
+    // Mistakes in values (not unknown keys): a [[buttons]] or [[environments]] entry with
+    // one is left out.
+    int valueMistakes() const { return valueMistakes_; }
 
     const toml::node* find(const std::string& key)
     {
@@ -52,11 +60,11 @@ public:
     {
         const toml::node* node = find(key);
         if (!node) return;
-        if (!node->is_number()) throw error(*node, key, "expected a number, got " + typeName(*node));
+        if (!node->is_number()) return mistake(*node, key, "expected a number, got " + typeName(*node));
         const double value = node->value<double>().value_or(0.0);
         if (!(value >= min && value <= max))  // so that nan is out of range too
-            throw error(*node, key, "expected a number from " + format(min) + " to " + format(max) +
-                                        ", got " + format(value));
+            return mistake(*node, key, "expected a number from " + format(min) + " to " + format(max) +
+                                           ", got " + format(value));
         out = value;
     }
     void number(const std::string& key, float& out, double min, double max)
@@ -65,34 +73,41 @@ public:
         number(key, value, min, max);
         out = float(value);
     }
-    void integer(const std::string& key, int& out, int min, int max)
+    // `step`: the value must be a multiple of it (rotation: 90).
+    void integer(const std::string& key, int& out, int min, int max, int step = 1)
     {
         const toml::node* node = find(key);
         if (!node) return;
-        if (!node->is_integer()) throw error(*node, key, "expected an integer, got " + typeName(*node));
+        if (!node->is_integer()) return mistake(*node, key, "expected an integer, got " + typeName(*node));
         const auto value = node->value<std::int64_t>().value_or(0);
-        if (value < min || value > max)
-            throw error(*node, key, "expected an integer from " + std::to_string(min) + " to " +
-                                        std::to_string(max) + ", got " + std::to_string(value));
+        if (value < min || value > max || value % step != 0) {
+            std::string expected = "expected an integer from " + std::to_string(min) + " to " + std::to_string(max);
+            if (step != 1) {
+                expected = "expected ";
+                for (int v = min; v <= max; v += step)
+                    expected += std::to_string(v) + (v + step > max ? "" : v + 2 * step > max ? " or " : ", ");
+            }
+            return mistake(*node, key, expected + ", got " + std::to_string(value));
+        }
         out = int(value);
     }
     void boolean(const std::string& key, bool& out)
     {
         const toml::node* node = find(key);
         if (!node) return;
-        if (!node->is_boolean()) throw error(*node, key, "expected true or false, got " + typeName(*node));
+        if (!node->is_boolean()) return mistake(*node, key, "expected true or false, got " + typeName(*node));
         out = node->value<bool>().value_or(false);
     }
     void string(const std::string& key, std::string& out, std::initializer_list<const char*> choices = {})
     {
         const toml::node* node = find(key);
         if (!node) return;
-        if (!node->is_string()) throw error(*node, key, "expected a string, got " + typeName(*node));
+        if (!node->is_string()) return mistake(*node, key, "expected a string, got " + typeName(*node));
         const std::string value = node->value<std::string>().value_or("");
         if (choices.size() != 0 && std::find(choices.begin(), choices.end(), value) == choices.end()) {
             std::string list;
             for (const char* c : choices) list += (list.empty() ? "" : ", ") + std::string(c);
-            throw error(*node, key, "expected one of " + list + ", got '" + value + "'");
+            return mistake(*node, key, "expected one of " + list + ", got '" + value + "'");
         }
         out = value;
     }
@@ -108,24 +123,28 @@ public:
         if (!node) return;
         const toml::array* array = node->as_array();
         if (!array || array->size() != 3 || !allNumbers(*array))
-            throw error(*node, key, "expected [red, green, blue] with numbers from 0 to 1");
+            return mistake(*node, key, "expected [red, green, blue] with numbers from 0 to 1");
+        glm::vec3 colour;
         for (int i = 0; i < 3; ++i) {
             const double c = (*array)[std::size_t(i)].value<double>().value_or(-1.0);
-            if (!(c >= 0.0 && c <= 1.0)) throw error(*node, key, "expected colour values from 0 to 1");
-            out[i] = float(c);
+            if (!(c >= 0.0 && c <= 1.0)) return mistake(*node, key, "expected colour values from 0 to 1");
+            colour[i] = float(c);
         }
+        out = colour;
     }
 
-    // Every key not asked about is a mistake (a typo most likely): say so.
-    void rejectUnknown() const
+    // Every key not asked about is a mistake (a typo most likely): say so, and ignore it.
+    void rejectUnknown()
     {
+        const int before = valueMistakes_;
         for (const auto& [key, node] : table_) {
             const std::string name(key.str());
             if (std::find(known_.begin(), known_.end(), name) != known_.end()) continue;
             std::string list;
             for (const auto& k : known_) list += (list.empty() ? "" : ", ") + k;
-            throw error(node, name, "unknown key (known here: " + list + ")");
+            mistake(node, name, "unknown key (known here: " + list + ")", "ignored");
         }
+        valueMistakes_ = before;
     }
 
 private:
@@ -145,7 +164,9 @@ private:
     const toml::table& table_;
     std::string prefix_;
     const std::filesystem::path& origin_;
+    std::vector<SettingsMistake>& mistakes_;
     std::vector<std::string> known_;
+    int valueMistakes_ = 0;
 };
 
 // Reads `key` as an array of strings, if present.
@@ -155,7 +176,7 @@ void stringList(Reader& reader, const std::string& key, std::vector<std::string>
     if (!node) return;
     const toml::array* array = node->as_array();
     if (!array || (!array->empty() && !array->is_homogeneous(toml::node_type::string)))
-        throw reader.error(*node, key, "expected an array of strings");
+        return reader.mistake(*node, key, "expected an array of strings");
     out.clear();
     for (const auto& e : *array) out.push_back(e.value<std::string>().value_or(""));
 }
@@ -164,7 +185,10 @@ const toml::table* subTable(Reader& reader, const std::string& key)
 {
     const toml::node* node = reader.find(key);
     if (!node) return nullptr;
-    if (!node->is_table()) throw reader.error(*node, key, "expected a table ([" + key + "]), got " + typeName(*node));
+    if (!node->is_table()) {
+        reader.mistake(*node, key, "expected a table ([" + key + "]), got " + typeName(*node), "its keys use their defaults");
+        return nullptr;
+    }
     return node->as_table();
 }
 
@@ -180,17 +204,20 @@ const toml::node& keyNode(const toml::table& table, const char* key)
 // quick taps; a terminal has no contacts at all.
 double defaultDebounce(const std::string& input) { return input.rfind("gpio:", 0) == 0 ? 0.020 : 0.0; }
 
-void readButtons(Reader& top, const std::filesystem::path& origin, Settings& settings)
+void readButtons(Reader& top, const std::filesystem::path& origin, Settings& settings,
+                 std::vector<SettingsMistake>& mistakes)
 {
     const toml::node* node = top.find("buttons");
     if (!node) return;
     const toml::array* array = node->as_array();
     if (!array || !array->is_array_of_tables())
-        throw top.error(*node, "buttons", "expected [[buttons]] tables with input and press or hold");
-    settings.input.buttons.clear();
+        return top.mistake(*node, "buttons", "expected [[buttons]] tables with input and press or hold",
+                           "using the built-in buttons");
+    std::vector<ButtonConfig> buttons;
     for (std::size_t i = 0; i < array->size(); ++i) {
         const toml::table& table = *(*array)[i].as_table();
-        Reader reader(table, "buttons[" + std::to_string(i) + "].", origin);
+        Reader reader(table, "buttons[" + std::to_string(i) + "].", origin, mistakes);
+        constexpr const char* kLeftOut = "that button is left out";
         ButtonConfig button;
         std::string press, hold;
         reader.string("input", button.input);
@@ -205,93 +232,107 @@ void readButtons(Reader& top, const std::filesystem::path& origin, Settings& set
                            (button.input.rfind("gpio:", 0) == 0 && button.input.size() > 5) ||
                            (button.input.rfind("tty:", 0) == 0 && button.input.size() == 5);
         if (!known)
-            throw reader.error(keyNode(table, "input"), "input", "expected KEY_... (evdev), gpio:LINE or tty:KEY, got '" + button.input + "'");
+            reader.mistake(keyNode(table, "input"), "input", "expected KEY_... (evdev), gpio:LINE or tty:KEY, got '" + button.input + "'", kLeftOut);
         for (auto [text, slot] : {std::pair{&press, &button.press}, std::pair{&hold, &button.hold}}) {
             if (text->empty()) continue;
             *slot = parseAction(*text);
             const char* key = text == &press ? "press" : "hold";
-            if (!*slot) throw reader.error(keyNode(table, key), key, "unknown action '" + *text + "' (choose " + actionNames() + ")");
+            if (!*slot) reader.mistake(keyNode(table, key), key, "unknown action '" + *text + "' (choose " + actionNames() + ")", kLeftOut);
         }
-        if (!button.press && !button.hold) throw reader.error(table, "press", "missing (give press, hold or both)");
+        if (!button.press && !button.hold && press.empty() && hold.empty())
+            reader.mistake(table, "press", "missing (give press, hold or both)", kLeftOut);
         if (button.repeat > 0.0 && button.repeat < 0.01)
-            throw reader.error(keyNode(table, "repeat"), "repeat", "expected 0 (no repeat) or at least 0.01 seconds");
-        settings.input.buttons.push_back(button);
+            reader.mistake(keyNode(table, "repeat"), "repeat", "expected 0 (no repeat) or at least 0.01 seconds", kLeftOut);
+        if (reader.valueMistakes() == 0) buttons.push_back(button);
     }
+    // Every entry wrong: the built-in buttons rather than none at all.
+    if (!buttons.empty() || array->empty()) settings.input.buttons = buttons;
 }
 
-void readInput(Reader& top, const std::filesystem::path& origin, Settings& settings)
+void readInput(Reader& top, const std::filesystem::path& origin, Settings& settings, std::vector<SettingsMistake>& mistakes)
 {
     InputSettings& input = settings.input;
     if (const toml::table* table = subTable(top, "input")) {
-        Reader reader(*table, "input.", origin);
+        Reader reader(*table, "input.", origin, mistakes);
         reader.number("attract_after", input.attractAfter, 0.0, 86400.0);
         reader.number("attract_interval", input.attractInterval, 0.5, 3600.0);
         reader.path("screenshots", input.screenshots);
         reader.rejectUnknown();
     }
     if (const toml::table* table = subTable(top, "evdev")) {
-        Reader reader(*table, "evdev.", origin);
+        Reader reader(*table, "evdev.", origin, mistakes);
         stringList(reader, "devices", input.evdevDevices);
         reader.boolean("grab", input.evdevGrab);
         reader.rejectUnknown();
     }
     if (const toml::table* table = subTable(top, "gpio")) {
-        Reader reader(*table, "gpio.", origin);
+        Reader reader(*table, "gpio.", origin, mistakes);
         reader.string("chip", input.gpioChip);
         reader.boolean("active_low", input.gpioActiveLow);
         reader.string("bias", input.gpioBias, {"pull-up", "pull-down", "none", "as-is"});
         reader.rejectUnknown();
     }
-    readButtons(top, origin, settings);
+    readButtons(top, origin, settings, mistakes);
 }
 
-void readEnvironments(Reader& top, const std::filesystem::path& origin, Settings& settings)
+void readEnvironments(Reader& top, const std::filesystem::path& origin, Settings& settings,
+                      std::vector<SettingsMistake>& mistakes)
 {
     const toml::node* node = top.find("environments");
     if (!node) return;
     const toml::array* array = node->as_array();
     if (!array || !array->is_array_of_tables())
-        throw top.error(*node, "environments", "expected [[environments]] tables with name and image");
-    settings.environments.clear();
+        return top.mistake(*node, "environments", "expected [[environments]] tables with name and image",
+                           "using the default environments");
+    std::vector<EnvironmentSource> sources;
     for (std::size_t i = 0; i < array->size(); ++i) {
         const toml::table& table = *(*array)[i].as_table();
-        Reader reader(table, "environments[" + std::to_string(i) + "].", origin);
+        Reader reader(table, "environments[" + std::to_string(i) + "].", origin, mistakes);
         EnvironmentSource source;
         reader.string("name", source.name);
         reader.path("image", source.sharp);
         reader.path("blurred", source.blurred);
         reader.rejectUnknown();
-        if (source.sharp.empty()) throw reader.error(keyNode(table, "image"), "image", "missing (the sphere-map file to show)");
+        if (source.sharp.empty() && reader.valueMistakes() == 0)
+            reader.mistake(table, "image", "missing (the sphere-map file to show)", "that environment is left out");
+        if (reader.valueMistakes() != 0) continue;
         if (source.name.empty()) source.name = source.sharp.stem().string();
-        settings.environments.push_back(source);
+        sources.push_back(source);
     }
+    // None usable: the defaults, which at least show something.
+    if (!sources.empty()) settings.environments = sources;
 }
 
 }  // namespace
 
-void loadSettingsText(const std::string& text, const std::filesystem::path& origin, Settings& settings)
+std::vector<SettingsMistake> loadSettingsText(const std::string& text, const std::filesystem::path& origin,
+                                              Settings& settings)
 {
     toml::table root;
     try {
         root = toml::parse(text, origin.string());
     } catch (const toml::parse_error& e) {
+        // toml++ stops at the first syntax error: nothing after it can be read.
         throw InputError(origin.string() + ":" + std::to_string(e.source().begin.line) +
                          ": not valid TOML: " + std::string(e.description()));
     }
-    Reader top(root, "", origin);
+    std::vector<SettingsMistake> mistakes;
+    Reader top(root, "", origin, mistakes);
     top.string("display", settings.display, {"auto", "kms", "surfaceless", "osmesa"});
-    top.integer("rotation", settings.rotation, 0, 270);
-    if (settings.rotation % 90 != 0)
-        throw top.error(*root.get("rotation"), "rotation", "expected 0, 90, 180 or 270, got " + std::to_string(settings.rotation));
+    top.integer("rotation", settings.rotation, 0, 270, 90);
     top.integer("width", settings.width, 1, kMaxOffscreenSide);
     top.integer("height", settings.height, 1, kMaxOffscreenSide);
     top.number("fps", settings.fps, 1.0, 1000.0);
     if (const toml::table* scene = subTable(top, "scene")) {
-        Reader reader(*scene, "scene.", origin);
-        reader.string("mesh", settings.mesh);
-        if (!settings.mesh.empty() && settings.mesh != "sphere" && settings.mesh != "torus" &&
-            settings.mesh != "torus-knot")
-            settings.mesh = (origin.parent_path() / settings.mesh).string();
+        Reader reader(*scene, "scene.", origin, mistakes);
+        const toml::node* meshNode = scene->get("mesh");
+        std::string mesh;
+        reader.string("mesh", mesh);
+        if (meshNode && meshNode->is_string()) {
+            if (!mesh.empty() && mesh != "sphere" && mesh != "torus" && mesh != "torus-knot")
+                mesh = (origin.parent_path() / mesh).string();
+            settings.mesh = mesh;
+        }
         reader.number("rotation_speed", settings.rotationSpeed, -3600.0, 3600.0);
         reader.number("tilt", settings.camera.tiltDegrees, -90.0, 90.0);
         reader.number("fov", settings.camera.fovDegrees, 5.0, 120.0);
@@ -306,7 +347,7 @@ void loadSettingsText(const std::string& text, const std::filesystem::path& orig
         reader.rejectUnknown();
     }
     if (const toml::table* kms = subTable(top, "kms")) {
-        Reader reader(*kms, "kms.", origin);
+        Reader reader(*kms, "kms.", origin, mistakes);
         reader.string("card", settings.kms.card);
         reader.string("connector", settings.kms.connector);
         reader.string("mode", settings.kms.mode);
@@ -314,9 +355,12 @@ void loadSettingsText(const std::string& text, const std::filesystem::path& orig
         reader.integer("samples", settings.kms.samples, 0, 16);
         reader.rejectUnknown();
     }
-    readEnvironments(top, origin, settings);
-    readInput(top, origin, settings);
+    readEnvironments(top, origin, settings, mistakes);
+    readInput(top, origin, settings, mistakes);
     top.rejectUnknown();
+    std::stable_sort(mistakes.begin(), mistakes.end(),
+                     [](const SettingsMistake& a, const SettingsMistake& b) { return a.fileLine < b.fileLine; });
+    return mistakes;
 }
 
 std::vector<ButtonConfig> InputSettings::defaultButtons()
@@ -333,7 +377,7 @@ std::vector<ButtonConfig> InputSettings::defaultButtons()
     return buttons;
 }
 
-void loadSettingsFile(const std::filesystem::path& file, Settings& settings)
+std::vector<SettingsMistake> loadSettingsFile(const std::filesystem::path& file, Settings& settings)
 {
     // O_NONBLOCK: opening a FIFO must not wait for a writer; fstat then refuses it.
     const int fd = open(file.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
@@ -363,7 +407,7 @@ void loadSettingsFile(const std::filesystem::path& file, Settings& settings)
     }
     close(fd);
     if (problem) throw InputError(file.string() + ": " + problem);
-    loadSettingsText(text, file, settings);
+    return loadSettingsText(text, file, settings);
 }
 
 }  // namespace spheremap

@@ -77,13 +77,27 @@ struct Settings {
     double fps = 60.0;  // the fixed timestep of headless rendering
 };
 
+// One mistake in a settings file. `what` is "FILE:LINE: KEY: expected ..., got ..."; the
+// key keeps the value it had (its default), and `fallback` says so ("using its default",
+// "ignored", "that button is left out").
+struct SettingsMistake {
+    std::string what;
+    std::string fallback;
+    int fileLine = 0;  // mistakes are listed in the file's order
+    std::string line() const { return what + "; " + fallback; }
+};
+
 // Reads a TOML settings file over `settings`. Relative paths in it are relative to the
 // file, which must be a regular file of at most kMaxSettingsFileBytes (a FIFO or a device
-// would block or never end). Throws InputError "FILE:LINE: KEY: expected ..., got ..." on the first problem,
-// and for keys it does not know (with the nearest known ones listed).
-void loadSettingsFile(const std::filesystem::path& file, Settings& settings);
+// would block or never end). Every mistake in a key (wrong type, out of range, unknown
+// key, with the known ones listed) is returned and the rest of the file is used. Throws
+// InputError, one line, only when the file cannot be used at all: it cannot be opened,
+// is not a regular file, is too large, or is not valid TOML (toml++ stops at the first
+// syntax error, so that one is the only one reported).
+std::vector<SettingsMistake> loadSettingsFile(const std::filesystem::path& file, Settings& settings);
 
 // The same, from TOML text (for tests); `origin` names it in errors.
-void loadSettingsText(const std::string& text, const std::filesystem::path& origin, Settings& settings);
+std::vector<SettingsMistake> loadSettingsText(const std::string& text, const std::filesystem::path& origin,
+                                              Settings& settings);
 
 }  // namespace spheremap

@@ -14,6 +14,7 @@ enum class Action {
     ToggleRoughness,      // the seed's D key
     PauseRotation,
     Screenshot,           // handled by the loop: it needs the pixels
+    Reload,               // SIGHUP or `ctl reload`: the loop hands it to its onReload callback
 };
 
 std::string_view actionName(Action action);
@@ -34,6 +35,9 @@ public:
 
     void apply(Action action);
     void advance(double seconds);  // turns the object unless paused
+    // After a reload: another list of environments and speed; `environment` is shown,
+    // roughness, pause and the object's turn stay as they were (no jump on screen).
+    void reconfigure(int environmentCount, double degreesPerSecond, int environment);
     const ShowState& state() const { return state_; }
     int environmentCount() const { return environmentCount_; }
 

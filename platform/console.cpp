@@ -36,7 +36,8 @@ void onFatalSignal(int signal)
     raise(signal);  // die of it as we would have
 }
 
-constexpr int kFatalSignals[] = {SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGABRT, SIGTERM, SIGINT, SIGHUP};
+// Not SIGHUP: that is a reload (the main loop reads it; app/loop.hpp holdReloadSignal).
+constexpr int kFatalSignals[] = {SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGABRT, SIGTERM, SIGINT};
 
 // The VT to take: stdin if it is one (systemd's TTYPath=/StandardInput=tty), else /dev/tty.
 int findVirtualTerminal(std::string& note)

@@ -5,7 +5,6 @@
 // console come back on exit; a pulled cable is waited out (udev hotplug events, or a
 // re-probe timer without udev). Every handle is owned, so a throw half-way leaks nothing.
 #include <chrono>
-#include <iostream>
 #include <optional>
 #include <stdexcept>
 
@@ -19,6 +18,7 @@
 #include "kms_output.hpp"
 #include "kms_pacing.hpp"
 #include "kms_window.hpp"
+#include "log.hpp"
 #include "service_notify.hpp"
 #include "waiting_timer.hpp"
 
@@ -26,7 +26,7 @@ namespace spheremap {
 
 namespace {
 
-void say(const std::string& line) { std::cout << "spheremap: " << line << std::endl; }
+void say(const std::string& line) { logInfo(line); }
 
 GbmDevice openGbm(int fd, const std::string& path)
 {
@@ -105,7 +105,7 @@ KmsDisplay::KmsDisplay(const KmsSettings& settings, const Warn& note)
         console_.describe() + ", " + hotplug_.describe());
     if (!output_.initialMode()) {
         waiting_.start(std::chrono::steady_clock::now());
-        say("kms: " + connector + " has nothing plugged in; waiting for a display");
+        logWarning("kms: " + connector + " has nothing plugged in; waiting for a display");
         notifier_.ready("waiting for a display on " + connector);
     } else {
         connected_ = true;
@@ -192,10 +192,12 @@ void KmsDisplay::reprobe()
     const std::string& connector = output_.connectorName();
     if (!connected_) {
         waiting_.start(std::chrono::steady_clock::now());
-        say("kms: " + connector + " disconnected; waiting for a display");
+        logWarning("kms: " + connector + " disconnected; waiting for a display");
+        notifier_.status("waiting for a display on " + connector);
         return;
     }
-    say("kms: " + connector + " connected");
+    logNotice("kms: " + connector + " connected");
+    notifier_.status("showing on " + connector);
     waiting_.stop();
     useMode(*mode);  // sets the mode again; rotation is in rendering
 }

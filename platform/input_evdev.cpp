@@ -16,6 +16,7 @@
 #include <unistd.h>
 
 #include "inputs.hpp"
+#include "log.hpp"
 
 namespace spheremap {
 
@@ -205,7 +206,10 @@ private:
             const int rc = libevdev_grab(dev, LIBEVDEV_GRAB);
             note += rc == 0 ? ", grabbed" : std::string("; cannot grab it (") + std::strerror(-rc) + "), so other readers see its keys too";
         }
-        say("evdev: reading " + device.label + note);
+        // Found and usable is news, not a problem: only a device without our keys, or
+        // one we could not grab, is a warning.
+        if (note.find("; ") == std::string::npos) logInfo("evdev: reading " + device.label + note);
+        else say("evdev: reading " + device.label + note);
         devices_.push_back(device);
         return Opened::yes;
     }

@@ -2,6 +2,7 @@
 
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
 
 #include <sys/socket.h>
 #include <sys/un.h>
@@ -36,6 +37,14 @@ void ServiceNotifier::send(const std::string& message) const
 }
 
 void ServiceNotifier::ready(const std::string& status) { send("READY=1\nSTATUS=" + status); }
+
+void ServiceNotifier::reloading()
+{
+    timespec now{};
+    clock_gettime(CLOCK_MONOTONIC, &now);
+    const long long usec = (long long)now.tv_sec * 1000000LL + now.tv_nsec / 1000;
+    send("RELOADING=1\nMONOTONIC_USEC=" + std::to_string(usec));
+}
 
 void ServiceNotifier::alive()
 {

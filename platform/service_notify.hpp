@@ -16,13 +16,19 @@ public:
     ServiceNotifier& operator=(const ServiceNotifier&) = delete;
 
     void ready(const std::string& status);
+    // What a person would want to know now (systemctl status shows it).
+    void status(const std::string& status) { send("STATUS=" + status); }
+    // Around a reload: RELOADING=1 with the time (systemd 253's Type=notify-reload wants
+    // MONOTONIC_USEC=; older ones ignore it), then ready() once the new settings show.
+    void reloading();
+    // Any other message of the protocol.
+    void send(const std::string& message) const;
     // Pings the watchdog if half its interval has passed since the last ping.
     void alive();
     // How often alive() must be called at the least (-1: no watchdog).
     int intervalMs() const { return watchdogMs_ > 0 ? watchdogMs_ / 2 : -1; }
 
 private:
-    void send(const std::string& message) const;
 
     int fd_ = -1;
     std::string socket_;

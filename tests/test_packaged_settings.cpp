@@ -43,7 +43,7 @@ std::set<std::string> knownKeys(const toml::table& probed, const std::string& na
     Settings settings;
     std::string message;
     try {
-        loadSettingsText(text.str(), kSettingsFile, settings);
+        for (const auto& mistake : loadSettingsText(text.str(), kSettingsFile, settings)) message += mistake.what;
     } catch (const InputError& e) {
         message = e.what();
     }
@@ -72,7 +72,9 @@ toml::table parsePackaged()
 TEST(PackagedSettings, ReadsWithoutMistakes)
 {
     Settings settings;
-    EXPECT_NO_THROW(loadSettingsFile(kSettingsFile, settings));
+    std::vector<SettingsMistake> mistakes;
+    EXPECT_NO_THROW(mistakes = loadSettingsFile(kSettingsFile, settings));
+    for (const auto& mistake : mistakes) ADD_FAILURE() << mistake.line();
 }
 
 TEST(PackagedSettings, SetsEveryKeyTheReaderKnows)

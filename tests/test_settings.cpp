@@ -1,6 +1,7 @@
-// Settings: TOML text and files (every key, relative paths, one-line errors naming file,
-// line and key), resolveSettings (flags over the file, a bad file warned about once and
-// replaced by the built-in settings) and parseSize.
+// Settings: TOML text and files (every key, relative paths, every mistake one line naming
+// file, line and key, the rest of the file used), resolveSettings (flags over the file,
+// an unreadable or non-TOML file warned about once and replaced by the built-in settings)
+// and parseSize.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -35,17 +36,19 @@ namespace fs = std::filesystem;
 
 const fs::path kOrigin = "/cfg/kiosk.toml";
 
-// The error loadSettingsText throws for `text` (fails the test when it throws none).
+// The one mistake in `text`, or the error loadSettingsText throws for it (fails the test
+// when there is none, or more than one: a mistake must not cascade into others).
 std::string errorFor(const std::string& text, const fs::path& origin = kOrigin)
 {
     Settings settings;
     try {
-        loadSettingsText(text, origin, settings);
+        const auto mistakes = loadSettingsText(text, origin, settings);
+        if (mistakes.size() == 1) return mistakes[0].what;
+        ADD_FAILURE() << mistakes.size() << " mistakes for:\n" << text;
+        return mistakes.empty() ? std::string() : mistakes[0].what;
     } catch (const InputError& e) {
         return e.what();
     }
-    ADD_FAILURE() << "no InputError for:\n" << text;
-    return {};
 }
 
 void expectOneLine(const std::string& message)
@@ -356,14 +359,83 @@ TEST_F(SettingsFiles, LoadSettingsFileReadsAndResolvesAgainstItsFolder)
     EXPECT_EQ(s.width, 800);
     EXPECT_EQ(s.mask, dir_ / "m.png");
 
-    const fs::path bad = write("bad.toml", "\nfps = 0\n");
-    try {
-        Settings t;
-        loadSettingsFile(bad, t);
-        ADD_FAILURE() << "no InputError";
-    } catch (const InputError& e) {
-        EXPECT_EQ(std::string(e.what()), bad.string() + ":2: fps: expected a number from 1 to 1000, got 0");
+    const fs::path bad = write("bad.toml", "\nfps = 0\nwidth = 640\n");
+    Settings t;
+    const auto mistakes = loadSettingsFile(bad, t);
+    ASSERT_EQ(mistakes.size(), 1u);
+    EXPECT_EQ(mistakes[0].line(), bad.string() + ":2: fps: expected a number from 1 to 1000, got 0; using its default");
+    EXPECT_EQ(t.fps, Settings{}.fps);
+    EXPECT_EQ(t.width, 640);
+}
+
+// Every mistake, one line each, at its own line; each bad key keeps its default and
+// every good key is used, before and after the mistakes, in every table.
+TEST(LoadSettingsMistakes, EveryMistakeIsReportedAndTheRestIsUsed)
+{
+    const std::string text =
+        "width = 0\n"                       // 1: out of range
+        "height = 480\n"                    // 2: good
+        "rotation = 45\n"                   // 3: not a quarter turn
+        "fps = \"fast\"\n"                  // 4: wrong type
+        "[scene]\n"
+        "mesh = \"sphere\"\n"               // 6: good
+        "tilt = 91\n"                       // 7: out of range
+        "rotaton_speed = 5\n"               // 8: unknown key
+        "fov = 30\n"                        // 9: good
+        "background = [0.1, 2, 0.3]\n"      // 10: colour out of range
+        "[kms]\n"
+        "samples = 64\n"                    // 12: out of range
+        "connector = \"HDMI-A-2\"\n"        // 13: good
+        "[[environments]]\n"                // 14: no image: left out
+        "name = \"nothing\"\n"
+        "[[environments]]\n"
+        "image = \"beach.png\"\n"           // 17: good
+        "[sceen]\n";                        // 18: unknown table
+    Settings s;
+    const auto mistakes = loadSettingsText(text, kOrigin, s);
+    std::vector<std::string> lines;
+    for (const auto& m : mistakes) {
+        expectOneLine(m.line());
+        const auto afterLine = m.what.find(':', kOrigin.string().size() + 1);  // FILE:LINE: KEY: ...
+        lines.push_back(m.what.substr(0, m.what.find(':', afterLine + 1)));
     }
+    const std::vector<std::string> expected = {
+        "/cfg/kiosk.toml:1: width", "/cfg/kiosk.toml:3: rotation", "/cfg/kiosk.toml:4: fps",
+        "/cfg/kiosk.toml:7: scene.tilt", "/cfg/kiosk.toml:8: scene.rotaton_speed", "/cfg/kiosk.toml:10: scene.background",
+        "/cfg/kiosk.toml:12: kms.samples", "/cfg/kiosk.toml:14: environments[0].image", "/cfg/kiosk.toml:18: sceen"};
+    EXPECT_EQ(lines, expected);
+    EXPECT_EQ(mistakes[1].what, "/cfg/kiosk.toml:3: rotation: expected 0, 90, 180 or 270, got 45");
+    EXPECT_EQ(mistakes[2].line(), "/cfg/kiosk.toml:4: fps: expected a number, got a string; using its default");
+    EXPECT_EQ(mistakes[4].fallback, "ignored");
+    EXPECT_EQ(mistakes[7].fallback, "that environment is left out");
+
+    const Settings d;
+    EXPECT_EQ(s.width, d.width);
+    EXPECT_EQ(s.height, 480);
+    EXPECT_EQ(s.rotation, d.rotation);
+    EXPECT_EQ(s.fps, d.fps);
+    EXPECT_EQ(s.mesh, "sphere");
+    EXPECT_EQ(s.camera.tiltDegrees, d.camera.tiltDegrees);
+    EXPECT_EQ(s.rotationSpeed, d.rotationSpeed);
+    EXPECT_FLOAT_EQ(s.camera.fovDegrees, 30.0f);
+    EXPECT_EQ(s.background, d.background);
+    EXPECT_EQ(s.kms.samples, d.kms.samples);
+    EXPECT_EQ(s.kms.connector, "HDMI-A-2");
+    ASSERT_EQ(s.environments.size(), 1u);
+    EXPECT_EQ(s.environments[0].sharp, fs::path("/cfg/beach.png"));
+}
+
+// A table given as something else is one mistake; its keys keep their defaults and the
+// rest of the file is read.
+TEST(LoadSettingsMistakes, ATableOfTheWrongTypeIsOneMistake)
+{
+    Settings s;
+    const auto mistakes = loadSettingsText("scene = 5\nwidth = 640\nenvironments = \"x.png\"\n", kOrigin, s);
+    ASSERT_EQ(mistakes.size(), 2u);
+    EXPECT_EQ(mistakes[0].line(), "/cfg/kiosk.toml:1: scene: expected a table ([scene]), got an integer; its keys use their defaults");
+    EXPECT_TRUE(StartsWith(mistakes[1].line(), "/cfg/kiosk.toml:3: environments: expected [[environments]]"));
+    EXPECT_EQ(s.width, 640);
+    EXPECT_TRUE(s.environments.empty());
 }
 
 // --- resolveSettings ------------------------------------------------------------------
@@ -546,22 +618,24 @@ TEST_F(SettingsFiles, UnreadableFileSaysPermission)
     EXPECT_EQ(message, file.string() + ": cannot open settings file: Permission denied (give the service's user read access)");
 }
 
-TEST_F(SettingsFiles, BadFileWarnsOnceAndUsesBuiltIn)
+// Each mistake is one warning (with what is used instead); the rest of the file is used.
+TEST_F(SettingsFiles, EachMistakeWarnsOnceAndTheRestIsUsed)
 {
-    // Width and the scene are read before height fails: none of them may leak through.
-    const fs::path file = write("kiosk.toml", "width = 800\n[scene]\nmesh = \"sphere\"\n[[environments]]\nname = \"x\"\n");
-    const fs::path file2 = write("kiosk2.toml", "width = 800\nheight = 0\n");
-    for (const fs::path& f : {file, file2}) {
-        Overrides o;
-        o.config = f;
-        Warnings w;
-        const Settings s = resolveSettings(o, w.warn());
-        ASSERT_EQ(w.lines.size(), 1u) << f;
-        expectOneLine(w.lines[0]);
-        EXPECT_TRUE(StartsWith(w.lines[0], f.string() + ":"));
-        EXPECT_TRUE(HasSubstr(w.lines[0], "built-in"));
-        expectBuiltIn(s);
-    }
+    const fs::path file = write("kiosk.toml", "width = 800\nheight = 0\n[scene]\nmesh = \"sphere\"\nfov = \"wide\"\n[[environments]]\nname = \"x\"\n");
+    Overrides o;
+    o.config = file;
+    Warnings w;
+    const Settings s = resolveSettings(o, w.warn());
+    ASSERT_EQ(w.lines.size(), 3u);
+    for (const auto& line : w.lines) expectOneLine(line);
+    EXPECT_EQ(w.lines[0], file.string() + ":2: height: expected an integer from 1 to 8192, got 0; using its default");
+    EXPECT_EQ(w.lines[1], file.string() + ":5: scene.fov: expected a number, got a string; using its default");
+    EXPECT_TRUE(StartsWith(w.lines[2], file.string() + ":6: environments[0].image: missing"));
+    EXPECT_EQ(s.width, 800);
+    EXPECT_EQ(s.height, Settings{}.height);
+    EXPECT_EQ(s.mesh, "sphere");
+    EXPECT_EQ(s.camera.fovDegrees, Settings{}.camera.fovDegrees);
+    EXPECT_TRUE(s.environments.empty());
 }
 
 TEST_F(SettingsFiles, BadFileStillTakesTheFlags)

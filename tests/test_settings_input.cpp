@@ -15,10 +15,14 @@ Settings load(const std::string& text)
     return settings;
 }
 
+// The one mistake in `text` (a second one fails the test: no mistake may cascade).
 std::string errorFor(const std::string& text)
 {
+    Settings settings;
     try {
-        load(text);
+        const auto mistakes = loadSettingsText(text, "/etc/kiosk.toml", settings);
+        EXPECT_LE(mistakes.size(), 1u) << text;
+        if (!mistakes.empty()) return mistakes[0].what;
     } catch (const InputError& e) {
         return e.what();
     }
@@ -106,7 +110,7 @@ TEST(InputSettings, MistakesNameTheLineAndKey)
               "/etc/kiosk.toml:2: buttons[0].input: expected KEY_... (evdev), gpio:LINE or tty:KEY, got 'E'");
     EXPECT_EQ(errorFor("[[buttons]]\ninput = \"KEY_E\"\npress = \"Explode\"\n"),
               "/etc/kiosk.toml:3: buttons[0].press: unknown action 'Explode' (choose NextEnvironment, PreviousEnvironment, "
-              "ToggleRoughness, PauseRotation, Screenshot)");
+              "ToggleRoughness, PauseRotation, Screenshot, Reload)");
     EXPECT_EQ(errorFor("[[buttons]]\ninput = \"KEY_E\"\n"), "/etc/kiosk.toml:1: buttons[0].press: missing (give press, hold or both)");
     EXPECT_EQ(errorFor("[[buttons]]\ninput = \"KEY_E\"\npress = \"Screenshot\"\nrepeat = 0.001\n"),
               "/etc/kiosk.toml:4: buttons[0].repeat: expected 0 (no repeat) or at least 0.01 seconds");
@@ -117,4 +121,28 @@ TEST(InputSettings, MistakesNameTheLineAndKey)
     EXPECT_EQ(errorFor("[evdev]\ndevices = \"event3\"\n"), "/etc/kiosk.toml:2: evdev.devices: expected an array of strings");
     EXPECT_EQ(errorFor("rotation = 45\n"), "/etc/kiosk.toml:1: rotation: expected 0, 90, 180 or 270, got 45");
     EXPECT_EQ(errorFor("[kms]\nconector = \"HDMI-A-1\"\n").rfind("/etc/kiosk.toml:2: kms.conector: unknown key", 0), 0u);
+}
+
+// A bad [[buttons]] entry is left out and the others still work; when every entry is
+// bad the built-in buttons stay (a kiosk with no buttons at all helps no one).
+TEST(InputSettings, ABadButtonIsLeftOutTheOthersStay)
+{
+    Settings settings;
+    const auto mistakes = loadSettingsText(
+        "[[buttons]]\ninput = \"KEY_A\"\npress = \"Screenshot\"\n\n[[buttons]]\ninput = \"F\"\npress = \"Explode\"\n\n"
+        "[[buttons]]\ninput = \"gpio:17\"\npress = \"NextEnvironment\"\ncolour = \"red\"\n",
+        "/etc/kiosk.toml", settings);
+    ASSERT_EQ(mistakes.size(), 3u);
+    EXPECT_EQ(mistakes[0].line(), "/etc/kiosk.toml:6: buttons[1].input: expected KEY_... (evdev), gpio:LINE or tty:KEY, got 'F'; that button is left out");
+    EXPECT_EQ(mistakes[1].what.rfind("/etc/kiosk.toml:7: buttons[1].press: unknown action 'Explode'", 0), 0u);
+    EXPECT_EQ(mistakes[2].line().rfind("/etc/kiosk.toml:12: buttons[2].colour: unknown key", 0), 0u);
+    EXPECT_EQ(mistakes[2].fallback, "ignored");
+    ASSERT_EQ(settings.input.buttons.size(), 2u);  // the unknown key does not cost its button
+    EXPECT_EQ(settings.input.buttons[0].input, "KEY_A");
+    EXPECT_EQ(settings.input.buttons[1].input, "gpio:17");
+
+    Settings allBad;
+    EXPECT_EQ(loadSettingsText("[[buttons]]\ninput = \"F\"\npress = \"Screenshot\"\n", "/etc/kiosk.toml", allBad).size(), 1u);
+    EXPECT_EQ(allBad.input.buttons.size(), InputSettings::defaultButtons().size());
+    EXPECT_EQ(allBad.input.buttons[0].input, "KEY_E");
 }

@@ -14,7 +14,7 @@ namespace spheremap {
 namespace {
 
 constexpr Action kAllActions[] = {Action::NextEnvironment, Action::PreviousEnvironment, Action::ToggleRoughness,
-                                  Action::PauseRotation, Action::Screenshot};
+                                  Action::PauseRotation, Action::Screenshot, Action::Reload};
 
 ShowState stateWith(int environment, double angle = 0.0)
 {
@@ -242,7 +242,7 @@ TEST(Actions, NamesRoundTrip)
     EXPECT_EQ(actionName(Action::NextEnvironment), "NextEnvironment");
     EXPECT_EQ(actionName(Action::Screenshot), "Screenshot");
     EXPECT_EQ(actionNames(), joined);
-    EXPECT_EQ(actionNames(), "NextEnvironment, PreviousEnvironment, ToggleRoughness, PauseRotation, Screenshot");
+    EXPECT_EQ(actionNames(), "NextEnvironment, PreviousEnvironment, ToggleRoughness, PauseRotation, Screenshot, Reload");
 }
 
 // --- scripts --------------------------------------------------------------------------

@@ -1,0 +1,72 @@
+#include "check.hpp"
+
+#include <string>
+#include <vector>
+
+#include "decoder.hpp"
+#include "image.hpp"
+#include "scene.hpp"
+#include "settings.hpp"
+
+namespace spheremap {
+
+namespace {
+
+bool isBuiltInMesh(const std::string& mesh) { return mesh == "sphere" || mesh == "torus" || mesh == "torus-knot"; }
+
+void checkImage(const std::filesystem::path& path, const std::string& what, std::vector<std::string>& problems)
+{
+    try {
+        loadImage(path);
+    } catch (const InputError& e) {
+        problems.push_back(what + ": " + e.what());
+    }
+}
+
+}  // namespace
+
+int runCheck(const std::filesystem::path& config, const OpenInputs& openInputs, std::ostream& out)
+{
+    std::vector<std::string> problems;
+    Settings settings;
+    try {
+        for (const auto& mistake : loadSettingsFile(config, settings)) problems.push_back(mistake.what);
+    } catch (const InputError& e) {
+        out << e.what() << "\n" << config.string() << ": cannot be used; nothing else checked\n";
+        return 1;
+    }
+
+    const auto assets = findAssets(settings.assets);
+    if (assets.empty() && settings.environments.empty())
+        problems.push_back("no default maps found (set scene.assets, or install the spheremap package's assets)");
+    else
+        for (const EnvironmentSource& source : environmentSources(settings, assets)) {
+            checkImage(source.sharp, "environment '" + source.name + "'", problems);
+            if (!source.blurred.empty()) checkImage(source.blurred, "environment '" + source.name + "' blurred", problems);
+        }
+    if (!settings.mask.empty() || !assets.empty())
+        checkImage(settings.mask.empty() ? assets / "mask.png" : settings.mask, "scene.mask", problems);
+    if (!isBuiltInMesh(settings.mesh)) {
+        try {
+            loadNamedMeshAtArmsLength(settings.mesh);
+        } catch (const InputError& e) {
+            problems.push_back(std::string("scene.mesh: ") + e.what());
+        }
+    }
+
+    // The inputs as the kiosk opens them, less the terminal (it would take this one).
+    Settings inputs = settings;
+    std::erase_if(inputs.input.buttons, [](const ButtonConfig& b) { return b.input.rfind("tty:", 0) == 0; });
+    if (openInputs) {
+        const auto sources = openInputs(inputs, [&](const std::string& line) { problems.push_back("inputs: " + line); });
+    }
+
+    for (const auto& problem : problems) out << problem << "\n";
+    out << config.string() << ": "
+        << (problems.empty() ? std::string("no problems")
+                             : std::to_string(problems.size()) + (problems.size() == 1 ? " problem" : " problems"))
+        << "\n";
+    return problems.empty() ? 0 : 1;
+}
+
+}  // namespace spheremap

@@ -1,0 +1,214 @@
+// Running under systemd: log lines carry journald priorities when stderr is the journal
+// (the <N> prefixes journalctl -p filters on), --version, usage errors exit 2, and
+// `spheremap check` reports every problem and exits 0 or 1.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include "log.hpp"
+
+using namespace spheremap;
+
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string slurp(const fs::path& path)
+{
+    std::ifstream in(path, std::ios::binary);
+    return {std::istreambuf_iterator<char>(in), {}};
+}
+
+std::vector<std::string> linesOf(const std::string& text)
+{
+    std::vector<std::string> lines;
+    std::istringstream in(text);
+    for (std::string line; std::getline(in, line);) lines.push_back(line);
+    return lines;
+}
+
+std::string journalStreamOf(const fs::path& file)
+{
+    struct stat status {};
+    EXPECT_EQ(stat(file.c_str(), &status), 0) << file;
+    return std::to_string(status.st_dev) + ":" + std::to_string(status.st_ino);
+}
+
+class Operate : public ::testing::Test {
+protected:
+    void SetUp() override
+    {
+        dir = fs::temp_directory_path() /
+              ("spheremap-operate-" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + "-" +
+               std::to_string(getpid()));
+        fs::remove_all(dir);
+        fs::create_directories(dir);
+    }
+    void TearDown() override { fs::remove_all(dir); }
+
+    struct Result {
+        int status = -1;
+        std::string out, err;
+    };
+    // The binary with `args`; stderr goes to a file made beforehand, so `environment` can
+    // name its device and inode in JOURNAL_STREAM.
+    Result spheremap(const std::string& args, const std::string& environment = "") const
+    {
+        const fs::path out = dir / "stdout.txt", err = dir / "stderr.txt";
+        std::ofstream{out};
+        std::ofstream{err};
+        const std::string command = "env -u JOURNAL_STREAM " + environment + " " + SPHEREMAP_BINARY + " " + args + " >>" +
+                                    out.string() + " 2>>" + err.string();
+        const int status = std::system(command.c_str());
+        return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(out), slurp(err)};
+    }
+    fs::path write(const std::string& name, const std::string& text) const
+    {
+        std::ofstream(dir / name) << text;
+        return dir / name;
+    }
+
+    fs::path dir;
+};
+
+}  // namespace
+
+TEST(Log, JournalLinesCarryThePriorityAndNoProgramName)
+{
+    EXPECT_EQ(formatLogLine(Priority::Error, "cannot open", true), "<3>cannot open\n");
+    EXPECT_EQ(formatLogLine(Priority::Warning, "fell back", true), "<4>fell back\n");
+    EXPECT_EQ(formatLogLine(Priority::Notice, "reloaded", true), "<5>reloaded\n");
+    EXPECT_EQ(formatLogLine(Priority::Info, "first frame shown", true), "<6>first frame shown\n");
+    EXPECT_EQ(formatLogLine(Priority::Warning, "fell back", false), "spheremap: fell back\n");
+    EXPECT_EQ(formatLogLine(Priority::Info, "two\nlines\r", false), "spheremap: two lines \n");  // one event, one line
+}
+
+// stderr is the journal only when JOURNAL_STREAM names stderr itself: another file, a
+// garbled value or none at all read as a terminal.
+TEST_F(Operate, StderrIsTheJournalOnlyWhenJournalStreamNamesIt)
+{
+    const fs::path file = write("journal", ""), other = write("other", "");
+    const int saved = dup(STDERR_FILENO);
+    const int fd = open(file.c_str(), O_WRONLY | O_APPEND | O_CLOEXEC);
+    ASSERT_GE(fd, 0);
+    ASSERT_EQ(dup2(fd, STDERR_FILENO), STDERR_FILENO);
+    close(fd);
+    const char* before = std::getenv("JOURNAL_STREAM");
+    const std::string kept = before ? before : "";
+    std::vector<bool> seen;
+    for (const std::string& value : {journalStreamOf(file), journalStreamOf(other), std::string("garbage"), std::string()}) {
+        if (value.empty()) unsetenv("JOURNAL_STREAM");
+        else setenv("JOURNAL_STREAM", value.c_str(), 1);
+        seen.push_back(stderrIsJournal());
+        logWarning("a warning");
+    }
+    setenv("JOURNAL_STREAM", journalStreamOf(file).c_str(), 1);
+    logError("an error");
+    logNotice("a notice");
+    logInfo("some news");
+    dup2(saved, STDERR_FILENO);
+    close(saved);
+    if (before) setenv("JOURNAL_STREAM", kept.c_str(), 1);
+    else unsetenv("JOURNAL_STREAM");
+    EXPECT_EQ(seen, (std::vector<bool>{true, false, false, false}));
+    EXPECT_EQ(linesOf(slurp(file)),
+              (std::vector<std::string>{"<4>a warning", "spheremap: a warning", "spheremap: a warning", "spheremap: a warning",
+                                        "<3>an error", "<5>a notice", "<6>some news"}));
+}
+
+// The binary under a journal stream: every stderr line has a priority journalctl -p can
+// filter on, the settings mistakes are warnings (-p warning shows them), a usage error is
+// an error, and no line repeats the program's name.
+TEST_F(Operate, TheBinarysLinesAreFilteredByPriority)
+{
+    const fs::path settings = write("kiosk.toml", "fps = 0\n[scene]\nmesh = \"sphere\"\ntilt = 300\n");
+    std::ofstream{dir / "stderr.txt"};  // spheremap() empties it, keeping its inode
+    const std::string stream = "JOURNAL_STREAM=" + journalStreamOf(dir / "stderr.txt");
+    const Result r = spheremap("render --display surfaceless --size 32x24 --output " + (dir / "f.png").string() +
+                                   " --config " + settings.string(),
+                               stream);
+    ASSERT_EQ(r.status, 0) << r.err;
+    const auto lines = linesOf(r.err);
+    ASSERT_GE(lines.size(), 2u) << r.err;
+    std::vector<std::string> warnings;
+    for (const auto& line : lines) {
+        ASSERT_TRUE(line.size() > 3 && line[0] == '<' && line[2] == '>' && line[1] >= '0' && line[1] <= '7') << line;
+        EXPECT_EQ(line.find("spheremap: "), std::string::npos) << line;
+        if (line[1] <= '4') warnings.push_back(line.substr(3));  // what journalctl -p warning shows
+    }
+    EXPECT_EQ(warnings, (std::vector<std::string>{
+                            settings.string() + ":1: fps: expected a number from 1 to 1000, got 0; using its default",
+                            settings.string() + ":4: scene.tilt: expected a number from -90 to 90, got 300; using its default"}));
+
+    const Result usage = spheremap("render --no-such-flag", stream);
+    EXPECT_EQ(usage.status, 2);
+    ASSERT_EQ(linesOf(usage.err).size(), 1u) << usage.err;
+    EXPECT_EQ(usage.err.rfind("<3>", 0), 0u) << usage.err;
+}
+
+TEST_F(Operate, VersionPrintsTheProjectsVersion)
+{
+    const Result r = spheremap("--version");
+    EXPECT_EQ(r.status, 0);
+    EXPECT_EQ(r.out.rfind("spheremap 0.", 0), 0u) << r.out;  // project(spheremap VERSION 0.x.y)
+    EXPECT_EQ(linesOf(r.out).size(), 1u) << r.out;
+    EXPECT_TRUE(r.err.empty()) << r.err;
+}
+
+// Every kind of usage error exits 2 with one line, whatever CLI11's own code for it.
+TEST_F(Operate, UsageErrorsExit2)
+{
+    for (const char* args : {"--no-such-flag", "render --frames", "render --frames zero", "render --frames 0",
+                                   "no-such-command", "render extra-argument", "bench-case", "render --size big",
+                                   "render --seconds nan", "run --camera fisheye", "check --config"}) {
+        const Result r = spheremap(args);
+        EXPECT_EQ(r.status, 2) << args << ": " << r.err;
+        EXPECT_EQ(linesOf(r.err).size(), 1u) << args << ": " << r.err;
+        EXPECT_EQ(r.err.rfind("spheremap: ", 0), 0u) << args << ": " << r.err;
+    }
+}
+
+TEST_F(Operate, CheckPassesAGoodFileAndListsEveryProblemOfABadOne)
+{
+    const fs::path assets = SPHEREMAP_SOURCE_ASSETS;
+    const fs::path good = write("good.toml", "[scene]\nmesh = \"sphere\"\nassets = \"" + assets.string() +
+                                                 "\"\n[[buttons]]\ninput = \"tty:e\"\npress = \"NextEnvironment\"\n");
+    const Result ok = spheremap("check --config " + good.string());
+    EXPECT_EQ(ok.status, 0) << ok.out << ok.err;
+    EXPECT_EQ(linesOf(ok.out), (std::vector<std::string>{good.string() + ": no problems"}));
+
+    write("broken.png", "not a png at all");
+    write("broken.obj", "v 1 2\nf 1 2 3\n");
+    const fs::path bad = write("bad.toml", "fps = 0\n[scene]\nmesh = \"broken.obj\"\nassets = \"" + assets.string() +
+                                               "\"\n[[environments]]\nname = \"gone\"\nimage = \"missing.png\"\n"
+                                               "[[environments]]\nname = \"junk\"\nimage = \"broken.png\"\n"
+                                               "[[buttons]]\ninput = \"tty:e\"\npress = \"Explode\"\n"
+                                               "[[buttons]]\ninput = \"gpio:4242\"\npress = \"NextEnvironment\"\n"
+                                               "[gpio]\nchip = \"/nonexistent/gpiochip9\"\n");
+    const Result r = spheremap("check --config " + bad.string());
+    EXPECT_EQ(r.status, 1);
+    const auto lines = linesOf(r.out);
+    const std::vector<std::string> expected = {bad.string() + ":1: fps:", bad.string() + ":13: buttons[0].press:",
+                                               "environment 'gone':", "environment 'junk':", "scene.mesh:", "inputs:"};
+    ASSERT_EQ(lines.size(), expected.size() + 1) << r.out;
+    for (std::size_t i = 0; i < expected.size(); ++i) EXPECT_EQ(lines[i].rfind(expected[i], 0), 0u) << lines[i];
+    EXPECT_NE(lines[2].find("missing.png"), std::string::npos) << lines[2];
+    EXPECT_NE(lines[3].find("broken.png"), std::string::npos) << lines[3];
+    EXPECT_NE(lines[4].find("broken.obj"), std::string::npos) << lines[4];
+    EXPECT_NE(lines[5].find("gpiochip9"), std::string::npos) << lines[5];
+    EXPECT_EQ(lines.back(), bad.string() + ": 6 problems");
+
+    const Result missing = spheremap("check --config " + (dir / "nowhere.toml").string());
+    EXPECT_EQ(missing.status, 1);
+    EXPECT_NE(missing.out.find("cannot open settings file"), std::string::npos) << missing.out;
+}
