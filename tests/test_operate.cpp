@@ -150,6 +150,11 @@ TEST_F(Operate, TheBinarysLinesAreFilteredByPriority)
                             settings.string() + ":1: fps: expected a number from 1 to 1000, got 0; using its default",
                             settings.string() + ":4: scene.tilt: expected a number from -90 to 90, got 300; using its default"}));
 
+    // --strict: a settings mistake is a fallback like any other, so exit 3.
+    const Result strict = spheremap("render --strict --display surfaceless --size 32x24 --output " + (dir / "f.png").string() +
+                                    " --config " + settings.string());
+    EXPECT_EQ(strict.status, 3) << strict.err;
+
     const Result usage = spheremap("render --no-such-flag", stream);
     EXPECT_EQ(usage.status, 2);
     ASSERT_EQ(linesOf(usage.err).size(), 1u) << usage.err;
