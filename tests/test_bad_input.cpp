@@ -162,7 +162,7 @@ TEST_F(BadInput, WrongTomlType)
     spit(dir / "config.toml", "[scene]\nmesh = \"sphere\"\nrotation_speed = \"fast\"\n");
     const Result r = render("--config " + (dir / "config.toml").string());
     EXPECT_EQ(r.status, 0);
-    expectOneLine(r, {"config.toml:3", "scene.rotation_speed", "expected a number", "built-in settings"});
+    expectOneLine(r, {"config.toml:3", "scene.rotation_speed", "expected a number", "using its default"});
     expectPicture();
 }
 

@@ -207,6 +207,7 @@ def scenario_spheremap(vm, console, references, assets):
         pacing.append(f"{name}: {line.group(0).strip()}")
 
     scenario_keys(vm, console, references)
+    scenario_reload(vm, console, assets)
 
     # A turning object for a while on the virtual console: frames must keep flipping,
     # the console must be taken (graphics mode, keys off) and given back.
@@ -259,6 +260,53 @@ def scenario_card_wait(vm):
     status = vm.run("stop", timeout=90)
     if status != 0:
         raise Failure(f"{name} exited with status {status} (expected 0)")
+
+
+def scenario_reload(vm, console, assets):
+    """systemctl reload's SIGHUP on a changed settings file: the same process (same PID, no
+    new modeset) shows the change, the environment shown is kept by name, and no
+    screendump taken meanwhile is black."""
+    name = "spheremap-reload"
+    settings = "/tmp/reload.toml"
+
+    def write(text):  # printf turns the \n back into line breaks; no ' or % in `text`
+        if vm.run(f"printf '{text}' > {settings}".replace("\n", "\\n")) != 0:
+            raise Failure(f"{name}: cannot write {settings} in the guest")
+
+    write('[scene]\nenvironment = 1\n')  # the default four: matte
+    start = vm.log_size()
+    gone = vm.start(f"spheremap run --display kms --speed 0 --samples 0 --config {settings}")
+    pid = re.search(r"@@ gone (\d+)", gone).group(1)
+    m = vm.wait_for(r"spheremap: first frame shown|" + gone, 180, start)
+    if m.group(0).startswith("@@"):
+        raise Failure(f"{name} ended before its first frame:\n{vm.log(start).strip()}")
+    before = vm.settled_screen(f"{name}-before")
+    # matte moves to the second place of a new list, and the background turns red.
+    write('[scene]\nbackground = [0.8, 0.1, 0.1]\n'
+          f'[[environments]]\nname = "silver"\nimage = "{assets}/silver.png"\nblurred = "{assets}/silver-blurred.png"\n'
+          f'[[environments]]\nname = "matte"\nimage = "{assets}/matte.png"\nblurred = "{assets}/matte-blurred.png"\n')
+    mark = vm.log_size()
+    vm.run(f"kill -HUP {pid}")
+    shots = 0
+    deadline = time.monotonic() + 60
+    while "applied; showing" not in vm.log(mark) and time.monotonic() < deadline:
+        shot = vm.screendump(f"{name}-during-{shots}")
+        shots += 1
+        if shot.lit_fraction() < 0.01:
+            raise Failure(f"{name}: screendump {shots} during the reload is black")
+    line = vm.wait_for(r"spheremap: reload: .*", 30, mark).group(0).strip()
+    print(f"vm: {name}: {line} ({shots} screendumps meanwhile, none black)")
+    if "showing matte (as before)" not in line:
+        raise Failure(f"{name}: the environment was not kept by name:\n{vm.log(mark).strip()}")
+    after = vm.settled_screen(f"{name}-after", timeout=60, unlike=before)
+    red, green, blue = after.rgb[0:3]  # the top-left corner: background
+    if not (red > 150 and green < 60 and blue < 60):
+        raise Failure(f"{name}: the new background is not shown (corner {red},{green},{blue})")
+    if gone in vm.log(start):
+        raise Failure(f"{name}: the process ended on SIGHUP:\n{vm.log(start).strip()[-2000:]}")
+    if "kms: mode" in vm.log(mark):
+        raise Failure(f"{name}: the reload set the mode again:\n{vm.log(mark).strip()}")
+    stop_and_check_console(vm, console, {0}, name, start, gone)
 
 
 def scenario_keys(vm, console, references):
