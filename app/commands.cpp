@@ -127,6 +127,7 @@ int run(const Overrides& overrides, const std::string& outputFolder, const Platf
     loop.onAction([&](Action action, long) {
         screenshot = screenshot || action == Action::Screenshot;
         statusDue = true;
+        if (action == Action::Reload) return;  // reloadShow logged what it did
         const ShowState& state = show.state();  // one line per action: the kiosk's journal
         logNotice(std::string(actionName(action)) + ": environment " + session.stage->environmentName(state.environment) +
                   ", roughness " + (state.roughness ? "on" : "off") + (state.paused ? ", paused" : ""));

@@ -16,7 +16,6 @@
 #include <unistd.h>
 
 #include "inputs.hpp"
-#include "log.hpp"
 
 namespace spheremap {
 
@@ -206,10 +205,7 @@ private:
             const int rc = libevdev_grab(dev, LIBEVDEV_GRAB);
             note += rc == 0 ? ", grabbed" : std::string("; cannot grab it (") + std::strerror(-rc) + "), so other readers see its keys too";
         }
-        // Found and usable is news, not a problem: only a device without our keys, or
-        // one we could not grab, is a warning.
-        if (note.find("; ") == std::string::npos) logInfo("evdev: reading " + device.label + note);
-        else say("evdev: reading " + device.label + note);
+        say("evdev: reading " + device.label + note);
         devices_.push_back(device);
         return Opened::yes;
     }
