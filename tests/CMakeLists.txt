@@ -40,9 +40,10 @@ spheremap_test(test_inputs unit test_inputs.cpp)
 spheremap_test(test_settings_input unit test_settings_input.cpp)
 spheremap_test(test_input_choice unit test_input_choice.cpp)
 spheremap_test(test_packaged_settings unit test_packaged_settings.cpp)
-# Operating it (issue 9): reload through the loop; journal priorities, --version, exit codes, check.
+# Operating it (issue 9): reload through the loop; journal priorities, --version, exit codes,
+# check (render: it runs the binary on the headless display).
 spheremap_test(test_reload render test_reload.cpp)
-spheremap_test(test_operate unit test_operate.cpp)
+spheremap_test(test_operate render test_operate.cpp)
 add_dependencies(test_operate spheremap)
 
 # The systemd unit: systemd-analyze verify is clean, security exposure <= 2.0.
