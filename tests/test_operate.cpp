@@ -15,6 +15,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "headless.hpp"
 #include "log.hpp"
 
 using namespace spheremap;
@@ -131,6 +132,8 @@ TEST_F(Operate, StderrIsTheJournalOnlyWhenJournalStreamNamesIt)
 // an error, and no line repeats the program's name.
 TEST_F(Operate, TheBinarysLinesAreFilteredByPriority)
 {
+    spheremap::testing::Headless probe("surfaceless", {8, 8});  // the binary renders a frame
+    SPHEREMAP_REQUIRE(probe);
     const fs::path settings = write("kiosk.toml", "fps = 0\n[scene]\nmesh = \"sphere\"\ntilt = 300\n");
     std::ofstream{dir / "stderr.txt"};  // spheremap() empties it, keeping its inode
     const std::string stream = "JOURNAL_STREAM=" + journalStreamOf(dir / "stderr.txt");
