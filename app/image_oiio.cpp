@@ -1,5 +1,7 @@
 // The OpenImageIO module: every image read or written goes through here (see
 // image_codec.hpp for why it is a module of its own).
+#include "image_oiio.hpp"
+
 #include "image_codec.hpp"
 
 #include <algorithm>
@@ -10,7 +12,6 @@
 
 #include <OpenImageIO/imagebuf.h>
 #include <OpenImageIO/imagebufalgo.h>
-#include <OpenImageIO/imageio.h>
 #include <sys/mman.h>
 #include <unistd.h>
 
@@ -84,6 +85,8 @@ Image toImage(const OIIO::ImageBuf& source)
 constexpr std::int64_t kMaxSide = 32768;
 constexpr std::int64_t kMaxRowByRowPixels = std::int64_t(16384) * 16384;
 constexpr std::int64_t kMaxBufferedPixels = std::int64_t(8192) * 8192;
+// A map needs RGBA at most; a file with many more channels (render passes) costs them all.
+constexpr int kMaxChannels = 16;
 
 bool readsRowByRow(const OIIO::ImageInput& input, const OIIO::ImageSpec& spec)
 {
@@ -103,6 +106,13 @@ void checkBudget(const std::string& name, const OIIO::ImageInput& input, const O
                          std::to_string(budget / 1000000) + " megapixels as " + input.format_name() +
                          "); scale it to " + std::to_string(kMaxDecodedSide) + " pixels or less on its longer side");
     if (spec.deep) throw InputError(name + ": deep images are not supported (flatten it and save as PNG or JPEG)");
+    // A volume would be read into a buffer for one slice.
+    if (spec.depth != 1 || spec.z != 0)
+        throw InputError(name + ": image is a volume of " + std::to_string(spec.depth) +
+                         " slices, not a picture (save one slice as PNG or JPEG)");
+    if (spec.nchannels > kMaxChannels)
+        throw InputError(name + ": image has " + std::to_string(spec.nchannels) + " channels, more than " +
+                         std::to_string(kMaxChannels) + " (save it as RGB or RGBA)");
 }
 
 // Reads one row at a time and averages factor x factor blocks as it goes, so memory is
@@ -144,36 +154,8 @@ OIIO::ImageBuf readReduced(const std::string& name, OIIO::ImageInput& input, con
 Image load(const std::string& name)
 {
     const QuietStderr quiet;
-    auto input = OIIO::ImageInput::open(name);
-    if (!input)
-        throw InputError(name + ": cannot read image: " + firstLine(OIIO::geterror()) +
-                         " (use a PNG, JPEG, EXR, HDR or TIFF file)");
-    const OIIO::ImageSpec spec = input->spec();
-    checkBudget(name, *input, spec);
-    // Larger than a GPU here shows: reduced while reading, by a whole factor.
-    const int longer = std::max(spec.width, spec.height);
-    const int factor = (longer + kMaxDecodedSide - 1) / kMaxDecodedSide;
-    OIIO::ImageBuf buffer;
-    if (factor > 1 && readsRowByRow(*input, spec)) {
-        buffer = spec.format.is_floating_point() ? readReduced<float, double>(name, *input, spec, factor)
-                                                 : readReduced<std::uint8_t, std::uint32_t>(name, *input, spec, factor);
-    } else {
-        const bool isFloat = spec.format.is_floating_point();
-        buffer.reset(OIIO::ImageSpec(spec.width, spec.height, spec.nchannels, isFloat ? OIIO::TypeDesc::FLOAT : OIIO::TypeDesc::UINT8));
-        if (!input->read_image(0, 0, 0, spec.nchannels, buffer.spec().format, buffer.localpixels()))
-            throw InputError(name + ": image data is damaged or truncated: " + firstLine(input->geterror()) +
-                             " (re-export the file)");
-    }
-    // A reader that pads a truncated file says so only as an error left behind.
-    if (input->has_error())
-        throw InputError(name + ": image data is damaged or truncated: " + firstLine(input->geterror()) +
-                         " (re-export the file)");
-    if (factor > 1 && !readsRowByRow(*input, spec)) {  // read whole (within the budget), then reduced
-        const OIIO::ROI reduced(0, (spec.width + factor - 1) / factor, 0, (spec.height + factor - 1) / factor, 0, 1, 0,
-                                spec.nchannels);
-        buffer = OIIO::ImageBufAlgo::resize(buffer, "box", 0.0f, reduced);
-    }
-    return toImage(buffer);
+    auto input = oiio::openChecked(name);
+    return oiio::decodeChecked(name, *input);
 }
 
 void write(const std::string& name, const Image& image)
@@ -215,6 +197,49 @@ const ImageCodec kCodec{
 };
 
 }  // namespace
+
+namespace oiio {
+
+std::unique_ptr<OIIO::ImageInput> openChecked(const std::string& name, OIIO::Filesystem::IOProxy* proxy)
+{
+    auto input = OIIO::ImageInput::open(name, nullptr, proxy);
+    if (!input)
+        throw InputError(name + ": cannot read image: " + firstLine(OIIO::geterror()) +
+                         " (use a PNG, JPEG, EXR, HDR or TIFF file)");
+    checkBudget(name, *input, input->spec());
+    return input;
+}
+
+Image decodeChecked(const std::string& name, OIIO::ImageInput& input)
+{
+    const OIIO::ImageSpec spec = input.spec();
+    // Larger than a GPU here shows: reduced while reading, by a whole factor.
+    const int longer = std::max(spec.width, spec.height);
+    const int factor = (longer + kMaxDecodedSide - 1) / kMaxDecodedSide;
+    OIIO::ImageBuf buffer;
+    if (factor > 1 && readsRowByRow(input, spec)) {
+        buffer = spec.format.is_floating_point() ? readReduced<float, double>(name, input, spec, factor)
+                                                 : readReduced<std::uint8_t, std::uint32_t>(name, input, spec, factor);
+    } else {
+        const bool isFloat = spec.format.is_floating_point();
+        buffer.reset(OIIO::ImageSpec(spec.width, spec.height, spec.nchannels, isFloat ? OIIO::TypeDesc::FLOAT : OIIO::TypeDesc::UINT8));
+        if (!input.read_image(0, 0, 0, spec.nchannels, buffer.spec().format, buffer.localpixels()))
+            throw InputError(name + ": image data is damaged or truncated: " + firstLine(input.geterror()) +
+                             " (re-export the file)");
+    }
+    // A reader that pads a truncated file says so only as an error left behind.
+    if (input.has_error())
+        throw InputError(name + ": image data is damaged or truncated: " + firstLine(input.geterror()) +
+                         " (re-export the file)");
+    if (factor > 1 && !readsRowByRow(input, spec)) {  // read whole (within the budget), then reduced
+        const OIIO::ROI reduced(0, (spec.width + factor - 1) / factor, 0, (spec.height + factor - 1) / factor, 0, 1, 0,
+                                spec.nchannels);
+        buffer = OIIO::ImageBufAlgo::resize(buffer, "box", 0.0f, reduced);
+    }
+    return toImage(buffer);
+}
+
+}  // namespace oiio
 
 }  // namespace spheremap
 

@@ -1,5 +1,6 @@
 #include "texture_cache.hpp"
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
@@ -24,10 +25,24 @@ constexpr std::uint32_t kMaxKeyLength = 4096;
 constexpr off_t kMaxHashedBytes = off_t(1) << 30;
 
 // magic, key length, key, width, height, checksum, then width * height * 4 bytes.
-std::size_t entrySize(std::size_t keyLength, std::uint64_t width, std::uint64_t height)
+constexpr std::size_t kFixedHeaderBytes = 8 + 4 + 4 + 4 + 8;
+std::uint64_t entrySize(std::uint64_t keyLength, std::uint64_t width, std::uint64_t height)
 {
-    return 8 + 4 + keyLength + 4 + 4 + 8 + width * height * 4;
+    return kFixedHeaderBytes + keyLength + width * height * 4;
 }
+
+// Little by little through a header in memory; every read checks what is left.
+struct HeaderReader {
+    std::span<const std::uint8_t> bytes;
+    std::size_t at = 0;
+    bool take(void* out, std::size_t size)
+    {
+        if (bytes.size() - at < size) return false;
+        std::memcpy(out, bytes.data() + at, size);
+        at += size;
+        return true;
+    }
+};
 
 enum class Entry { Good, Missing, OtherKey, Damaged };
 
@@ -39,30 +54,54 @@ Entry readEntry(const fs::path& file, const std::string& key, Image& image)
     struct stat info {};
     if (fstat(fd.get(), &info) != 0 || !S_ISREG(info.st_mode)) return Entry::Damaged;
     const auto fileSize = std::uint64_t(info.st_size);
-    if (fileSize > entrySize(kMaxKeyLength, kMaxDecodedSide, kMaxDecodedSide)) return Entry::Damaged;
-    char magic[8];
-    std::uint32_t keyLength = 0;
-    if (!readAll(fd.get(), magic, 8) || std::memcmp(magic, kMagic, 8) != 0) return Entry::Damaged;
-    if (!readAll(fd.get(), &keyLength, 4) || keyLength > kMaxKeyLength) return Entry::Damaged;
-    std::string storedKey(keyLength, '\0');
-    std::uint32_t width = 0, height = 0;
-    std::uint64_t checksum = 0;
-    if (!readAll(fd.get(), storedKey.data(), keyLength) || !readAll(fd.get(), &width, 4) ||
-        !readAll(fd.get(), &height, 4) || !readAll(fd.get(), &checksum, 8))
-        return Entry::Damaged;
-    if (width == 0 || height == 0 || width > kMaxDecodedSide || height > kMaxDecodedSide ||
-        fileSize != entrySize(keyLength, width, height))
-        return Entry::Damaged;  // checked before any allocation the header asks for
-    if (storedKey != key) return Entry::OtherKey;  // another file with the same hash
-    Image loaded{int(width), int(height)};
-    if (!readAll(fd.get(), loaded.rgba.data(), loaded.rgba.size()) ||
-        fnv1a64(loaded.rgba.data(), loaded.rgba.size()) != checksum)
+    std::vector<std::uint8_t> start(std::min<std::uint64_t>(fileSize, textureCacheHeaderBytes()));
+    if (!readAll(fd.get(), start.data(), start.size())) return Entry::Damaged;
+    const auto header = parseTextureCacheHeader(start, fileSize);
+    if (!header) return Entry::Damaged;
+    if (header->key != key) return Entry::OtherKey;  // another file with the same hash
+    // The pixels go straight into the image (no second copy): the header said how many.
+    Image loaded{header->width, header->height};
+    const std::size_t inStart = start.size() - header->pixelOffset;  // pixels already read
+    std::memcpy(loaded.rgba.data(), start.data() + header->pixelOffset, inStart);
+    if (!readAll(fd.get(), loaded.rgba.data() + inStart, loaded.rgba.size() - inStart) ||
+        !textureCachePixelsMatch(*header, loaded.rgba))
         return Entry::Damaged;
     image = std::move(loaded);
     return Entry::Good;
 }
 
 }  // namespace
+
+std::size_t textureCacheHeaderBytes() { return kFixedHeaderBytes + kMaxKeyLength; }
+
+std::optional<TextureCacheHeader> parseTextureCacheHeader(std::span<const std::uint8_t> start, std::uint64_t entrySizeBytes)
+{
+    // Sizes are checked before anything the header asks for is allocated.
+    if (entrySizeBytes > entrySize(kMaxKeyLength, kMaxDecodedSide, kMaxDecodedSide)) return std::nullopt;
+    HeaderReader in{start};
+    char magic[8];
+    std::uint32_t keyLength = 0;
+    if (!in.take(magic, 8) || std::memcmp(magic, kMagic, 8) != 0) return std::nullopt;
+    if (!in.take(&keyLength, 4) || keyLength > kMaxKeyLength || start.size() - in.at < keyLength) return std::nullopt;
+    TextureCacheHeader header;
+    header.key.assign(reinterpret_cast<const char*>(start.data() + in.at), keyLength);
+    in.at += keyLength;
+    std::uint32_t width = 0, height = 0;
+    if (!in.take(&width, 4) || !in.take(&height, 4) || !in.take(&header.checksum, 8)) return std::nullopt;
+    if (width == 0 || height == 0 || width > kMaxDecodedSide || height > kMaxDecodedSide ||
+        entrySizeBytes != entrySize(keyLength, width, height))
+        return std::nullopt;
+    header.width = int(width);
+    header.height = int(height);
+    header.pixelOffset = in.at;
+    return header;
+}
+
+bool textureCachePixelsMatch(const TextureCacheHeader& header, std::span<const std::uint8_t> pixels)
+{
+    return pixels.size() == std::size_t(header.width) * std::size_t(header.height) * 4 &&
+           fnv1a64(pixels.data(), pixels.size()) == header.checksum;
+}
 
 std::uint64_t fnv1a64(const std::uint8_t* data, std::size_t size, std::uint64_t hash)
 {

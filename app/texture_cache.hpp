@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <optional>
+#include <span>
 #include <string>
 
 #include "image.hpp"
@@ -32,6 +33,24 @@ void writeCachedTexture(const std::filesystem::path& folder, const std::string& 
 
 // Where the entry for `key` lives (for tests).
 std::filesystem::path cachedTexturePath(const std::filesystem::path& folder, const std::string& key);
+
+// An entry's header, checked against the entry's size: what is known before the pixels
+// are read (and before anything the header asks for is allocated).
+struct TextureCacheHeader {
+    std::string key;             // the key it was written for
+    int width = 0, height = 0;   // at most kMaxDecodedSide each
+    std::uint64_t checksum = 0;  // fnv1a64 of the pixels
+    std::size_t pixelOffset = 0; // where the width * height * 4 pixel bytes start
+};
+
+// The pure half of reading an entry, shared by the cache and its fuzz target: `start` is the
+// entry's first bytes (its header, or all of it), `entrySize` its size in bytes. Nothing if
+// the magic, key length, sides or size disagree.
+std::optional<TextureCacheHeader> parseTextureCacheHeader(std::span<const std::uint8_t> start, std::uint64_t entrySize);
+// Whether `pixels` are the entry's: width * height * 4 bytes with the header's checksum.
+bool textureCachePixelsMatch(const TextureCacheHeader& header, std::span<const std::uint8_t> pixels);
+// The most header bytes an entry can have (read this much, or the whole entry if shorter).
+std::size_t textureCacheHeaderBytes();
 
 // 64-bit FNV-1a over the bytes, continuing from `hash`.
 constexpr std::uint64_t kFnvOffset = 0xcbf29ce484222325ull;

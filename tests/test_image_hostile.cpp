@@ -2,9 +2,11 @@
 // claiming a huge size, a valid but enormous image, a large legitimate JPEG (decoded
 // reduced, memory bounded), truncated files, damaged texture-cache entries, a replaced
 // file, a permission problem and an unwritable output.
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <fstream>
+#include <span>
 #include <sstream>
 
 #include <OpenImageIO/imageio.h>
@@ -213,6 +215,32 @@ protected:
     fs::path source, entry;
     Image decoded;
 };
+
+// The pure steps the cache (and its fuzz target) reads an entry with: the header against
+// the entry's size, then the pixels against the header's checksum.
+TEST_F(Cache, TheHeaderIsCheckedAgainstTheSizeAndThePixelsAgainstTheChecksum)
+{
+    const std::string bytes = slurp(entry);
+    const std::span<const std::uint8_t> all(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size());
+    const auto start = all.first(std::min(all.size(), textureCacheHeaderBytes()));
+    const auto header = parseTextureCacheHeader(start, all.size());
+    ASSERT_TRUE(header);
+    EXPECT_EQ(header->key, textureCacheKey(source, kTextureCacheVariant));
+    EXPECT_EQ(header->width, 64);
+    EXPECT_EQ(header->height, 32);
+    ASSERT_EQ(all.size() - header->pixelOffset, decoded.rgba.size());
+    EXPECT_TRUE(textureCachePixelsMatch(*header, all.subspan(header->pixelOffset)));
+    EXPECT_FALSE(parseTextureCacheHeader(start, all.size() - 1)) << "one byte short";
+    EXPECT_FALSE(parseTextureCacheHeader(start, all.size() + 4)) << "four bytes over";
+    EXPECT_FALSE(parseTextureCacheHeader(start.first(header->pixelOffset - 1), all.size())) << "the header cut short";
+    std::vector<std::uint8_t> flipped(all.begin() + long(header->pixelOffset), all.end());
+    flipped[7] ^= 1;
+    EXPECT_FALSE(textureCachePixelsMatch(*header, flipped));
+    EXPECT_FALSE(textureCachePixelsMatch(*header, all.subspan(header->pixelOffset + 4))) << "too few pixels";
+    const auto cached = readCachedTexture(dir / "cache", header->key);
+    ASSERT_TRUE(cached);
+    EXPECT_TRUE(cached->rgba == decoded.rgba);
+}
 
 TEST_F(Cache, AnEntryClaimingAHugeSizeIsDeletedAndRebuilt)
 {
