@@ -187,6 +187,28 @@ TEST_F(HostileImages, ALargeJpegIsDecodedReducedWithBoundedMemory)
     EXPECT_LT(peak, 250);
 }
 
+// A TIFF can hold dozens of channels (render passes): the header says so, and the file is
+// refused before its pixels are read into a buffer that holds them all. (Volumes, also
+// refused from the header, cannot be written by OpenImageIO 2.4's TIFF writer to test.)
+TEST_F(HostileImages, AManyChannelTiffIsRefusedFromItsHeader)
+{
+    auto write = [&](const std::string& name, int channels) {
+        const fs::path path = dir / name;
+        auto out = OIIO::ImageOutput::create(path.string());
+        EXPECT_TRUE(out && out->open(path.string(), OIIO::ImageSpec(8, 8, channels, OIIO::TypeDesc::UINT8)));
+        const std::vector<unsigned char> pixels(std::size_t(8) * 8 * channels, 7);
+        EXPECT_TRUE(out->write_image(OIIO::TypeDesc::UINT8, pixels.data())) << out->geterror();
+        out->close();
+        return path;
+    };
+    const fs::path layers = write("layers.tif", 20);
+    const std::string error = errorOf(layers);
+    EXPECT_NE(error.find(layers.string() + ": image has 20 channels, more than 16 (save it as RGB or RGBA)"),
+              std::string::npos)
+        << error;
+    EXPECT_NO_THROW(loadImage(write("plain.tif", 4)));  // the same writer, a picture
+}
+
 TEST_F(HostileImages, TruncatedJpegAndPngAreReported)
 {
     for (const char* name : {"t.jpg", "t.png"}) {
