@@ -150,13 +150,27 @@ struct CornerHash {
 // second copy of the file. Faces become triangle fans; their indices are resolved as OBJ
 // says (1-based, or negative counting back from the last vertex so far) and checked
 // against the whole file once it is read, so forward references work as elsewhere.
+// While no corner names a normal or UV (the common case) corners are kept as bare vertex
+// indices, renumbered in place into the mesh's index array at the end: a third of the
+// memory of full corners, and no copy.
 struct ObjBuilder {
+    ObjBuilder(const fs::path& file, std::size_t triangles) : path(file), expectedTriangles(triangles) {}
+
     const fs::path& path;
     std::vector<float> positions, normals, uvs;  // 3, 3 and 2 per entry
-    std::vector<Corner> corners;                 // three per triangle
-    std::vector<std::uint32_t> faceOfTriangle;   // for messages
+    std::vector<std::uint32_t> vertexCorners;    // three per triangle, while every corner is bare
+    std::vector<Corner> corners;                 // three per triangle, once one is not
+    std::vector<std::uint32_t> faceOfTriangle;   // for messages, once some face is not a triangle
+    bool facesAreTriangles = true;               // until then, triangle t is face t + 1
     std::size_t faces = 0;
+    std::size_t expectedTriangles = 0;           // from the scan: what to reserve
     bool sharedCorners = true;                   // no corner names a normal or UV
+
+    std::size_t triangles() const { return (sharedCorners ? vertexCorners.size() : corners.size()) / 3; }
+    std::size_t faceOf(std::size_t triangle) const
+    {
+        return facesAreTriangles ? triangle + 1 : faceOfTriangle[triangle];
+    }
 
     int resolve(int written, std::size_t sofar, const char* what, const char* plural) const
     {
@@ -168,6 +182,20 @@ struct ObjBuilder {
                      std::to_string(sofar) + " " + plural + " come before it",
                  kFix);
         return int(index);
+    }
+
+    void addTriangle(const Corner& a, const Corner& b, const Corner& c)
+    {
+        auto bare = [](const Corner& k) { return k.normal < 0 && k.uv < 0; };
+        if (sharedCorners && !(bare(a) && bare(b) && bare(c))) {  // from here on, full corners
+            corners.reserve(3 * std::max(expectedTriangles, triangles() + 1));
+            for (const std::uint32_t v : vertexCorners) corners.push_back(Corner{int(v), -1, -1});
+            std::vector<std::uint32_t>().swap(vertexCorners);
+            sharedCorners = false;
+        }
+        if (sharedCorners) vertexCorners.insert(vertexCorners.end(), {std::uint32_t(a.vertex), std::uint32_t(b.vertex), std::uint32_t(c.vertex)});
+        else corners.insert(corners.end(), {a, b, c});
+        if (!facesAreTriangles) faceOfTriangle.push_back(std::uint32_t(faces));
     }
 
     static ObjBuilder& of(void* user) { return *static_cast<ObjBuilder*>(user); }
@@ -183,26 +211,28 @@ struct ObjBuilder {
     static void face(void* user, tinyobj::index_t* indices, int count)
     {
         ObjBuilder& b = of(user);
+        if (count != 3 && b.facesAreTriangles) {  // triangle t is no longer face t + 1
+            b.faceOfTriangle.reserve(b.expectedTriangles);
+            for (std::size_t t = 0; t < b.triangles(); ++t) b.faceOfTriangle.push_back(std::uint32_t(t + 1));
+            b.facesAreTriangles = false;
+        }
         ++b.faces;
         if (count < 3) return;  // a point or a line draws nothing
         auto corner = [&](const tinyobj::index_t& i) {
             // 0 for a UV or normal means none was written; for a vertex, resolve() refuses it.
             if (i.vertex_index == 0)
                 fail(b.path, "face " + std::to_string(b.faces) + " uses vertex index 0 (OBJ counts from 1)", kFix);
-            const Corner c{b.resolve(i.vertex_index, b.positions.size() / 3, "vertex", "vertices"),
-                           i.normal_index == 0 ? -1 : b.resolve(i.normal_index, b.normals.size() / 3, "normal", "normals"),
-                           i.texcoord_index == 0 ? -1
-                                                 : b.resolve(i.texcoord_index, b.uvs.size() / 2, "texture coordinate",
-                                                             "texture coordinates")};
-            b.sharedCorners = b.sharedCorners && c.normal < 0 && c.uv < 0;
-            return c;
+            return Corner{b.resolve(i.vertex_index, b.positions.size() / 3, "vertex", "vertices"),
+                          i.normal_index == 0 ? -1 : b.resolve(i.normal_index, b.normals.size() / 3, "normal", "normals"),
+                          i.texcoord_index == 0 ? -1
+                                                : b.resolve(i.texcoord_index, b.uvs.size() / 2, "texture coordinate",
+                                                            "texture coordinates")};
         };
         const Corner first = corner(indices[0]);
         Corner previous = corner(indices[1]);
         for (int k = 2; k < count; ++k) {
             const Corner next = corner(indices[k]);
-            b.corners.insert(b.corners.end(), {first, previous, next});
-            b.faceOfTriangle.push_back(std::uint32_t(b.faces));
+            b.addTriangle(first, previous, next);
             previous = next;
         }
     }
@@ -211,25 +241,19 @@ struct ObjBuilder {
     {
         if (index < 0 || std::size_t(index) < count) return;
         fail(path,
-             "face " + std::to_string(faceOfTriangle[triangle]) + " uses " + what + " index " +
-                 std::to_string(index + 1LL) + " but the file has " + std::to_string(count) + " " + plural,
+             "face " + std::to_string(faceOf(triangle)) + " uses " + what + " index " + std::to_string(index + 1LL) +
+                 " but the file has " + std::to_string(count) + " " + plural,
              kFix);
     }
 
-    // One vertex per distinct (position, normal, UV) corner.
-    Mesh build() const
+    // One vertex per distinct (position, normal, UV) corner, numbered in order of first use.
+    Mesh build()
     {
         const std::size_t vertexCount = positions.size() / 3, normalCount = normals.size() / 3, uvCount = uvs.size() / 2;
-        for (std::size_t k = 0; k < corners.size(); ++k) {
-            checkRange(k / 3, corners[k].vertex, vertexCount, "vertex", "vertices");
-            checkRange(k / 3, corners[k].normal, normalCount, "normal", "normals");
-            checkRange(k / 3, corners[k].uv, uvCount, "texture coordinate", "texture coordinates");
-        }
         Mesh mesh;
-        mesh.indices.reserve(corners.size());
         auto add = [&](const Corner& c) {
             if (mesh.vertices.size() == kMaxVertices)  // distinct corners, past the vertices written
-                checkBudget(path, kMaxVertices + 1, corners.size() / 3);
+                checkBudget(path, kMaxVertices + 1, triangles());
             Vertex& v = mesh.vertices.emplace_back(
                 Vertex{glm::make_vec3(&positions[3 * std::size_t(c.vertex)]), glm::vec3(0.0f),
                        glm::vec2(std::numeric_limits<float>::quiet_NaN())});
@@ -237,22 +261,31 @@ struct ObjBuilder {
             if (c.uv >= 0) v.uv = glm::make_vec2(&uvs[2 * std::size_t(c.uv)]);
             return std::uint32_t(mesh.vertices.size() - 1);
         };
-        if (sharedCorners) {  // the common case: a table by position, no hashing
+        if (sharedCorners) {  // the common case: a table by position, no hashing, renumbered in place
+            for (std::size_t k = 0; k < vertexCorners.size(); ++k)
+                checkRange(k / 3, int(vertexCorners[k]), vertexCount, "vertex", "vertices");
             std::vector<std::uint32_t> vertexOf(vertexCount, UINT32_MAX);
             mesh.vertices.reserve(vertexCount);
-            for (const Corner& c : corners) {
-                std::uint32_t& v = vertexOf[std::size_t(c.vertex)];
-                if (v == UINT32_MAX) v = add(c);
-                mesh.indices.push_back(v);
+            for (std::uint32_t& corner : vertexCorners) {
+                std::uint32_t& v = vertexOf[corner];
+                if (v == UINT32_MAX) v = add(Corner{int(corner), -1, -1});
+                corner = v;
             }
-        } else {
-            std::unordered_map<Corner, std::uint32_t, CornerHash> vertexOf;
-            vertexOf.reserve(std::min(corners.size(), vertexCount + uvCount + normalCount));
-            for (const Corner& c : corners) {
-                const auto [it, added] = vertexOf.try_emplace(c, 0);
-                if (added) it->second = add(c);
-                mesh.indices.push_back(it->second);
-            }
+            mesh.indices = std::move(vertexCorners);
+            return mesh;
+        }
+        for (std::size_t k = 0; k < corners.size(); ++k) {
+            checkRange(k / 3, corners[k].vertex, vertexCount, "vertex", "vertices");
+            checkRange(k / 3, corners[k].normal, normalCount, "normal", "normals");
+            checkRange(k / 3, corners[k].uv, uvCount, "texture coordinate", "texture coordinates");
+        }
+        mesh.indices.reserve(corners.size());
+        std::unordered_map<Corner, std::uint32_t, CornerHash> vertexOf;
+        vertexOf.reserve(std::min(corners.size(), vertexCount + uvCount + normalCount));
+        for (const Corner& c : corners) {
+            const auto [it, added] = vertexOf.try_emplace(c, 0);
+            if (added) it->second = add(c);
+            mesh.indices.push_back(it->second);
         }
         return mesh;
     }
@@ -270,10 +303,9 @@ Mesh readObj(std::string_view text, const fs::path& path)
 {
     const ObjCounts counts = ObjScan(text, path).run();
     checkBudget(path, counts.vertices, counts.triangles);
-    ObjBuilder builder{path, {}, {}, {}, {}, {}, 0, true};
+    ObjBuilder builder(path, counts.triangles);
     builder.positions.reserve(3 * counts.vertices);
-    builder.corners.reserve(3 * counts.triangles);
-    builder.faceOfTriangle.reserve(counts.triangles);
+    builder.vertexCorners.reserve(3 * counts.triangles);
     tinyobj::callback_t callback;
     callback.vertex_cb = ObjBuilder::vertex;
     callback.normal_cb = ObjBuilder::normal;

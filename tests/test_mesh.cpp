@@ -282,6 +282,22 @@ TEST_F(MeshFile, ObjBadIndicesAreErrors)
     expectInputError(write("points.obj", tri), "no triangles");
 }
 
+// Messages count every face (a polygon is one face, a point too), however the triangles
+// are stored; a file whose corners start bare and later name UVs keeps both kinds apart.
+TEST_F(MeshFile, ObjFaceNumbersAndMixedCorners)
+{
+    const std::string quad = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nvt 0.5 0.5\n";
+    expectInputError(write("polygons.obj", quad + "f 1 2 4 3\nf 1\nf 1 2 9\n"),
+                     "face 3 uses vertex index 9 but the file has 4 vertices");
+    expectInputError(write("triangles.obj", quad + "f 1 2 3\nf 2 4 3\nf 1 2 9\n"),
+                     "face 3 uses vertex index 9 but the file has 4 vertices");
+    const Mesh mesh = loadMesh(write("mixed.obj", quad + "f 1 2 3\nf 2/1 4/1 3/1\nf 1 2 3\n"));
+    ASSERT_EQ(mesh.indices.size(), 9u);
+    EXPECT_EQ(mesh.vertices.size(), 6u);  // (2, 3) bare and (2, 3) with the UV are different corners
+    EXPECT_EQ(std::count_if(mesh.vertices.begin(), mesh.vertices.end(), [](const Vertex& v) { return v.uv == glm::vec2(0.5f); }), 3);
+    for (int k = 0; k < 3; ++k) EXPECT_EQ(mesh.indices[6 + k], mesh.indices[k]) << "the repeated bare triangle shares its vertices";
+}
+
 TEST_F(MeshFile, MissingAndUnknownFiles)
 {
     expectInputError(dir / "missing.obj", "no such mesh file");
