@@ -2,9 +2,11 @@
 // claiming a huge size, a valid but enormous image, a large legitimate JPEG (decoded
 // reduced, memory bounded), truncated files, damaged texture-cache entries, a replaced
 // file, a permission problem and an unwritable output.
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <fstream>
+#include <span>
 #include <sstream>
 
 #include <OpenImageIO/imageio.h>
@@ -185,6 +187,28 @@ TEST_F(HostileImages, ALargeJpegIsDecodedReducedWithBoundedMemory)
     EXPECT_LT(peak, 250);
 }
 
+// A TIFF can hold dozens of channels (render passes): the header says so, and the file is
+// refused before its pixels are read into a buffer that holds them all. (Volumes, also
+// refused from the header, cannot be written by OpenImageIO 2.4's TIFF writer to test.)
+TEST_F(HostileImages, AManyChannelTiffIsRefusedFromItsHeader)
+{
+    auto write = [&](const std::string& name, int channels) {
+        const fs::path path = dir / name;
+        auto out = OIIO::ImageOutput::create(path.string());
+        EXPECT_TRUE(out && out->open(path.string(), OIIO::ImageSpec(8, 8, channels, OIIO::TypeDesc::UINT8)));
+        const std::vector<unsigned char> pixels(std::size_t(8) * 8 * channels, 7);
+        EXPECT_TRUE(out->write_image(OIIO::TypeDesc::UINT8, pixels.data())) << out->geterror();
+        out->close();
+        return path;
+    };
+    const fs::path layers = write("layers.tif", 20);
+    const std::string error = errorOf(layers);
+    EXPECT_NE(error.find(layers.string() + ": image has 20 channels, more than 16 (save it as RGB or RGBA)"),
+              std::string::npos)
+        << error;
+    EXPECT_NO_THROW(loadImage(write("plain.tif", 4)));  // the same writer, a picture
+}
+
 TEST_F(HostileImages, TruncatedJpegAndPngAreReported)
 {
     for (const char* name : {"t.jpg", "t.png"}) {
@@ -213,6 +237,32 @@ protected:
     fs::path source, entry;
     Image decoded;
 };
+
+// The pure steps the cache (and its fuzz target) reads an entry with: the header against
+// the entry's size, then the pixels against the header's checksum.
+TEST_F(Cache, TheHeaderIsCheckedAgainstTheSizeAndThePixelsAgainstTheChecksum)
+{
+    const std::string bytes = slurp(entry);
+    const std::span<const std::uint8_t> all(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size());
+    const auto start = all.first(std::min(all.size(), textureCacheHeaderBytes()));
+    const auto header = parseTextureCacheHeader(start, all.size());
+    ASSERT_TRUE(header);
+    EXPECT_EQ(header->key, textureCacheKey(source, kTextureCacheVariant));
+    EXPECT_EQ(header->width, 64);
+    EXPECT_EQ(header->height, 32);
+    ASSERT_EQ(all.size() - header->pixelOffset, decoded.rgba.size());
+    EXPECT_TRUE(textureCachePixelsMatch(*header, all.subspan(header->pixelOffset)));
+    EXPECT_FALSE(parseTextureCacheHeader(start, all.size() - 1)) << "one byte short";
+    EXPECT_FALSE(parseTextureCacheHeader(start, all.size() + 4)) << "four bytes over";
+    EXPECT_FALSE(parseTextureCacheHeader(start.first(header->pixelOffset - 1), all.size())) << "the header cut short";
+    std::vector<std::uint8_t> flipped(all.begin() + long(header->pixelOffset), all.end());
+    flipped[7] ^= 1;
+    EXPECT_FALSE(textureCachePixelsMatch(*header, flipped));
+    EXPECT_FALSE(textureCachePixelsMatch(*header, all.subspan(header->pixelOffset + 4))) << "too few pixels";
+    const auto cached = readCachedTexture(dir / "cache", header->key);
+    ASSERT_TRUE(cached);
+    EXPECT_TRUE(cached->rgba == decoded.rgba);
+}
 
 TEST_F(Cache, AnEntryClaimingAHugeSizeIsDeletedAndRebuilt)
 {
