@@ -169,6 +169,13 @@ std::unique_ptr<gpio::WatchedLine> watchLine(gpio::Chip& chip, unsigned offset, 
 
 // --- the source -------------------------------------------------------------------------
 
+long long monotonicNs()
+{
+    timespec clock{};
+    clock_gettime(CLOCK_MONOTONIC, &clock);
+    return clock.tv_sec * 1'000'000'000LL + clock.tv_nsec;
+}
+
 struct Line {
     std::string input;  // "gpio:17"
     unsigned offset = 0;
@@ -176,6 +183,7 @@ struct Line {
     int fd = -1;        // -1 once it failed
     bool pressed = false;
     double lastEdge = -1e300;  // edges of a line never go back in time
+    long long requestedNs = 0; // CLOCK_MONOTONIC when the line was requested: no edge is older
 };
 
 class GpioSource final : public InputSource {
@@ -205,14 +213,16 @@ public:
                 return;
             }
             // Each edge at the kernel's time, not at our read: while the loop was busy (a
-            // decode, a slow frame) a press and its release can wait in the queue together,
-            // and read at one instant they would look like a glitch the debounce drops.
-            timespec clock{};
-            clock_gettime(CLOCK_MONOTONIC, &clock);
-            const long long readNs = clock.tv_sec * 1'000'000'000LL + clock.tv_nsec;
+            // cold decode under a slow CPU takes tens of seconds) a press and its release
+            // wait in the queue together, and read at one instant they would look like a
+            // glitch the debounce drops. However long they waited: a cap on the age (it
+            // was 10 s) lost every press made during a longer decode. A stamp that is not
+            // between the request and now is not on CLOCK_MONOTONIC (Linux before 5.7
+            // stamps CLOCK_REALTIME): then the time of the read.
+            const long long readNs = monotonicNs();
             for (const auto& edge : read) {
-                const double age = double(readNs - edge.monotonicNs) * 1e-9;
-                const double at = std::max(line.lastEdge, age >= 0.0 && age < 10.0 ? now - age : now);
+                const bool stamped = edge.monotonicNs >= line.requestedNs && edge.monotonicNs <= readNs;
+                const double at = std::max(line.lastEdge, stamped ? now - double(readNs - edge.monotonicNs) * 1e-9 : now);
                 line.lastEdge = at;
                 line.pressed = edge.rising;  // logical edges: with active-low, rising means pressed
                 edges.push_back({line.input, line.pressed, at});
@@ -229,10 +239,11 @@ public:
         for (const Line& other : lines_)
             if (other.offset == offset)
                 throw InputError(what + " is listed twice (also as '" + other.input.substr(5) + "'); list each line once");
+        const long long requestedNs = monotonicNs();
         auto watched = watchLine(*chip_, offset, what, settings);
         const int fd = watched->fd();
         const bool pressedNow = watched->value() == 1;
-        lines_.push_back({"gpio:" + spec, offset, std::move(watched), fd, false});
+        lines_.push_back({"gpio:" + spec, offset, std::move(watched), fd, false, -1e300, requestedNs});
         // At rest a button reads released; reading pressed usually means active-low is
         // set the wrong way for the wiring.
         if (pressedNow && warn_) warn_("gpio: " + what + " reads pressed at start (held, or active-low set wrong for the wiring?)");

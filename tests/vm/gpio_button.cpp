@@ -6,7 +6,9 @@
 //     gpio-button [CHIP [LINE]]      (defaults: gpiochip0, line 3)
 //
 // Prints "gpio-button: ready" once the line is requested, one "gpio-button: action NAME"
-// line per action, and the InputError message if the line cannot be had.
+// line per action, and the InputError message if the line cannot be had. After the second
+// release it stops reading for kBusySeconds ("gpio-button: busy"), as spheremap's loop does
+// during a cold decode under a slow CPU: a press made then must still count, once.
 #include <grp.h>
 #include <poll.h>
 #include <unistd.h>
@@ -27,6 +29,8 @@
 using namespace spheremap;
 
 namespace {
+
+constexpr unsigned kBusySeconds = 15;  // longer than the 10 s an edge's age was once capped at
 
 double now()
 {
@@ -65,6 +69,8 @@ int main(int argc, char** argv)
         std::printf("gpio-button: ready (%s, line %s)\n", source->name().c_str(), line.c_str());
 
         double pressedAt = 0.0;
+        int releases = 0;
+        bool wasBusy = false;
         for (;;) {
             std::vector<pollfd> fds;
             for (const int fd : source->pollFds()) fds.push_back({fd, POLLIN, 0});
@@ -91,6 +97,12 @@ int main(int argc, char** argv)
             for (const Action action : buttons.advance(t)) {
                 std::printf("gpio-button: action %s\n", std::string(actionName(action)).c_str());
                 std::printf("gpio-button: %.1f ms from the press edge to the action\n", (t - pressedAt) * 1000.0);
+            }
+            releases += int(std::count_if(edges.begin(), edges.end(), [](const ButtonEdge& e) { return !e.pressed; }));
+            if (releases >= 2 && !wasBusy) {
+                wasBusy = true;
+                std::printf("gpio-button: busy for %u s, not reading the line\n", kBusySeconds);
+                sleep(kBusySeconds);
             }
         }
     } catch (const InputError& e) {

@@ -4,7 +4,8 @@
 system_powerdown pulses its line 3: high, then low ~100 ms later) and runs gpio-button,
 spheremap's own GPIO source and button state machine (gpio_button.cpp) cross-built static
 for arm64. Each system_powerdown must give exactly one NextEnvironment action; the second
-one proves an edge was seen, not a level stuck high.
+one proves an edge was seen, not a level stuck high; the third is made while gpio-button
+does not read for 15 s (a loop busy with a cold decode) and must count all the same.
 
 Everything arm64 comes from Debian's package registry through a private apt state under
 <cache>/apt-arm64 (the host's dpkg architectures are not touched): the kernel, busybox-static
@@ -167,12 +168,17 @@ def build_initramfs(cache, busybox, program):
     return path
 
 
-def press(vm, number):
-    """One system_powerdown: exactly one NextEnvironment, then the release edge."""
+def press(vm, number, busy=False):
+    """One system_powerdown: exactly one NextEnvironment, then the release edge. busy: made
+    while gpio-button is not reading (after its second release), so press and release wait
+    in the kernel's queue and are read together, long after."""
+    if busy:
+        vm.wait_for(r"^gpio-button: busy for \d+ s", 30)
+        time.sleep(1)
     mark = vm.log_size()
     t = time.monotonic()
     vm.qmp("system_powerdown")
-    m = vm.wait_for(ACTION.pattern + "|^@@ gpio-button exited.*", 30, mark)
+    m = vm.wait_for(ACTION.pattern + "|^@@ gpio-button exited.*", 60, mark)
     seen = time.monotonic() - t
     if m.group(0).startswith("@@"):
         raise Failure(f"gpio-button ended after press {number}:\n{vm.log(mark).strip()}")
@@ -244,6 +250,7 @@ def main():
             print(f"vm: {case}: {said[0]}")
         press(vm, 1)
         press(vm, 2)
+        press(vm, 3, busy=True)
         vm.quit()
         print(f"vm: PASS gpio: boot {boot:.1f} s, whole test {time.monotonic() - began:.1f} s")
         return 0
