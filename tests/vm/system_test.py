@@ -180,25 +180,41 @@ def environment_lines(system):
     return re.findall(r"NextEnvironment: environment (\S+?),", system.journal())
 
 
-PRESS_WAIT = 60
-# Checks that fail today, for a reason not yet found: kept running and printed, and the
-# test fails once one of them passes, so the list cannot go stale. "gpio press": on the
-# installed system the unit holds pl061 line 3 (gpioinfo shows it used by spheremap), but
-# a system_powerdown pulse brings no action, with 60 or 180 s to react; the same source
-# and line work in vm_gpio and vm_gpio_libgpiod2 (no systemd, no unit sandbox).
-KNOWN_FAILING = {"gpio press"}
+# The first presses come while the show still fetches its other environments: under TCG a
+# cold decode holds the loop up to the decoder's 30 s limit, and the press is read (at the
+# kernel's timestamp, so it still counts) once that decode ends; the environment it shows
+# may need a decode of its own.
+PRESS_WAIT = 120
+# Checks that fail today for a reason not yet found: kept running and printed, and the test
+# fails once one of them passes, so the list cannot go stale. None now. ("gpio press" was
+# here: a press during a decode longer than 10 s was read with its release at one instant,
+# a glitch to the debounce; platform/input_gpio.cpp now keeps every edge's kernel time.)
+KNOWN_FAILING = set()
+
+
+# A press's picture is told by its environment, not checked pixel for pixel (that is the
+# first picture's and the watchdog's check): with 4x multisampling on virtio-gpu the
+# silhouettes of a bright environment differ from the headless render a little beyond
+# vm_kms's 0.5 % (silver: 0.52 %, all but a few of those pixels at strong edges), while
+# two environments differ on ~20 % of the pixels. Checked below for the pair at hand.
+SAME_ENVIRONMENT = 0.02
 
 
 def check_press(system, number, refs, binary, folder, settings):
     """One system_powerdown (the pl061 pulses line 3) moves the show on by exactly one
     environment: the screen must become the render of environment `number` (the start is 0)
-    and stay so; one press seen twice would show number + 1."""
+    and stay so, with one NextEnvironment line; one press seen twice would show number + 1."""
     before = environment_lines(system)
     system.vm.qmp("system_powerdown")
-    if number not in refs:
-        refs.update(references(binary, folder, settings, [number]))
+    refs.update(references(binary, folder, settings, [n for n in (number, number + 1) if n not in refs]))
+    previous = refs[None] if number == 1 else refs[number - 1]
+    for other in (previous, refs[number + 1]):
+        apart = images.compare(refs[number], other, TOLERANCE)[0]
+        if apart < 5 * SAME_ENVIRONMENT:
+            raise Failure(f"press {number}: the renders of environment {number} and a neighbour differ on only "
+                          f"{apart * 100:.1f} % of pixels: a switch could not be told from a render difference")
     deadline, bad = time.monotonic() + PRESS_WAIT, 1.0
-    while bad > MAX_BAD:
+    while bad > SAME_ENVIRONMENT:
         if time.monotonic() > deadline:
             holder = system.agent.sh(f"gpioinfo {CHIP} | grep 'line *3:'; ls -l /dev/gpiochip*; id spheremap", check=False)[1]
             raise Failure(f"press {number}: the screen is not environment {number} within {PRESS_WAIT} s ({bad * 100:.1f} % off); "
@@ -206,10 +222,14 @@ def check_press(system, number, refs, binary, folder, settings):
         time.sleep(1)
         bad = images.compare(system.vm.screendump(f"press-{number}"), refs[number], TOLERANCE)[0]
     time.sleep(3)  # past the release edge and its debounce: a second switch would show by now
-    check_picture(system, refs[number], f"press-{number}-environment-{number}")
+    shot = system.picture(f"press-{number}-environment-{number}", refs[number].size())
+    bad, beyond = (images.compare(shot, r, TOLERANCE)[0] for r in (refs[number], refs[number + 1]))
     actions = environment_lines(system)[len(before):]
-    print(f"vm: press {number}: environment {number}; journal: {actions or 'no NextEnvironment line'}")
-    if len(actions) > 1:
+    print(f"vm: press {number}: environment {number} ({bad * 100:.2f} % of pixels unlike its render, "
+          f"{beyond * 100:.1f} % unlike environment {number + 1}); journal: {actions or 'no NextEnvironment line'}")
+    if bad > SAME_ENVIRONMENT:
+        raise Failure(f"press {number}: the screen left environment {number} ({bad * 100:.1f} % of pixels unlike its render)")
+    if len(actions) != 1:
         raise Failure(f"press {number}: {len(actions)} NextEnvironment actions, expected 1: {actions}")
 
 
@@ -279,9 +299,10 @@ def main():
 
         t = time.monotonic()
         # Under TCG, llvmpipe frames and the decoder's children (cold texture cache) run tens
-        # of times slower than on a board: the watchdog gets a minute here, not 10 s.
+        # of times slower than on a board: the watchdog gets a minute here, not 10 s, and the
+        # first frame (READY=1) five minutes, not systemd's default 90 s.
         agent.out("mkdir -p /etc/systemd/system/spheremap.service.d && "
-                  "printf '[Service]\\nWatchdogSec=60\\n' > /etc/systemd/system/spheremap.service.d/tcg.conf")
+                  "printf '[Service]\\nWatchdogSec=60\\nTimeoutStartSec=300\\n' > /etc/systemd/system/spheremap.service.d/tcg.conf")
         agent.out("mount -o ro /dev/vdb /mnt && cp /mnt/spheremap.toml /etc/spheremap.toml && "
                   "DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends "
                   "-o Dpkg::Options::=--force-confold " + " ".join(f"/mnt/{os.path.basename(d)}" for d in debs + depends), 600)
