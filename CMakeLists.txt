@@ -87,6 +87,11 @@ add_library(spheremap_app STATIC
   app/session.cpp
   app/gallery.cpp
   app/bench.cpp
+  app/convert_source.cpp
+  app/convert_map.cpp
+  app/convert_command.cpp
+  app/convert_bench.cpp
+  app/convert_panorama.cpp
   ${CMAKE_BINARY_DIR}/generated/shaders.cpp)
 target_include_directories(spheremap_app PUBLIC app)
 # The child decoder's system-call filter (app/decoder.hpp).

@@ -1,4 +1,5 @@
 #include "bench.hpp"
+#include "convert.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -143,11 +144,16 @@ int bench(const char* self, const BenchOptions& options)
     std::printf("mesh: a 1-million-triangle OBJ to the first frame in %.0f ms (target <= 3000), peak RSS %.0f MB "
                 "(target <= 400)\n",
                 results[3].firstFrameMs, results[3].peakRssMb);
+    // spheremap convert: a 4096x2048 HDR panorama to a 1024^2 pair (app/convert_bench.cpp).
+    const CaseResult convert = runCase(self, "convert", options);
+    std::printf("convert: 4096x2048 HDR to 1024^2 sharp + rough in %.0f ms (target <= 3000)%s\n", convert.medianMs,
+                convert.ok ? "" : " (failed: run 'spheremap bench-case convert')");
     return 0;
 }
 
 int benchOneCase(const Overrides& overrides, const BenchOptions& options, const OpenDisplay& openDisplay)
 {
+    if (options.caseName == "convert") return benchConvertCase();  // no display needed
     Overrides o = overrides;
     if (!o.size) o.size = "1920x1080";
     WarningLog log;

@@ -7,6 +7,7 @@
 
 #include "bake.hpp"
 #include "bench.hpp"
+#include "convert.hpp"
 #include "decoder.hpp"
 #include "gallery.hpp"
 #include "loop.hpp"
@@ -211,6 +212,10 @@ int runCommandLine(int argc, char** argv, const Platform& platform)
     CLI::App* bakeCommand = app.add_subcommand("bake", "Regenerate the default assets (deterministic)");
     bakeCommand->add_option("-o,--output", bakeOutput, "Folder to write them to");
 
+    ConvertRequest convertRequest;  // app/convert_command.cpp
+    CLI::App* convertCommand = app.add_subcommand("convert", "Panorama, HDR, cube faces or mirror-ball photo to a sphere map and its rough layer");
+    addConvertOptions(*convertCommand, convertRequest);
+
     BenchOptions b;
     CLI::App* benchCommand = app.add_subcommand("bench", "Print frame time, first-frame time and peak RSS");
     addSceneOptions(*benchCommand, overrides);
@@ -234,6 +239,7 @@ int runCommandLine(int argc, char** argv, const Platform& platform)
                              ": expected a number of seconds above 0 and at most 86400");
         if (*renderCommand) return render(overrides, r, openDisplay);
         if (*bakeCommand) return bake(bakeOutput);
+        if (*convertCommand) return runConvert(convertRequest);
         if (*probeCommand) {
             std::cout << platform.probe(probeJson);
             return 0;

@@ -143,6 +143,15 @@ Image decodeImageFile(const fs::path& path)
     return image;
 }
 
+FloatImage loadFloatImage(const fs::path& path)
+{
+    checkReadable(path);
+    FloatImage image;
+    std::string failure;
+    if (!CodecModule::get().require().loadFloat(path.string(), image, failure)) throw InputError(failure);
+    return image;
+}
+
 Image loadImage(const fs::path& path)
 {
     checkReadable(path);
@@ -226,6 +235,15 @@ void writeImage(const fs::path& path, const Image& image)
     checkWritable(path);
     std::string failure;
     if (!codec->write(path.string(), image, failure)) throw InputError(failure);
+}
+
+void writeFloatImage(const fs::path& path, const FloatImage& image)
+{
+    if (image.empty()) throw InputError(path.string() + ": nothing to write (the image is empty)");
+    const ImageCodec& codec = CodecModule::get().require();
+    checkWritable(path);
+    std::string failure;
+    if (!codec.writeFloat(path.string(), image, failure)) throw InputError(failure);
 }
 
 void configureImageLibrary(int threads)

@@ -27,6 +27,29 @@ struct Image {
     glm::vec4 sample(glm::vec2 st) const;
 };
 
+// Linear-light or encoded float RGB as read for conversion (app/convert.hpp): `hdr` is true
+// when the file stores floats (EXR, HDR, float TIFF: linear light); otherwise the values
+// are the file's own 0..1 (sRGB-encoded) samples. Rows bottom-up, like Image.
+struct FloatImage {
+    int width = 0;
+    int height = 0;
+    bool hdr = false;
+    std::vector<float> rgb;  // width * height * 3
+    bool empty() const { return width <= 0 || height <= 0; }
+    glm::vec3 at(int x, int y) const
+    {
+        const float* p = &rgb[(std::size_t(y) * width + x) * 3];
+        return {p[0], p[1], p[2]};
+    }
+};
+
+// Reads an image as float RGB through the module, in this process, with no cache and the
+// same header checks and size reduction as loadImage; values are not clamped. Throws
+// InputError naming the file on failure.
+FloatImage loadFloatImage(const std::filesystem::path& path);
+// Writes float RGB (an .hdr or .exr, by the name) through the module; rows flipped back.
+void writeFloatImage(const std::filesystem::path& path, const FloatImage& image);
+
 // Reads any image OpenImageIO knows (PNG, JPEG, EXR, HDR, TIFF, ...): gray is spread to
 // RGB, a missing alpha becomes opaque, float (linear) images are clamped and encoded to
 // sRGB, rows are flipped to bottom-up. Sizes are checked from the header before decoding

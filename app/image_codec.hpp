@@ -23,6 +23,8 @@ struct ImageCodec {
     bool (*load)(const std::string& path, Image& out, std::string& error);
     bool (*write)(const std::string& path, const Image& image, std::string& error);
     void (*setThreads)(int threads);
+    bool (*loadFloat)(const std::string& path, FloatImage& out, std::string& error);  // unclamped, for convert
+    bool (*writeFloat)(const std::string& path, const FloatImage& image, std::string& error);
 };
 
 }  // namespace spheremap

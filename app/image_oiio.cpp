@@ -176,6 +176,49 @@ Image load(const std::string& name)
     return toImage(buffer);
 }
 
+// The same checks and reduction as load(), kept in float and unclamped: HDR stays linear
+// light for app/convert*.cpp, which does its own exposure and tone curve.
+FloatImage loadFloat(const std::string& name)
+{
+    const QuietStderr quiet;
+    auto input = OIIO::ImageInput::open(name);
+    if (!input)
+        throw InputError(name + ": cannot read image: " + firstLine(OIIO::geterror()) +
+                         " (use a PNG, JPEG, EXR, HDR or TIFF file)");
+    const OIIO::ImageSpec spec = input->spec();
+    checkBudget(name, *input, spec);
+    const int factor = (std::max(spec.width, spec.height) + kMaxDecodedSide - 1) / kMaxDecodedSide;
+    const bool rowByRow = readsRowByRow(*input, spec);
+    OIIO::ImageBuf buffer;
+    if (factor > 1 && rowByRow) {
+        buffer = readReduced<float, double>(name, *input, spec, factor);
+    } else {
+        buffer.reset(OIIO::ImageSpec(spec.width, spec.height, spec.nchannels, OIIO::TypeDesc::FLOAT));
+        if (!input->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, buffer.localpixels()))
+            throw InputError(name + ": image data is damaged or truncated: " + firstLine(input->geterror()) +
+                             " (re-export the file)");
+    }
+    if (input->has_error())
+        throw InputError(name + ": image data is damaged or truncated: " + firstLine(input->geterror()) +
+                         " (re-export the file)");
+    if (factor > 1 && !rowByRow)
+        buffer = OIIO::ImageBufAlgo::resize(buffer, "box", 0.0f,
+                                            OIIO::ROI(0, (spec.width + factor - 1) / factor, 0,
+                                                      (spec.height + factor - 1) / factor, 0, 1, 0, spec.nchannels));
+    const int order[] = {0, spec.nchannels >= 3 ? 1 : 0, spec.nchannels >= 3 ? 2 : 0};
+    const float fill[] = {0, 0, 0};
+    const OIIO::ImageBuf rgb = OIIO::ImageBufAlgo::channels(buffer, 3, order, fill);
+    FloatImage image;
+    image.width = rgb.spec().width;
+    image.height = rgb.spec().height;
+    image.hdr = spec.format.is_floating_point();
+    image.rgb.resize(std::size_t(image.width) * image.height * 3);
+    const auto rowStride = OIIO::stride_t(image.width) * 3 * OIIO::stride_t(sizeof(float));
+    rgb.get_pixels(OIIO::ROI(0, image.width, 0, image.height, 0, 1, 0, 3), OIIO::TypeDesc::FLOAT,
+                   &image.rgb[std::size_t(image.height - 1) * image.width * 3], OIIO::AutoStride, -rowStride);
+    return image;
+}
+
 void write(const std::string& name, const Image& image)
 {
     auto output = OIIO::ImageOutput::create(name);
@@ -188,6 +231,19 @@ void write(const std::string& name, const Image& image)
                                         OIIO::AutoStride, -rowBytes);
     if (!ok || !output->close())
         throw InputError(name + ": cannot write image: " + firstLine(output->geterror()));
+}
+
+void writeFloat(const std::string& name, const FloatImage& image)
+{
+    auto output = OIIO::ImageOutput::create(name);
+    const OIIO::ImageSpec spec(image.width, image.height, 3, OIIO::TypeDesc::FLOAT);
+    if (!output || !output->open(name, spec))
+        throw InputError(name + ": cannot write image: " + firstLine(OIIO::geterror()) +
+                         " (check the folder exists and is writable)");
+    const auto rowStride = OIIO::stride_t(image.width) * 3 * OIIO::stride_t(sizeof(float));
+    const bool ok = output->write_image(OIIO::TypeDesc::FLOAT, &image.rgb[std::size_t(image.height - 1) * image.width * 3],
+                                        OIIO::AutoStride, -rowStride);
+    if (!ok || !output->close()) throw InputError(name + ": cannot write image: " + firstLine(output->geterror()));
 }
 
 // The codec's functions report errors as strings: nothing throws across the module edge.
@@ -211,6 +267,12 @@ const ImageCodec kCodec{
     [](int threads) {
         OIIO::attribute("threads", threads);
         OIIO::attribute("exr_threads", threads);
+    },
+    [](const std::string& path, FloatImage& out, std::string& error) {
+        return guarded(error, [&] { out = loadFloat(path); });
+    },
+    [](const std::string& path, const FloatImage& image, std::string& error) {
+        return guarded(error, [&] { writeFloat(path, image); });
     },
 };
 

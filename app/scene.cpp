@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include "bake.hpp"
+#include "convert.hpp"
 #include "decoder.hpp"
 #include "install_paths.hpp"
 
@@ -29,6 +30,24 @@ void reportFallback(const Warn& warn, const InputError& error, const std::string
         return;
     }
     warn(std::string(error.what()) + "; " + instead);
+}
+
+// A panorama: converted (app/convert.hpp) on first load, from the texture cache after that.
+EnvironmentImages loadPanoramaEnvironment(const EnvironmentSource& source, const Warn& warn)
+{
+    ConvertOptions options;
+    options.exposureEV = source.exposure;
+    options.yawDegrees = source.yaw, options.pitchDegrees = source.pitch, options.roughnessDegrees = source.roughness;
+    try {
+        PanoramaLayers layers = loadPanorama(source.panorama, options);
+        if (layers.replacedPixels > 0)
+            warn(source.panorama.string() + ": " + std::to_string(layers.replacedPixels) +
+                 " pixels were NaN, infinite or negative; set to 0");
+        return {std::move(layers.sharp), std::move(layers.rough)};
+    } catch (const InputError& e) {
+        reportFallback(warn, e, "showing the built-in environment for '" + source.name + "'");
+        return fallbackEnvironment();
+    }
 }
 
 }  // namespace
@@ -60,6 +79,7 @@ EnvironmentImages fallbackEnvironment()
 
 EnvironmentImages loadEnvironment(const EnvironmentSource& source, const Warn& warn)
 {
+    if (!source.panorama.empty()) return loadPanoramaEnvironment(source, warn);
     EnvironmentImages images;
     try {
         images.sharp = loadImage(source.sharp);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cmath>
 #include <cstring>
 #include <sstream>
 
@@ -245,6 +246,23 @@ void readInput(Reader& top, const std::filesystem::path& origin, Settings& setti
     readButtons(top, origin, settings);
 }
 
+// panorama = "hall.hdr", with exposure (EV or "auto"), yaw, pitch and roughness (degrees).
+void readPanorama(Reader& reader, const toml::table& table, EnvironmentSource& source)
+{
+    reader.path("panorama", source.panorama);
+    if (const toml::node* exposure = table.get("exposure"); exposure && exposure->is_string()) {
+        std::string automatic;
+        reader.string("exposure", automatic, {"auto"});
+    } else {
+        double ev = std::nan("");
+        reader.number("exposure", ev, -30.0, 30.0);
+        if (!std::isnan(ev)) source.exposure = float(ev);
+    }
+    reader.number("yaw", source.yaw, -360.0, 360.0);
+    reader.number("pitch", source.pitch, -90.0, 90.0);
+    reader.number("roughness", source.roughness, 0.5, 90.0);
+}
+
 void readEnvironments(Reader& top, const std::filesystem::path& origin, Settings& settings)
 {
     const toml::node* node = top.find("environments");
@@ -260,9 +278,13 @@ void readEnvironments(Reader& top, const std::filesystem::path& origin, Settings
         reader.string("name", source.name);
         reader.path("image", source.sharp);
         reader.path("blurred", source.blurred);
+        readPanorama(reader, table, source);
         reader.rejectUnknown();
-        if (source.sharp.empty()) throw reader.error(keyNode(table, "image"), "image", "missing (the sphere-map file to show)");
-        if (source.name.empty()) source.name = source.sharp.stem().string();
+        if (source.sharp.empty() && source.panorama.empty())
+            throw reader.error(keyNode(table, "image"), "image", "missing (the sphere-map file to show, or a panorama = to convert)");
+        if (!source.sharp.empty() && !source.panorama.empty())
+            throw reader.error(keyNode(table, "panorama"), "panorama", "give either image or panorama, not both");
+        if (source.name.empty()) source.name = (source.sharp.empty() ? source.panorama : source.sharp).stem().string();
         settings.environments.push_back(source);
     }
 }

@@ -20,6 +20,11 @@ struct EnvironmentSource {
     std::string name;
     std::filesystem::path sharp;
     std::filesystem::path blurred;
+    // Or a panorama (equirectangular, cube cross or strip, mirror ball; LDR or HDR)
+    // converted on load by app/convert.hpp, both layers then kept in the texture cache.
+    std::filesystem::path panorama{};
+    std::optional<float> exposure{};  // EV; empty: auto
+    float yaw = 0.0f, pitch = 0.0f, roughness = 8.0f;  // degrees
 };
 
 // The kiosk display (KMS): which card, connector and mode; empty = the first that works.

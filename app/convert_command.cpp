@@ -1,0 +1,236 @@
+// `spheremap convert INPUT... --output DIR|FILE`: reading the inputs, naming the outputs,
+// the summary line, and the bench case.
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <sstream>
+
+#include <CLI/CLI.hpp>
+
+#include "convert.hpp"
+#include "errors.hpp"
+
+namespace spheremap {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const char* const kShapes =
+    "spheremap convert understands 2:1 equirectangular, 4:3 or 3:4 cube crosses, 6:1 or 1:6 strips, "
+    "six faces ({face} or six files) and square mirror-ball photos (or --ball X,Y,R)";
+
+PanoramaLayout parseLayout(const std::string& name)
+{
+    if (name == "auto") return PanoramaLayout::Auto;
+    if (name == "equirect") return PanoramaLayout::Equirect;
+    if (name == "cross") return PanoramaLayout::Auto;  // which cross: by shape
+    if (name == "strip") return PanoramaLayout::Auto;
+    if (name == "faces") return PanoramaLayout::Faces;
+    if (name == "ball") return PanoramaLayout::MirrorBall;
+    throw InputError("--layout " + name + ": expected auto, equirect, cross, strip, faces or ball");
+}
+
+// Six face files: one {face} pattern, tried with the usual spellings, or six names.
+std::array<fs::path, 6> facePaths(const std::vector<std::string>& inputs)
+{
+    std::array<fs::path, 6> paths;
+    if (inputs.front().find("{face}") == std::string::npos) {
+        if (inputs.size() != 6) throw InputError(inputs.front() + ": --layout faces needs six files (+X -X +Y -Y +Z -Z) or a {face} pattern");
+        for (std::size_t i = 0; i < 6; ++i) paths[i] = inputs[i];
+        return paths;
+    }
+    const std::string& pattern = inputs.front();
+    const std::array<std::array<const char*, 6>, 4> spellings{{
+        {"px", "nx", "py", "ny", "pz", "nz"},
+        {"posx", "negx", "posy", "negy", "posz", "negz"},
+        {"+x", "-x", "+y", "-y", "+z", "-z"},
+        {"right", "left", "top", "bottom", "front", "back"},
+    }};
+    const auto named = [&](const char* face) {
+        std::string path = pattern;
+        path.replace(path.find("{face}"), 6, face);
+        return fs::path(path);
+    };
+    for (const auto& names : spellings) {
+        std::error_code error;
+        if (!fs::exists(named(names[0]), error)) continue;
+        for (std::size_t i = 0; i < 6; ++i) {
+            paths[i] = named(names[i]);
+            if (!fs::exists(paths[i], error))
+                throw InputError(paths[i].string() + ": missing cube face " + kFaceNames[i] + " of " + pattern +
+                                 " (all six are needed: " + names[0] + " " + names[1] + " " + names[2] + " " + names[3] +
+                                 " " + names[4] + " " + names[5] + ")");
+        }
+        return paths;
+    }
+    throw InputError(pattern + ": no face files found (expected {face} to be px/nx/py/ny/pz/nz, posx..., +x... or right/left/top/bottom/front/back)");
+}
+
+// A name for the outputs: the input's stem, or a face pattern's without its {face}.
+std::string outputStem(const std::string& input)
+{
+    std::string stem = fs::path(input).stem().string();
+    if (const auto at = stem.find("{face}"); at != std::string::npos) stem.erase(at, 6);
+    while (!stem.empty() && (stem.back() == '_' || stem.back() == '-' || stem.back() == '.')) stem.pop_back();
+    while (!stem.empty() && (stem.front() == '_' || stem.front() == '-')) stem.erase(0, 1);
+    return stem.empty() ? "world" : stem;
+}
+
+std::optional<BallCircle> parseBall(const std::optional<std::string>& text)
+{
+    if (!text) return std::nullopt;
+    BallCircle ball;
+    char c1 = 0, c2 = 0;
+    std::istringstream in(*text);
+    if (!(in >> ball.centre.x >> c1 >> ball.centre.y >> c2 >> ball.radius) || c1 != ',' || c2 != ',' || !(ball.radius > 0.0f))
+        throw InputError("--ball " + *text + ": expected X,Y,R in photo pixels (centre and radius of the ball)");
+    return ball;
+}
+
+struct Loaded {
+    std::unique_ptr<Environment> world;
+    PanoramaLayout layout = PanoramaLayout::Auto;
+    bool hdr = false;
+    int width = 0, height = 0;
+    long replaced = 0;
+};
+
+FloatImage readInput(const fs::path& path, long& replaced)
+{
+    FloatImage image = loadFloatImage(path);
+    if (image.hdr) replaced += sanitizeHdr(image);
+    else decodeSrgb(image);
+    return image;
+}
+
+Loaded loadWorld(const std::vector<std::string>& inputs, PanoramaLayout layout, const std::optional<BallCircle>& ball)
+{
+    Loaded loaded;
+    long replaced = 0;
+    const std::string& name = inputs.front();
+    if (layout == PanoramaLayout::Faces || inputs.size() == 6 || name.find("{face}") != std::string::npos) {
+        std::array<FloatImage, 6> faces;
+        const auto paths = facePaths(inputs);
+        for (std::size_t i = 0; i < 6; ++i) {
+            faces[i] = readInput(paths[i], replaced);
+            if (faces[i].width != faces[i].height || faces[i].width != faces[0].width)
+                throw InputError(paths[i].string() + ": cube face " + kFaceNames[i] + " is " + std::to_string(faces[i].width) +
+                                 "x" + std::to_string(faces[i].height) + "; all six must be square and of one size");
+        }
+        loaded.layout = PanoramaLayout::Faces;
+        loaded.width = faces[0].width, loaded.height = faces[0].height, loaded.hdr = faces[0].hdr;
+        loaded.world = cubeEnvironment(std::move(faces));
+    } else {
+        FloatImage image = readInput(name, replaced);
+        loaded.width = image.width, loaded.height = image.height, loaded.hdr = image.hdr;
+        loaded.layout = ball ? PanoramaLayout::MirrorBall : layout;
+        if (loaded.layout == PanoramaLayout::Auto) loaded.layout = layoutFromShape(image.width, image.height);
+        const std::string size = std::to_string(image.width) + "x" + std::to_string(image.height);
+        switch (loaded.layout) {
+        case PanoramaLayout::Auto: throw InputError(name + ": a " + size + " image is no layout spheremap knows; " + kShapes);
+        case PanoramaLayout::Equirect:
+            if (std::abs(image.width - 2 * image.height) > std::max(1, image.height / 100))
+                throw InputError(name + ": equirectangular needs 2:1, this is " + size + "; " + kShapes);
+            loaded.world = equirectEnvironment(std::move(image));
+            break;
+        case PanoramaLayout::MirrorBall: {
+            // Found automatically only for a photo cropped to the ball (square): centre in
+            // the middle, radius half the side. Anything else needs --ball.
+            BallCircle circle = ball.value_or(BallCircle{{image.width / 2.0f, image.height / 2.0f}, std::min(image.width, image.height) / 2.0f});
+            if (!ball && layoutFromShape(image.width, image.height) != PanoramaLayout::MirrorBall)
+                throw InputError(name + ": the ball is found automatically only in a photo cropped square to it; give --ball X,Y,R");
+            if (circle.centre.x - circle.radius < -0.5f || circle.centre.y - circle.radius < -0.5f ||
+                circle.centre.x + circle.radius > image.width + 0.5f || circle.centre.y + circle.radius > image.height + 0.5f)
+                throw InputError(name + ": the ball's circle (--ball) reaches outside the " + size + " photo; give a centre and radius inside it");
+            loaded.world = mirrorBallEnvironment(image, circle);
+            break;
+        }
+        default: loaded.world = cubeEnvironment(facesFromLayout(image, loaded.layout)); break;
+        }
+    }
+    loaded.replaced = replaced;
+    return loaded;
+}
+
+}  // namespace
+
+ConvertedLayers convertInputs(const std::vector<std::string>& inputs, PanoramaLayout layout,
+                              const std::optional<BallCircle>& ball, const ConvertOptions& options)
+{
+    const Loaded loaded = loadWorld(inputs, layout, ball);
+    const LinearMap sharp = renderSharpMap(*loaded.world, options);
+    const LinearMap rough = renderRoughMap(*loaded.world, options);
+    ConvertedLayers out;
+    out.layout = loaded.layout, out.hdr = loaded.hdr, out.width = loaded.width, out.height = loaded.height;
+    out.replacedPixels = loaded.replaced;
+    out.exposureEV = loaded.hdr ? options.exposureEV.value_or(autoExposureEV(sharp)) : 0.0f;
+    out.sharp = encodeMap(sharp, loaded.hdr, out.exposureEV);
+    out.rough = encodeMap(rough, loaded.hdr, out.exposureEV);
+    return out;
+}
+
+void addConvertOptions(CLI::App& command, ConvertRequest& r)
+{
+    command.add_option("inputs", r.inputs, "Panorama, cross, strip, {face} pattern, six faces or ball photo")->required();
+    command.add_option("-o,--output", r.output, "Folder for NAME.png and NAME-blurred.png, or the sharp map's .png")->required();
+    command.add_option("--size", r.options.size, "Side of both maps (default 1024)")->check(CLI::Range(16, 8192));
+    command.add_option("--yaw", r.options.yawDegrees, "Degrees to the right the map centre looks")->check(CLI::Range(-360.0, 360.0));
+    command.add_option("--pitch", r.options.pitchDegrees, "Degrees up the map centre looks")->check(CLI::Range(-90.0, 90.0));
+    command.add_option("--roughness", r.options.roughnessDegrees, "Width of the rough layer's lobe, degrees (default 8)")
+        ->check(CLI::Range(0.5, 90.0));
+    command.add_option("--exposure", r.exposure, "HDR: EV (stops) or auto (log-average luminance to 0.18)");
+    command.add_option("--layout", r.layout, "auto, equirect, cross, strip, faces or ball");
+    command.add_option("--ball", r.ball, "Mirror ball: X,Y,R of its circle in photo pixels");
+}
+
+int runConvert(const ConvertRequest& request)
+{
+    ConvertRequest r = request;
+    if (r.exposure != "auto") {
+        char* end = nullptr;
+        const float ev = std::strtof(r.exposure.c_str(), &end);
+        if (end == r.exposure.c_str() || *end != '\0' || !std::isfinite(ev) || std::fabs(ev) > 30.0f)
+            throw InputError("--exposure " + r.exposure + ": expected auto or a number of stops between -30 and 30");
+        r.options.exposureEV = ev;
+    }
+    const PanoramaLayout layout = parseLayout(r.layout);
+    const auto ball = parseBall(r.ball);
+    // Six inputs are the six faces (+X -X +Y -Y +Z -Z) unless --layout names another
+    // layout; otherwise each input (a {face} pattern included) is one world.
+    std::vector<std::vector<std::string>> jobs;
+    if (r.inputs.size() == 6 && (layout == PanoramaLayout::Faces || layout == PanoramaLayout::Auto)) {
+        jobs.push_back(r.inputs);
+    } else {
+        for (const auto& input : r.inputs) jobs.push_back({input});
+    }
+    const bool toFile = fs::path(r.output).extension() == ".png";
+    if (toFile && jobs.size() > 1) throw InputError("--output " + r.output + ": several inputs need a folder, not one .png");
+    for (const auto& job : jobs) {
+        const auto start = std::chrono::steady_clock::now();
+        const ConvertedLayers loaded = convertInputs(job, layout, ball, r.options);
+        if (loaded.replacedPixels > 0)
+            std::cerr << "spheremap: " << job.front() << ": " << loaded.replacedPixels
+                      << " pixels were NaN, infinite or negative; set to 0\n";
+        const float ev = loaded.exposureEV;
+        const std::string stem = outputStem(job.front());
+        const fs::path sharpPath = toFile ? fs::path(r.output) : fs::path(r.output) / (stem + ".png");
+        const fs::path roughPath = sharpPath.parent_path() / (sharpPath.stem().string() + "-blurred.png");
+        writeImage(sharpPath, loaded.sharp);
+        writeImage(roughPath, loaded.rough);
+        const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        char exposure[64];
+        if (loaded.hdr) std::snprintf(exposure, sizeof exposure, "exposure %+.2f EV%s", double(ev), r.options.exposureEV ? "" : " (auto)");
+        else std::snprintf(exposure, sizeof exposure, "LDR, no exposure");
+        std::printf("%s: %s %dx%d%s -> %s + %s, %dx%d, %s, roughness %g deg, %.2f s\n", job.front().c_str(),
+                    layoutName(loaded.layout).c_str(), loaded.width, loaded.height, loaded.hdr ? " HDR" : "",
+                    sharpPath.c_str(), roughPath.c_str(), r.options.size, r.options.size, exposure,
+                    double(r.options.roughnessDegrees), seconds);
+        std::fflush(stdout);
+    }
+    return 0;
+}
+
+}  // namespace spheremap
