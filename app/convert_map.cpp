@@ -36,7 +36,7 @@ void forEachRow(int rows, int threads, const RowFn& row)
 // equal-area: the product is constant). Its footprint is covered by kTangentialTaps x
 // ceil(kTangentialTaps / c^2) taps along those axes (at most maxRadial), each filtered over
 // the spacing between taps; taps outside the disc take the rim's colour, `back`.
-constexpr int kTangentialTaps = 2;
+constexpr int kTangentialTaps = 1;
 
 template <class Sample>
 LinearMap renderByFootprint(int size, int threads, int maxRadial, glm::vec3 back, const Sample& sample)

@@ -189,6 +189,18 @@ FloatImage loadFloat(const std::string& name)
     checkBudget(name, *input, spec);
     const int factor = (std::max(spec.width, spec.height) + kMaxDecodedSide - 1) / kMaxDecodedSide;
     const bool rowByRow = readsRowByRow(*input, spec);
+    if (factor == 1 && spec.nchannels == 3) {  // RGB at its size (most HDR and EXR): read straight in, flipped
+        FloatImage image;
+        image.width = spec.width, image.height = spec.height, image.hdr = spec.format.is_floating_point();
+        image.rgb.resize(std::size_t(image.width) * image.height * 3);
+        const auto rowStride = OIIO::stride_t(image.width) * 3 * OIIO::stride_t(sizeof(float));
+        if (!input->read_image(0, 0, 0, 3, OIIO::TypeDesc::FLOAT, &image.rgb[std::size_t(image.height - 1) * image.width * 3],
+                               OIIO::AutoStride, -rowStride) ||
+            input->has_error())
+            throw InputError(name + ": image data is damaged or truncated: " + firstLine(input->geterror()) +
+                             " (re-export the file)");
+        return image;
+    }
     OIIO::ImageBuf buffer;
     if (factor > 1 && rowByRow) {
         buffer = readReduced<float, double>(name, *input, spec, factor);
@@ -205,17 +217,22 @@ FloatImage loadFloat(const std::string& name)
         buffer = OIIO::ImageBufAlgo::resize(buffer, "box", 0.0f,
                                             OIIO::ROI(0, (spec.width + factor - 1) / factor, 0,
                                                       (spec.height + factor - 1) / factor, 0, 1, 0, spec.nchannels));
-    const int order[] = {0, spec.nchannels >= 3 ? 1 : 0, spec.nchannels >= 3 ? 2 : 0};
-    const float fill[] = {0, 0, 0};
-    const OIIO::ImageBuf rgb = OIIO::ImageBufAlgo::channels(buffer, 3, order, fill);
     FloatImage image;
-    image.width = rgb.spec().width;
-    image.height = rgb.spec().height;
+    image.width = buffer.spec().width;
+    image.height = buffer.spec().height;
     image.hdr = spec.format.is_floating_point();
     image.rgb.resize(std::size_t(image.width) * image.height * 3);
     const auto rowStride = OIIO::stride_t(image.width) * 3 * OIIO::stride_t(sizeof(float));
-    rgb.get_pixels(OIIO::ROI(0, image.width, 0, image.height, 0, 1, 0, 3), OIIO::TypeDesc::FLOAT,
-                   &image.rgb[std::size_t(image.height - 1) * image.width * 3], OIIO::AutoStride, -rowStride);
+    float* lastRow = &image.rgb[std::size_t(image.height - 1) * image.width * 3];
+    const OIIO::ROI roi(0, image.width, 0, image.height, 0, 1, 0, 3);
+    if (buffer.spec().nchannels == 3) {  // RGB already (HDR, most EXR): one copy, flipped
+        buffer.get_pixels(roi, OIIO::TypeDesc::FLOAT, lastRow, OIIO::AutoStride, -rowStride);
+    } else {
+        const int order[] = {0, spec.nchannels >= 3 ? 1 : 0, spec.nchannels >= 3 ? 2 : 0};
+        const float fill[] = {0, 0, 0};
+        OIIO::ImageBufAlgo::channels(buffer, 3, order, fill).get_pixels(roi, OIIO::TypeDesc::FLOAT, lastRow, OIIO::AutoStride,
+                                                                         -rowStride);
+    }
     return image;
 }
 

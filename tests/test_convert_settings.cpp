@@ -1,0 +1,101 @@
+// A panorama named in the settings ([[environments]] panorama = ...): converted on the
+// first run, from the texture cache on the next, and a bad one still leaves a picture.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+
+#include <sys/wait.h>
+
+#include "convert_inputs.hpp"
+#include "headless.hpp"
+
+using namespace spheremap;
+using namespace spheremap::testing;
+
+namespace {
+
+namespace fs = std::filesystem;
+
+class PanoramaSetting : public ::testing::Test {
+protected:
+    void SetUp() override
+    {
+        Headless probe("surfaceless", {8, 8});
+        SPHEREMAP_REQUIRE(probe);
+        dir = fs::temp_directory_path() /
+              ("spheremap-panorama-" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+        fs::remove_all(dir);
+        fs::create_directories(dir);
+    }
+    void TearDown() override { fs::remove_all(dir); }
+
+    // Renders one frame with `config`, roughness on; returns the exit status, stderr in `err`.
+    int render(const std::string& config, std::string& err)
+    {
+        std::ofstream(dir / "config.toml") << config;
+        const std::string command = "SPHEREMAP_CACHE=" + (dir / "cache").string() + " " + SPHEREMAP_BINARY +
+                                    " render --display surfaceless --size 96x72 --strict --roughness true --config " +
+                                    (dir / "config.toml").string() + " --output " + (dir / "frame.png").string() +
+                                    " >/dev/null 2>" + (dir / "err.txt").string();
+        const int status = std::system(command.c_str());
+        std::ifstream in(dir / "err.txt");
+        err.assign(std::istreambuf_iterator<char>(in), {});
+        return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    }
+
+    std::map<std::string, fs::file_time_type> cacheEntries() const
+    {
+        std::map<std::string, fs::file_time_type> entries;
+        std::error_code error;
+        for (const auto& entry : fs::directory_iterator(dir / "cache", error)) entries[entry.path().string()] = entry.last_write_time();
+        return entries;
+    }
+
+    double litShare() const
+    {
+        const Image picture = decodeImageFile(dir / "frame.png");
+        long lit = 0;
+        for (int y = 0; y < picture.height; ++y)
+            for (int x = 0; x < picture.width; ++x)
+                lit += picture.pixel(x, y)[0] + picture.pixel(x, y)[1] + picture.pixel(x, y)[2] > 120;
+        return double(lit) / (picture.width * picture.height);
+    }
+
+    fs::path dir;
+};
+
+const char* kConfig =
+    "[[environments]]\nname = \"hall\"\npanorama = \"hall.hdr\"\nexposure = \"auto\"\nyaw = 30\nroughness = 12\n";
+
+TEST_F(PanoramaSetting, ConvertedOnceThenFromTheCache)
+{
+    writeFloatImage(dir / "hall.hdr", equirectOf([](glm::vec3 d) { return glm::vec3(d.y > 0 ? 3.0f : 0.4f, 1.0f, 0.5f); }, 256));
+    std::string err;
+    ASSERT_EQ(render(kConfig, err), 0) << err;
+    EXPECT_GT(litShare(), 0.1);
+    const auto first = cacheEntries();
+    EXPECT_GE(first.size(), 2u);  // the sharp and the rough layer (and the mask's entry)
+    const std::string firstFrame = [&] { std::ifstream in(dir / "frame.png", std::ios::binary); return std::string(std::istreambuf_iterator<char>(in), {}); }();
+    ASSERT_EQ(render(kConfig, err), 0) << err;
+    EXPECT_EQ(cacheEntries(), first);  // read, not written again
+    std::ifstream in(dir / "frame.png", std::ios::binary);
+    EXPECT_EQ(std::string(std::istreambuf_iterator<char>(in), {}), firstFrame);
+    // Other settings are another conversion.
+    ASSERT_EQ(render(std::string(kConfig) + "pitch = 10\n", err), 0) << err;
+    EXPECT_EQ(cacheEntries().size(), first.size() + 2);
+}
+
+TEST_F(PanoramaSetting, BadPanoramaLeavesAPicture)
+{
+    writeFloatImage(dir / "hall.hdr", blankImage(300, 100));
+    std::string err;
+    EXPECT_EQ(render(kConfig, err), 3) << err;  // --strict: something fell back
+    EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
+    EXPECT_NE(err.find("hall.hdr"), std::string::npos) << err;
+    EXPECT_NE(err.find("2:1"), std::string::npos) << err;
+    EXPECT_GT(litShare(), 0.1);
+}
+
+}  // namespace
