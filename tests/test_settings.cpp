@@ -304,7 +304,7 @@ TEST(LoadSettingsErrors, UnknownKeyListsTheKnownOnes)
         EXPECT_TRUE(HasSubstr(top, key));
 
     const std::string env = errorFor("[[environments]]\nimage = \"a.png\"\nblur = \"b.png\"\n");
-    EXPECT_TRUE(StartsWith(env, "/cfg/kiosk.toml:3: environments[0].blur: unknown key (known here: name, image, blurred)"));
+    EXPECT_TRUE(StartsWith(env, "/cfg/kiosk.toml:3: environments[0].blur: unknown key (known here: name, image, blurred, panorama, exposure, yaw, pitch, roughness)"));
 }
 
 TEST(LoadSettingsErrors, UnknownTopLevelTable)
