@@ -3,6 +3,7 @@
 // file to both PNGs written, as `spheremap convert` does it.
 #include <chrono>
 #include <cstdlib>
+#include <ctime>
 #include <filesystem>
 #include <iostream>
 #include <numbers>
@@ -44,9 +45,17 @@ int benchConvertCase()
     ConvertRequest request;
     request.inputs = {input.string()};
     request.output = folder;
+    // CPU time too: on a machine others share, wall time says more about them than about this.
+    const auto cpuMs = [] {
+        timespec t{};
+        clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+        return double(t.tv_sec) * 1e3 + double(t.tv_nsec) * 1e-6;
+    };
+    const double cpuStart = cpuMs();
     const auto start = std::chrono::steady_clock::now();
     const int status = runConvert(request);
     const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    std::cout << "cpu-ms " << cpuMs() - cpuStart << " (all threads)\n";
     std::filesystem::remove_all(folder);
     std::cout << "renderer cpu\n";
     std::cout << "median-ms " << ms << std::endl;

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <iostream>
 #include <sstream>
+#include <thread>
 
 #include <CLI/CLI.hpp>
 
@@ -218,8 +219,19 @@ int runConvert(const ConvertRequest& request)
         const std::string stem = outputStem(job.front());
         const fs::path sharpPath = toFile ? fs::path(r.output) : fs::path(r.output) / (stem + ".png");
         const fs::path roughPath = sharpPath.parent_path() / (sharpPath.stem().string() + "-blurred.png");
-        writeImage(sharpPath, loaded.sharp);
-        writeImage(roughPath, loaded.rough);
+        {  // PNG compression is serial: the two layers side by side (the module is loaded by now)
+            std::exception_ptr failure;
+            std::jthread rough([&] {
+                try {
+                    writeImage(roughPath, loaded.rough);
+                } catch (...) {
+                    failure = std::current_exception();
+                }
+            });
+            writeImage(sharpPath, loaded.sharp);
+            rough.join();
+            if (failure) std::rethrow_exception(failure);
+        }
         const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
         char exposure[64];
         if (loaded.hdr) std::snprintf(exposure, sizeof exposure, "exposure %+.2f EV%s", double(ev), r.options.exposureEV ? "" : " (auto)");
