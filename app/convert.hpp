@@ -99,6 +99,7 @@ struct ConvertOptions {
     float roughnessDegrees = 8.0f;  // the lobe's angular width (sigma)
     std::optional<float> exposureEV;  // HDR only; empty: auto
     int threads = 0;             // 0: by the machine
+    bool confinedDecode = false;  // decode in the confined child (app/decoder.hpp): the kiosk's settings
 };
 
 // Linear RGB sphere map, rows bottom-up (t = 0 first), `size` x `size`.

@@ -11,6 +11,7 @@
 #include <CLI/CLI.hpp>
 
 #include "convert.hpp"
+#include "decoder.hpp"
 #include "errors.hpp"
 
 namespace spheremap {
@@ -99,15 +100,18 @@ struct Loaded {
     long replaced = 0;
 };
 
-FloatImage readInput(const fs::path& path, long& replaced)
+// The command decodes in this process (the user's own file, and the bench's 3 s); the
+// kiosk's settings decode in the confined child like every other image.
+FloatImage readInput(const fs::path& path, bool confined, long& replaced)
 {
-    FloatImage image = loadFloatImage(path);
+    FloatImage image = confined ? decodeFloatImageAtArmsLength(path) : loadFloatImage(path);
     if (image.hdr) replaced += sanitizeHdr(image);
     else decodeSrgb(image);
     return image;
 }
 
-Loaded loadWorld(const std::vector<std::string>& inputs, PanoramaLayout layout, const std::optional<BallCircle>& ball)
+Loaded loadWorld(const std::vector<std::string>& inputs, PanoramaLayout layout, const std::optional<BallCircle>& ball,
+                 bool confined)
 {
     Loaded loaded;
     long replaced = 0;
@@ -116,7 +120,7 @@ Loaded loadWorld(const std::vector<std::string>& inputs, PanoramaLayout layout, 
         std::array<FloatImage, 6> faces;
         const auto paths = facePaths(inputs);
         for (std::size_t i = 0; i < 6; ++i) {
-            faces[i] = readInput(paths[i], replaced);
+            faces[i] = readInput(paths[i], confined, replaced);
             if (faces[i].width != faces[i].height || faces[i].width != faces[0].width)
                 throw InputError(paths[i].string() + ": cube face " + kFaceNames[i] + " is " + std::to_string(faces[i].width) +
                                  "x" + std::to_string(faces[i].height) + "; all six must be square and of one size");
@@ -125,7 +129,7 @@ Loaded loadWorld(const std::vector<std::string>& inputs, PanoramaLayout layout, 
         loaded.width = faces[0].width, loaded.height = faces[0].height, loaded.hdr = faces[0].hdr;
         loaded.world = cubeEnvironment(std::move(faces));
     } else {
-        FloatImage image = readInput(name, replaced);
+        FloatImage image = readInput(name, confined, replaced);
         loaded.width = image.width, loaded.height = image.height, loaded.hdr = image.hdr;
         loaded.layout = ball ? PanoramaLayout::MirrorBall : layout;
         if (loaded.layout == PanoramaLayout::Auto) loaded.layout = layoutFromShape(image.width, image.height);
@@ -161,7 +165,7 @@ Loaded loadWorld(const std::vector<std::string>& inputs, PanoramaLayout layout, 
 ConvertedLayers convertInputs(const std::vector<std::string>& inputs, PanoramaLayout layout,
                               const std::optional<BallCircle>& ball, const ConvertOptions& options)
 {
-    const Loaded loaded = loadWorld(inputs, layout, ball);
+    const Loaded loaded = loadWorld(inputs, layout, ball, options.confinedDecode);
     const LinearMap sharp = renderSharpMap(*loaded.world, options);
     const LinearMap rough = renderRoughMap(*loaded.world, options);
     ConvertedLayers out;

@@ -390,6 +390,24 @@ Image decodeImageAtArmsLength(const fs::path& file)
     return decodeImageInChild(decoderSetting().executable, file, DecoderLimits{}, misbehaviourFromEnvironment());
 }
 
+FloatImage decodeFloatImageAtArmsLength(const fs::path& file)
+{
+    if (!childDecoderEnabled()) return loadFloatImage(file);
+    std::vector<std::uint8_t> payload;
+    const ReplyHeader header = runChild(decoderSetting().executable, "float-image", file, DecoderLimits{},
+                                        misbehaviourFromEnvironment(), payload, [](const ReplyHeader& h) {
+        return h.first >= 1 && h.second >= 1 && h.first <= std::uint64_t(kMaxDecodedSide) &&
+               h.second <= std::uint64_t(kMaxDecodedSide) && h.payloadBytes == h.first * h.second * 3 * sizeof(float);
+    });
+    FloatImage image;
+    image.width = int(header.first);
+    image.height = int(header.second);
+    image.hdr = header.flags & 1;
+    image.rgb.resize(payload.size() / sizeof(float));
+    std::memcpy(image.rgb.data(), payload.data(), payload.size());
+    return image;
+}
+
 Mesh loadNamedMeshAtArmsLength(const std::string& nameOrPath)
 {
     const bool builtIn = nameOrPath == "sphere" || nameOrPath == "torus" || nameOrPath == "torus-knot";
@@ -419,6 +437,12 @@ int runDecoderChild(int argc, char** argv)
             const Image image = decodeImageFile(file);
             return reply(Status::Ok, std::uint64_t(image.width), std::uint64_t(image.height), 0,
                          {{image.rgba.data(), image.rgba.size()}});
+        }
+        if (kind == "float-image") {
+            configureImageLibrary(1);
+            const FloatImage image = loadFloatImage(file);
+            return reply(Status::Ok, std::uint64_t(image.width), std::uint64_t(image.height), image.hdr ? 1 : 0,
+                         {{image.rgb.data(), image.rgb.size() * sizeof(float)}});
         }
         if (kind == "mesh") {
             const Mesh mesh = makeNamedMesh(file);

@@ -34,6 +34,8 @@ bool childDecoderEnabled();
 // $SPHEREMAP_DECODER_TEST (crash, spin, sleep or flood; for tests only) makes the child
 // misbehave instead of decoding, to show what the show does then.
 Image decodeImageAtArmsLength(const std::filesystem::path& file);
+// Float RGB (app/convert.hpp's panoramas), the same way: loadFloatImage in the child.
+FloatImage decodeFloatImageAtArmsLength(const std::filesystem::path& file);
 // A built-in name (sphere, torus, torus-knot) is made here; a file is decoded in a child.
 Mesh loadNamedMeshAtArmsLength(const std::string& nameOrPath);
 

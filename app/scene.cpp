@@ -37,6 +37,7 @@ EnvironmentImages loadPanoramaEnvironment(const EnvironmentSource& source, const
 {
     ConvertOptions options;
     options.exposureEV = source.exposure;
+    options.confinedDecode = true;
     options.yawDegrees = source.yaw, options.pitchDegrees = source.pitch, options.roughnessDegrees = source.roughness;
     try {
         PanoramaLayers layers = loadPanorama(source.panorama, options);

@@ -32,10 +32,10 @@ protected:
     void TearDown() override { fs::remove_all(dir); }
 
     // Renders one frame with `config`, roughness on; returns the exit status, stderr in `err`.
-    int render(const std::string& config, std::string& err)
+    int render(const std::string& config, std::string& err, const std::string& environment = "")
     {
         std::ofstream(dir / "config.toml") << config;
-        const std::string command = "SPHEREMAP_CACHE=" + (dir / "cache").string() + " " + SPHEREMAP_BINARY +
+        const std::string command = environment + " SPHEREMAP_CACHE=" + (dir / "cache").string() + " " + SPHEREMAP_BINARY +
                                     " render --display surfaceless --size 96x72 --strict --roughness true --config " +
                                     (dir / "config.toml").string() + " --output " + (dir / "frame.png").string() +
                                     " >/dev/null 2>" + (dir / "err.txt").string();
@@ -95,6 +95,17 @@ TEST_F(PanoramaSetting, BadPanoramaLeavesAPicture)
     EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
     EXPECT_NE(err.find("hall.hdr"), std::string::npos) << err;
     EXPECT_NE(err.find("2:1"), std::string::npos) << err;
+    EXPECT_GT(litShare(), 0.1);
+}
+
+// The panorama is decoded by the confined child: a decoder that crashes costs one line
+// naming the file, and the built-in map is shown.
+TEST_F(PanoramaSetting, DecodedAtArmsLength)
+{
+    writeFloatImage(dir / "hall.hdr", equirectOf([](glm::vec3 d) { return glm::vec3(d.y > 0 ? 3.0f : 0.4f); }, 64));
+    std::string err;
+    EXPECT_EQ(render(kConfig, err, "SPHEREMAP_DECODER_TEST=crash"), 3) << err;
+    EXPECT_NE(err.find("hall.hdr"), std::string::npos) << err;
     EXPECT_GT(litShare(), 0.1);
 }
 
