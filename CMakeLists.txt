@@ -90,6 +90,11 @@ add_library(spheremap_app STATIC
   app/log.cpp
   app/check.cpp
   app/reload.cpp
+  app/convert_source.cpp
+  app/convert_map.cpp
+  app/convert_command.cpp
+  app/convert_bench.cpp
+  app/convert_panorama.cpp
   ${CMAKE_BINARY_DIR}/generated/shaders.cpp)
 target_include_directories(spheremap_app PUBLIC app)
 # spheremap --version: the project's version and, built from a git checkout, `git describe`

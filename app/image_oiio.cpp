@@ -158,6 +158,66 @@ Image load(const std::string& name)
     return oiio::decodeChecked(name, *input);
 }
 
+// The same checks and reduction as load(), kept in float and unclamped: HDR stays linear
+// light for app/convert*.cpp, which does its own exposure and tone curve.
+FloatImage loadFloat(const std::string& name)
+{
+    const QuietStderr quiet;
+    auto input = OIIO::ImageInput::open(name);
+    if (!input)
+        throw InputError(name + ": cannot read image: " + firstLine(OIIO::geterror()) +
+                         " (use a PNG, JPEG, EXR, HDR or TIFF file)");
+    const OIIO::ImageSpec spec = input->spec();
+    checkBudget(name, *input, spec);
+    const int factor = (std::max(spec.width, spec.height) + kMaxDecodedSide - 1) / kMaxDecodedSide;
+    const bool rowByRow = readsRowByRow(*input, spec);
+    if (factor == 1 && spec.nchannels == 3) {  // RGB at its size (most HDR and EXR): read straight in, flipped
+        FloatImage image;
+        image.width = spec.width, image.height = spec.height, image.hdr = spec.format.is_floating_point();
+        image.rgb.resize(std::size_t(image.width) * image.height * 3);
+        const auto rowStride = OIIO::stride_t(image.width) * 3 * OIIO::stride_t(sizeof(float));
+        if (!input->read_image(0, 0, 0, 3, OIIO::TypeDesc::FLOAT, &image.rgb[std::size_t(image.height - 1) * image.width * 3],
+                               OIIO::AutoStride, -rowStride) ||
+            input->has_error())
+            throw InputError(name + ": image data is damaged or truncated: " + firstLine(input->geterror()) +
+                             " (re-export the file)");
+        return image;
+    }
+    OIIO::ImageBuf buffer;
+    if (factor > 1 && rowByRow) {
+        buffer = readReduced<float, double>(name, *input, spec, factor);
+    } else {
+        buffer.reset(OIIO::ImageSpec(spec.width, spec.height, spec.nchannels, OIIO::TypeDesc::FLOAT));
+        if (!input->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, buffer.localpixels()))
+            throw InputError(name + ": image data is damaged or truncated: " + firstLine(input->geterror()) +
+                             " (re-export the file)");
+    }
+    if (input->has_error())
+        throw InputError(name + ": image data is damaged or truncated: " + firstLine(input->geterror()) +
+                         " (re-export the file)");
+    if (factor > 1 && !rowByRow)
+        buffer = OIIO::ImageBufAlgo::resize(buffer, "box", 0.0f,
+                                            OIIO::ROI(0, (spec.width + factor - 1) / factor, 0,
+                                                      (spec.height + factor - 1) / factor, 0, 1, 0, spec.nchannels));
+    FloatImage image;
+    image.width = buffer.spec().width;
+    image.height = buffer.spec().height;
+    image.hdr = spec.format.is_floating_point();
+    image.rgb.resize(std::size_t(image.width) * image.height * 3);
+    const auto rowStride = OIIO::stride_t(image.width) * 3 * OIIO::stride_t(sizeof(float));
+    float* lastRow = &image.rgb[std::size_t(image.height - 1) * image.width * 3];
+    const OIIO::ROI roi(0, image.width, 0, image.height, 0, 1, 0, 3);
+    if (buffer.spec().nchannels == 3) {  // RGB already (HDR, most EXR): one copy, flipped
+        buffer.get_pixels(roi, OIIO::TypeDesc::FLOAT, lastRow, OIIO::AutoStride, -rowStride);
+    } else {
+        const int order[] = {0, spec.nchannels >= 3 ? 1 : 0, spec.nchannels >= 3 ? 2 : 0};
+        const float fill[] = {0, 0, 0};
+        OIIO::ImageBufAlgo::channels(buffer, 3, order, fill).get_pixels(roi, OIIO::TypeDesc::FLOAT, lastRow, OIIO::AutoStride,
+                                                                         -rowStride);
+    }
+    return image;
+}
+
 void write(const std::string& name, const Image& image)
 {
     auto output = OIIO::ImageOutput::create(name);
@@ -170,6 +230,19 @@ void write(const std::string& name, const Image& image)
                                         OIIO::AutoStride, -rowBytes);
     if (!ok || !output->close())
         throw InputError(name + ": cannot write image: " + firstLine(output->geterror()));
+}
+
+void writeFloat(const std::string& name, const FloatImage& image)
+{
+    auto output = OIIO::ImageOutput::create(name);
+    const OIIO::ImageSpec spec(image.width, image.height, 3, OIIO::TypeDesc::FLOAT);
+    if (!output || !output->open(name, spec))
+        throw InputError(name + ": cannot write image: " + firstLine(OIIO::geterror()) +
+                         " (check the folder exists and is writable)");
+    const auto rowStride = OIIO::stride_t(image.width) * 3 * OIIO::stride_t(sizeof(float));
+    const bool ok = output->write_image(OIIO::TypeDesc::FLOAT, &image.rgb[std::size_t(image.height - 1) * image.width * 3],
+                                        OIIO::AutoStride, -rowStride);
+    if (!ok || !output->close()) throw InputError(name + ": cannot write image: " + firstLine(output->geterror()));
 }
 
 // The codec's functions report errors as strings: nothing throws across the module edge.
@@ -193,6 +266,12 @@ const ImageCodec kCodec{
     [](int threads) {
         OIIO::attribute("threads", threads);
         OIIO::attribute("exr_threads", threads);
+    },
+    [](const std::string& path, FloatImage& out, std::string& error) {
+        return guarded(error, [&] { out = loadFloat(path); });
+    },
+    [](const std::string& path, const FloatImage& image, std::string& error) {
+        return guarded(error, [&] { writeFloat(path, image); });
     },
 };
 

@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include "bake.hpp"
+#include "convert.hpp"
 #include "decoder.hpp"
 #include "install_paths.hpp"
 
@@ -33,6 +34,13 @@ void reportFallback(const Warn& warn, const InputError& error, const std::string
     warn(std::string(error.what()) + "; " + instead);
 }
 
+// What a panorama is converted with: a change means converting again.
+std::string panoramaOptions(const EnvironmentSource& source)
+{
+    return (source.exposure ? std::to_string(*source.exposure) : std::string("auto")) + "," +
+           std::to_string(source.yaw) + "," + std::to_string(source.pitch) + "," + std::to_string(source.roughness);
+}
+
 // Path, device, inode, size and mtime: a file replaced or rewritten reads differently.
 std::string fileIdentity(const std::filesystem::path& path)
 {
@@ -45,7 +53,27 @@ std::string fileIdentity(const std::filesystem::path& path)
 
 std::string environmentIdentity(const EnvironmentSource& source)
 {
-    return source.name + "|" + fileIdentity(source.sharp) + fileIdentity(source.blurred);
+    return source.name + "|" + fileIdentity(source.sharp) + fileIdentity(source.blurred) +
+           fileIdentity(source.panorama) + panoramaOptions(source);
+}
+
+// A panorama: converted (app/convert.hpp) on first load, from the texture cache after that.
+EnvironmentImages loadPanoramaEnvironment(const EnvironmentSource& source, const Warn& warn)
+{
+    ConvertOptions options;
+    options.exposureEV = source.exposure;
+    options.confinedDecode = true;
+    options.yawDegrees = source.yaw, options.pitchDegrees = source.pitch, options.roughnessDegrees = source.roughness;
+    try {
+        PanoramaLayers layers = loadPanorama(source.panorama, options);
+        if (layers.replacedPixels > 0)
+            warn(source.panorama.string() + ": " + std::to_string(layers.replacedPixels) +
+                 " pixels were NaN, infinite or negative; set to 0");
+        return {std::move(layers.sharp), std::move(layers.rough)};
+    } catch (const InputError& e) {
+        reportFallback(warn, e, "showing the built-in environment for '" + source.name + "'");
+        return fallbackEnvironment();
+    }
 }
 
 }  // namespace
@@ -77,6 +105,7 @@ EnvironmentImages fallbackEnvironment()
 
 EnvironmentImages loadEnvironment(const EnvironmentSource& source, const Warn& warn)
 {
+    if (!source.panorama.empty()) return loadPanoramaEnvironment(source, warn);
     EnvironmentImages images;
     try {
         images.sharp = loadImage(source.sharp);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cmath>
 #include <cstring>
 #include <sstream>
 
@@ -275,6 +276,23 @@ void readInput(Reader& top, const std::filesystem::path& origin, Settings& setti
     readButtons(top, origin, settings, mistakes);
 }
 
+// panorama = "hall.hdr", with exposure (EV or "auto"), yaw, pitch and roughness (degrees).
+void readPanorama(Reader& reader, const toml::table& table, EnvironmentSource& source)
+{
+    reader.path("panorama", source.panorama);
+    if (const toml::node* exposure = table.get("exposure"); exposure && exposure->is_string()) {
+        std::string automatic;
+        reader.string("exposure", automatic, {"auto"});
+    } else {
+        double ev = std::nan("");
+        reader.number("exposure", ev, -30.0, 30.0);
+        if (!std::isnan(ev)) source.exposure = float(ev);
+    }
+    reader.number("yaw", source.yaw, -360.0, 360.0);
+    reader.number("pitch", source.pitch, -90.0, 90.0);
+    reader.number("roughness", source.roughness, 0.5, 90.0);
+}
+
 void readEnvironments(Reader& top, const std::filesystem::path& origin, Settings& settings,
                       std::vector<SettingsMistake>& mistakes)
 {
@@ -292,11 +310,15 @@ void readEnvironments(Reader& top, const std::filesystem::path& origin, Settings
         reader.string("name", source.name);
         reader.path("image", source.sharp);
         reader.path("blurred", source.blurred);
+        readPanorama(reader, table, source);
         reader.rejectUnknown();
-        if (source.sharp.empty() && reader.valueMistakes() == 0)
-            reader.mistake(table, "image", "missing (the sphere-map file to show)", "that environment is left out");
+        if (source.sharp.empty() && source.panorama.empty() && reader.valueMistakes() == 0)
+            reader.mistake(table, "image", "missing (the sphere-map file to show, or a panorama = to convert)",
+                           "that environment is left out");
+        if (!source.sharp.empty() && !source.panorama.empty())
+            reader.mistake(keyNode(table, "panorama"), "panorama", "give either image or panorama, not both", "that environment is left out");
         if (reader.valueMistakes() != 0) continue;
-        if (source.name.empty()) source.name = source.sharp.stem().string();
+        if (source.name.empty()) source.name = (source.sharp.empty() ? source.panorama : source.sharp).stem().string();
         sources.push_back(source);
     }
     // None usable: the defaults, which at least show something.
