@@ -71,6 +71,8 @@ add_library(spheremap_app STATIC
   app/mesh_io.cpp
   app/mesh_obj.cpp
   app/mesh_gltf.cpp
+  app/mesh_gltf_meshopt.cpp
+  app/mesh_assimp.cpp
   app/bake.cpp
   app/worlds.cpp
   app/show.cpp
@@ -91,9 +93,17 @@ add_library(spheremap_app STATIC
 target_include_directories(spheremap_app PUBLIC app)
 # The child decoder's system-call filter (app/decoder.hpp).
 pkg_check_modules(SECCOMP REQUIRED IMPORTED_TARGET libseccomp)
+# Model formats beyond OBJ and glTF, and glTF's meshopt compression (app/mesh_assimp.cpp).
+find_package(assimp REQUIRED)
+find_package(meshoptimizer REQUIRED)
+find_package(nlohmann_json REQUIRED)
+# libtinygltf before assimp, always: assimp's libdraco exports a tinygltf of its own, of
+# another layout, and the first library loaded wins (tests/test_mesh_formats.cpp checks).
+target_link_libraries(spheremap_app PUBLIC TinyGLTF::TinyGLTF)
 target_link_libraries(spheremap_app PUBLIC
   PkgConfig::SECCOMP glm::glm tomlplusplus::tomlplusplus CLI11::CLI11
-  tinyobjloader::tinyobjloader TinyGLTF::TinyGLTF Threads::Threads ${CMAKE_DL_LIBS})
+  tinyobjloader::tinyobjloader TinyGLTF::TinyGLTF Threads::Threads ${CMAKE_DL_LIBS}
+  assimp::assimp meshoptimizer::meshoptimizer nlohmann_json::nlohmann_json)
 
 # OpenImageIO lives in a module loaded on first use (app/image_codec.hpp says why).
 include(GNUInstallDirs)

@@ -42,6 +42,12 @@ Mesh finish(Mesh mesh, const std::filesystem::path& path);
 // (and, for glTF, the folder its buffers are confined to).
 Mesh readObj(std::string_view text, const std::filesystem::path& path);
 Mesh readGltf(const std::string& bytes, const std::filesystem::path& path, bool binary);
+// FBX, DAE, STL, PLY, 3DS and Draco-compressed glTF through assimp; other files the model
+// names are read only from its folder.
+Mesh readAssimp(std::string bytes, const std::filesystem::path& path);
+
+// The file extensions assimp reads for us, lower case with the dot.
+bool readByAssimp(const std::string& extension);
 
 // Deepest [ / { nesting in JSON text, strings skipped; stops counting past `limit`.
 int jsonDepth(std::string_view json, int limit);

@@ -15,10 +15,11 @@
 #include <glm/gtc/matrix_transform.hpp>
 #include <glm/gtc/quaternion.hpp>
 #include <glm/gtc/type_ptr.hpp>
+#include <nlohmann/json.hpp>
 #include <tiny_gltf.h>
 
 #include "errors.hpp"
-#include "mesh_formats.hpp"
+#include "mesh_gltf_extensions.hpp"
 
 namespace spheremap::mesh_formats {
 
@@ -146,15 +147,33 @@ struct Elements {
     glm::dvec3 vec3(std::size_t i) const { return {get(i, 0), get(i, 1), get(i, 2)}; }
 };
 
+// `bytes` bytes at `offset` into buffer view `id`, checked to lie inside it and its buffer.
+const unsigned char* viewBytes(const tinygltf::Model& model, int id, std::size_t offset, std::size_t bytes,
+                               const fs::path& path, const std::string& what)
+{
+    auto check = [&](bool ok, const std::string& problem) {
+        if (!ok) fail(path, what + " " + problem, kFix);
+    };
+    check(id >= 0 && std::size_t(id) < model.bufferViews.size(), "has no buffer view");
+    const tinygltf::BufferView& view = model.bufferViews[std::size_t(id)];
+    check(view.buffer >= 0 && std::size_t(view.buffer) < model.buffers.size(), "has no buffer");
+    const std::vector<unsigned char>& buffer = model.buffers[std::size_t(view.buffer)].data;
+    check(view.byteOffset <= buffer.size() && view.byteLength <= buffer.size() - view.byteOffset,
+          "has a buffer view past the end of its buffer");
+    check(offset <= view.byteLength && bytes <= view.byteLength - offset, "reads past the end of its buffer view");
+    return buffer.data() + view.byteOffset + offset;
+}
+
+// Accessor `id` of glTF type `type`, checked to lie inside its buffer view and buffer. A
+// sparse one is made dense in `storage` (its base, or zeros, with the listed elements replaced).
 Elements elements(const tinygltf::Model& model, int id, int type, bool isIndex, const fs::path& path,
-                  const std::string& what)
+                  const std::string& what, std::vector<std::vector<unsigned char>>& storage)
 {
     auto check = [&](bool ok, const std::string& problem) {
         if (!ok) fail(path, what + " " + problem, kFix);
     };
     check(id >= 0 && std::size_t(id) < model.accessors.size(), "names a missing accessor");
     const tinygltf::Accessor& a = model.accessors[std::size_t(id)];
-    if (a.sparse.isSparse) fail(path, what + " is sparse", "re-export without sparse accessors");
     check(a.type == type, "has the wrong accessor type");
     const int c = a.componentType;
     check(isIndex ? c == TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE || c == TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT ||
@@ -162,28 +181,55 @@ Elements elements(const tinygltf::Model& model, int id, int type, bool isIndex, 
                   : c == TINYGLTF_COMPONENT_TYPE_FLOAT ||
                         (c >= TINYGLTF_COMPONENT_TYPE_BYTE && c <= TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT),
           "has unsupported component type " + std::to_string(c));
-    check(a.bufferView >= 0 && std::size_t(a.bufferView) < model.bufferViews.size(), "has no buffer view");
-    const tinygltf::BufferView& view = model.bufferViews[std::size_t(a.bufferView)];
-    check(view.buffer >= 0 && std::size_t(view.buffer) < model.buffers.size(), "has no buffer");
-    const std::vector<unsigned char>& buffer = model.buffers[std::size_t(view.buffer)].data;
     const auto componentSize = std::size_t(tinygltf::GetComponentSizeInBytes(std::uint32_t(c)));
     const auto size = componentSize * std::size_t(tinygltf::GetNumComponentsInType(std::uint32_t(type)));
-    // Overlapping elements: the library would read them, and draw a collapsed shape.
-    if (view.byteStride != 0 && view.byteStride < size)
-        fail(path,
-             what + " has byteStride " + std::to_string(view.byteStride) + ", smaller than its " +
-                 std::to_string(size) + "-byte elements",
-             kFix);
-    const int stride = a.ByteStride(view);
-    check(stride > 0, "has an invalid byte stride");
-    // Written so nothing overflows: the view fits the buffer, the elements fit the view.
-    check(view.byteOffset <= buffer.size() && view.byteLength <= buffer.size() - view.byteOffset,
-          "has a buffer view past the end of its buffer");
-    const std::size_t room = view.byteLength - std::min(a.byteOffset, view.byteLength);
-    check(a.count == 0 || (size <= room && a.count - 1 <= (room - size) / std::size_t(stride)),
-          "reads past the end of its buffer view");
-    const unsigned char* data = buffer.data() + view.byteOffset + a.byteOffset;
-    return Elements{data, std::size_t(stride), a.count, componentSize, c, a.normalized};
+    Elements dense{nullptr, size, a.count, componentSize, c, a.normalized};
+    if (a.bufferView >= 0 || !a.sparse.isSparse) {
+        check(a.bufferView >= 0 && std::size_t(a.bufferView) < model.bufferViews.size(), "has no buffer view");
+        const tinygltf::BufferView& view = model.bufferViews[std::size_t(a.bufferView)];
+        // Overlapping elements: the library would read them, and draw a collapsed shape.
+        if (view.byteStride != 0 && view.byteStride < size)
+            fail(path,
+                 what + " has byteStride " + std::to_string(view.byteStride) + ", smaller than its " +
+                     std::to_string(size) + "-byte elements",
+                 kFix);
+        const int stride = a.ByteStride(view);
+        check(stride > 0, "has an invalid byte stride");
+        // Written so nothing overflows: the elements fit the view.
+        const std::size_t room = view.byteLength - std::min(a.byteOffset, view.byteLength);
+        check(a.count == 0 || (size <= room && a.count - 1 <= (room - size) / std::size_t(stride)),
+              "reads past the end of its buffer view");
+        dense.stride = std::size_t(stride);
+        dense.data = a.count == 0 ? nullptr : viewBytes(model, a.bufferView, a.byteOffset, room, path, what);
+    }
+    if (!a.sparse.isSparse) return dense;
+
+    // Sparse: count indices (u8/u16/u32) and as many replacement elements.
+    check(a.count <= kMaxVertices && a.sparse.count >= 0 && std::size_t(a.sparse.count) <= a.count,
+          "has an invalid sparse count");
+    const auto replaced = std::size_t(a.sparse.count);
+    const int ic = a.sparse.indices.componentType;
+    check(ic == TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE || ic == TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT ||
+              ic == TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT,
+          "has sparse indices of unsupported type " + std::to_string(ic));
+    const auto indexSize = std::size_t(tinygltf::GetComponentSizeInBytes(std::uint32_t(ic)));
+    check(a.sparse.indices.byteOffset >= 0 && a.sparse.values.byteOffset >= 0, "has a negative sparse offset");
+    const Elements indices{viewBytes(model, a.sparse.indices.bufferView, std::size_t(a.sparse.indices.byteOffset),
+                                     replaced * indexSize, path, what + " sparse indices"),
+                           indexSize, replaced, indexSize, ic, false};
+    const unsigned char* values = viewBytes(model, a.sparse.values.bufferView, std::size_t(a.sparse.values.byteOffset),
+                                            replaced * size, path, what + " sparse values");
+    std::vector<unsigned char>& bytes = storage.emplace_back(a.count * size, 0);
+    if (dense.data)
+        for (std::size_t i = 0; i < a.count; ++i) std::memcpy(bytes.data() + i * size, dense.data + i * dense.stride, size);
+    for (std::size_t k = 0; k < replaced; ++k) {
+        const auto i = std::size_t(indices.get(k, 0));
+        check(i < a.count, "has sparse index " + std::to_string(i) + " past its " + std::to_string(a.count) + " elements");
+        std::memcpy(bytes.data() + i * size, values + k * size, size);
+    }
+    dense.data = bytes.data();
+    dense.stride = size;
+    return dense;
 }
 
 glm::dmat4 nodeMatrix(const tinygltf::Node& node)
@@ -203,6 +249,8 @@ struct GltfReader {
     const tinygltf::Model& model;
     const fs::path& path;
     Mesh mesh;
+    std::vector<std::vector<unsigned char>> storage;  // sparse accessors made dense
+    bool reachedPrimitive = false;                    // any mesh at all, triangles or not
 
     std::size_t accessorCount(int id) const  // 0 for a missing one: elements() reports it
     {
@@ -217,25 +265,28 @@ struct GltfReader {
 
     void addPrimitive(const tinygltf::Primitive& prim, const std::string& name, const glm::dmat4& world)
     {
-        if (prim.mode != TINYGLTF_MODE_TRIANGLES) return;  // points, lines and strips are skipped
+        reachedPrimitive = true;
+        const int mode = prim.mode;  // strips and fans become triangles; points and lines are skipped
+        if (mode != TINYGLTF_MODE_TRIANGLES && mode != TINYGLTF_MODE_TRIANGLE_STRIP && mode != TINYGLTF_MODE_TRIANGLE_FAN)
+            return;
         if (attribute(prim, "POSITION") < 0) fail(path, name + " has no POSITION", kFix);
         // The accessors say the sizes: the budget is checked before anything else is read.
         const std::size_t vertices = accessorCount(attribute(prim, "POSITION"));
         const std::size_t corners = prim.indices >= 0 ? accessorCount(prim.indices) : vertices;
-        checkBudget(path, mesh.vertices.size() + vertices, mesh.indices.size() / 3 + corners / 3);
-        const Elements pos =
-            elements(model, attribute(prim, "POSITION"), TINYGLTF_TYPE_VEC3, false, path, name + " POSITION");
+        checkBudget(path, mesh.vertices.size() + vertices, mesh.indices.size() / 3 + corners);
+        const Elements pos = elements(model, attribute(prim, "POSITION"), TINYGLTF_TYPE_VEC3, false, path,
+                                      name + " POSITION", storage);
         Elements normal, uv, index;
         if (int id = attribute(prim, "NORMAL"); id >= 0)
-            normal = elements(model, id, TINYGLTF_TYPE_VEC3, false, path, name + " NORMAL");
+            normal = elements(model, id, TINYGLTF_TYPE_VEC3, false, path, name + " NORMAL", storage);
         if (int id = attribute(prim, "TEXCOORD_0"); id >= 0)
-            uv = elements(model, id, TINYGLTF_TYPE_VEC2, false, path, name + " TEXCOORD_0");
+            uv = elements(model, id, TINYGLTF_TYPE_VEC2, false, path, name + " TEXCOORD_0", storage);
         if (prim.indices >= 0)
-            index = elements(model, prim.indices, TINYGLTF_TYPE_SCALAR, true, path, name + " indices");
+            index = elements(model, prim.indices, TINYGLTF_TYPE_SCALAR, true, path, name + " indices", storage);
         if ((normal.data && normal.count != pos.count) || (uv.data && uv.count != pos.count))
             fail(path, name + " has attributes of different lengths", kFix);
-        const std::size_t count = index.data ? index.count : pos.count;
-        if (count % 3 != 0)
+        const std::size_t count = prim.indices >= 0 ? index.count : pos.count;
+        if (mode == TINYGLTF_MODE_TRIANGLES && count % 3 != 0)
             fail(path, name + " has " + std::to_string(count) + " corners, not whole triangles", kFix);
 
         const std::size_t base = mesh.vertices.size();
@@ -263,18 +314,28 @@ struct GltfReader {
 
         // A mirroring transform turns the winding around; swapping two corners turns it back.
         const bool mirrored = glm::determinant(glm::dmat3(world)) < 0.0;
-        for (std::size_t i = 0; i < count; i += 3) {
+        auto corner = [&](std::size_t i) {
+            const auto v = prim.indices >= 0 ? std::uint32_t(index.get(i, 0)) : std::uint32_t(i);
+            if (v >= pos.count)
+                fail(path,
+                     name + " uses vertex index " + std::to_string(v) + " but has " + std::to_string(pos.count) +
+                         " vertices",
+                     kFix);
+            return v;
+        };
+        // Triangle i of a strip is corners i, i+1, i+2, every other one turned around to keep
+        // the winding; of a fan, corners i+1, i+2 and 0 (glTF 2.0, section 3.7.2.1).
+        const bool list = mode == TINYGLTF_MODE_TRIANGLES;
+        const std::size_t triangles = list ? count / 3 : count >= 3 ? count - 2 : 0;
+        for (std::size_t i = 0; i < triangles; ++i) {
             std::uint32_t t[3];
-            for (std::size_t k = 0; k < 3; ++k) {
-                t[k] = index.data ? std::uint32_t(index.get(i + k, 0)) : std::uint32_t(i + k);
-                if (t[k] >= pos.count)
-                    fail(path,
-                         name + " uses vertex index " + std::to_string(t[k]) + " but has " +
-                             std::to_string(pos.count) + " vertices",
-                         kFix);
-            }
+            if (list) t[0] = corner(3 * i), t[1] = corner(3 * i + 1), t[2] = corner(3 * i + 2);
+            else if (mode == TINYGLTF_MODE_TRIANGLE_FAN) t[0] = corner(i + 1), t[1] = corner(i + 2), t[2] = corner(0);
+            else if (i % 2 == 0) t[0] = corner(i), t[1] = corner(i + 1), t[2] = corner(i + 2);
+            else t[0] = corner(i + 1), t[1] = corner(i), t[2] = corner(i + 2);
+            if (!list && (t[0] == t[1] || t[1] == t[2] || t[0] == t[2])) continue;  // joins strips
             if (mirrored) std::swap(t[1], t[2]);
-            for (std::uint32_t corner : t) mesh.indices.push_back(std::uint32_t(base) + corner);
+            for (std::uint32_t k : t) mesh.indices.push_back(std::uint32_t(base) + k);
         }
     }
 
@@ -319,10 +380,64 @@ struct GltfReader {
 
 }  // namespace
 
-Mesh readGltf(const std::string& bytes, const fs::path& path, bool binary)
+namespace {
+
+// glTF 1.0 (2015) has no "asset.version" 2.x and keeps its meshes in a JSON object.
+bool isGltf1(std::string_view json)
 {
-    if (jsonDepth(jsonText(bytes, binary), kMaxJsonDepth) > kMaxJsonDepth)
+    const nlohmann::json document = nlohmann::json::parse(json, nullptr, false);
+    if (!document.is_object()) return false;
+    const auto asset = document.find("asset");
+    if (asset != document.end() && asset->is_object() && asset->contains("version") && (*asset)["version"].is_string())
+        return (*asset)["version"].get<std::string>().rfind("1.", 0) == 0;
+    const auto meshes = document.find("meshes");
+    return meshes != document.end() && meshes->is_object();
+}
+
+// Every primitive's declared sizes, before anything is decoded or decompressed.
+void checkDeclaredBudget(const tinygltf::Model& model, const fs::path& path)
+{
+    auto count = [&](int id) {
+        return id >= 0 && std::size_t(id) < model.accessors.size() ? model.accessors[std::size_t(id)].count : 0;
+    };
+    std::size_t vertices = 0, corners = 0;
+    for (const tinygltf::Mesh& m : model.meshes)
+        for (const tinygltf::Primitive& prim : m.primitives) {
+            const auto position = prim.attributes.find("POSITION");
+            const std::size_t v = position == prim.attributes.end() ? 0 : count(position->second);
+            vertices += v;
+            corners += prim.indices >= 0 ? count(prim.indices) : v;
+        }
+    checkBudget(path, vertices, corners / 3);
+}
+
+// The nodes no other node names as a child: the roots of every tree in the file.
+std::vector<int> parentlessNodes(const tinygltf::Model& model)
+{
+    std::vector<char> isChild(model.nodes.size(), 0);
+    for (const tinygltf::Node& node : model.nodes)
+        for (int child : node.children)
+            if (child >= 0 && std::size_t(child) < model.nodes.size()) isChild[std::size_t(child)] = 1;
+    std::vector<int> roots;
+    for (std::size_t i = 0; i < model.nodes.size(); ++i)
+        if (!isChild[i]) roots.push_back(int(i));
+    return roots;
+}
+
+}  // namespace
+
+Mesh readGltf(const std::string& fileBytes, const fs::path& path, bool binary)
+{
+    std::string_view json = jsonText(fileBytes, binary);
+    if (jsonDepth(json, kMaxJsonDepth) > kMaxJsonDepth)
         fail(path, "its JSON nests more than " + std::to_string(kMaxJsonDepth) + " levels deep", kFix);
+    if (binary && fileBytes.size() >= 8 && fileBytes.compare(0, 4, "glTF") == 0 && fileBytes[4] == 1)
+        fail(path, "is glTF 1.0 (binary)", "re-export as glTF 2.0");
+    // tinygltf cannot read Draco primitives (their accessors have no buffer views); assimp can.
+    if (mentions(json, "KHR_draco_mesh_compression")) return readAssimp(fileBytes, path);
+    const std::string patched =
+        mentions(json, "EXT_meshopt_compression") ? withMeshoptPlaceholders(fileBytes, json, binary) : std::string();
+    const std::string& bytes = patched.empty() ? fileBytes : patched;
 
     Confinement confinement{fs::absolute(path).parent_path().lexically_normal().string(), {}};
     if (confinement.folder.empty() || confinement.folder.back() != '/') confinement.folder += '/';
@@ -345,18 +460,21 @@ Mesh readGltf(const std::string& bytes, const fs::path& path, bool binary)
     if (!confinement.refused.empty())
         fail(path, "refers to '" + confinement.refused + "', outside the model's folder",
              "keep its buffers and images beside it and name them without .. or a leading /");
+    if ((!ok || model.meshes.empty()) && isGltf1(json)) fail(path, "is glTF 1.0", "re-export as glTF 2.0");
     if (!ok) fail(path, oneLine(error), kFix);
-    for (const std::string& ext : model.extensionsRequired)
-        if (ext == "KHR_draco_mesh_compression" || ext == "EXT_meshopt_compression")
-            fail(path, "needs " + ext + ", which is not supported", "re-export without mesh compression");
+    checkDeclaredBudget(model, path);
+    decodeMeshopt(model, path);
 
-    GltfReader reader{model, path, {}};
-    if (model.scenes.empty()) {
-        for (std::size_t m = 0; m < model.meshes.size(); ++m) reader.addMesh(int(m), glm::dmat4(1.0));
-    } else {
-        const std::size_t scene = model.defaultScene >= 0 ? std::size_t(model.defaultScene) : 0;
-        if (scene >= model.scenes.size()) fail(path, "the default scene does not exist", kFix);
+    GltfReader reader{model, path, {}, {}};
+    const auto scene = std::size_t(std::max(model.defaultScene, 0));
+    if (!model.scenes.empty() && scene >= model.scenes.size()) fail(path, "the default scene does not exist", kFix);
+    if (!model.scenes.empty() && !model.scenes[scene].nodes.empty()) {
         reader.addScene(model.scenes[scene].nodes);
+    } else {
+        // No scene to show: what viewers show, every node tree, or else every mesh as it is.
+        reader.addScene(parentlessNodes(model));
+        if (!reader.reachedPrimitive)
+            for (std::size_t m = 0; m < model.meshes.size(); ++m) reader.addMesh(int(m), glm::dmat4(1.0));
     }
     return std::move(reader.mesh);
 }

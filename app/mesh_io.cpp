@@ -164,18 +164,20 @@ Mesh loadMesh(const std::filesystem::path& path)
 {
     using namespace mesh_formats;
     if (path.empty())
-        throw InputError("mesh: no file named (set mesh to sphere, torus, torus-knot or a .obj, .gltf or .glb file)");
+        throw InputError("mesh: no file named (set mesh to sphere, torus, torus-knot or a model file: .obj, .gltf, .glb, .fbx, .dae, .stl, .ply or .3ds)");
     std::string ext = path.extension().string();
     for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
-    if (ext != ".obj" && ext != ".gltf" && ext != ".glb") {
+    if (ext != ".obj" && ext != ".gltf" && ext != ".glb" && !readByAssimp(ext)) {
         std::error_code ec;
         if (!fs::exists(path, ec)) fail(path, "no such mesh file", "check the path");
-        fail(path, "unknown mesh format '" + ext + "'", "use an .obj, .gltf or .glb file");
+        fail(path, "unknown mesh format '" + ext + "'", "use an .obj, .gltf, .glb, .fbx, .dae, .stl, .ply or .3ds file");
     }
     Mesh mesh;
     {  // the file's bytes are gone before the finishing step needs its memory
-        const std::string bytes = readFileCapped(path, kMaxFileBytes, "mesh file");
-        mesh = ext == ".obj" ? readObj(bytes, path) : readGltf(bytes, path, ext == ".glb");
+        std::string bytes = readFileCapped(path, kMaxFileBytes, "mesh file");
+        if (ext == ".obj") mesh = readObj(bytes, path);
+        else if (ext == ".gltf" || ext == ".glb") mesh = readGltf(bytes, path, ext == ".glb");
+        else mesh = readAssimp(std::move(bytes), path);
     }
     return finish(std::move(mesh), path);
 }

@@ -286,7 +286,7 @@ TEST_F(MeshFile, MissingAndUnknownFiles)
 {
     expectInputError(dir / "missing.obj", "no such mesh file");
     EXPECT_THROW(makeNamedMesh((dir / "missing.gltf").string()), InputError);
-    expectInputError(write("model.stl", "solid"), "unknown mesh format");
+    expectInputError(write("model.xyz", "solid"), "unknown mesh format");
     expectInputError(write("broken.gltf", "{ not json"), "broken.gltf");
     expectInputError(write("broken.glb", "glTF"), "broken.glb");
 }
