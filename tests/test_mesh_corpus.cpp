@@ -93,8 +93,12 @@ protected:
     void SetUp() override
     {
         Headless probe("surfaceless", {8, 8});
-        if (!probe.ok()) SPHEREMAP_SKIP("no headless GL here: " + probe.error);
-        if (!fs::is_directory(kCorpus)) SPHEREMAP_SKIP("assimp-testmodels is not installed (scripts/install-deps)");
+        if (!probe.ok()) {
+            SPHEREMAP_SKIP("no headless GL here: " + probe.error);
+        }
+        if (!fs::is_directory(kCorpus)) {
+            SPHEREMAP_SKIP("assimp-testmodels is not installed (scripts/install-deps)");
+        }
         dir = fs::temp_directory_path() / ("spheremap-corpus-" + std::to_string(std::random_device{}()));
         fs::create_directories(dir);
     }
@@ -134,7 +138,9 @@ protected:
     {
         const auto [status, text] = render(file);
         EXPECT_EQ(status, 0) << name << ": " << text;
-        if (status == 0) EXPECT_GT(objectShare(), 0.002) << name << " shows no object";
+        if (status == 0) {
+            EXPECT_GT(objectShare(), 0.002) << name << " shows no object";
+        }
     }
 
     fs::path dir;
