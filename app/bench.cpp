@@ -25,18 +25,17 @@ double nowMs()
 }
 
 struct CaseResult {
-    double medianMs = 0, firstFrameMs = 0, peakRssMb = 0;
+    double medianMs = 0, cpuMs = 0, firstFrameMs = 0, peakRssMb = 0;
     std::string renderer;
+    std::vector<std::pair<std::string, double>> steps;  // start-up steps, ms since main
     bool ok = false;
 };
 
-// Fork + exec `self bench-case NAME ...`; time exec -> "first-frame" on its stdout.
-CaseResult runCase(const char* self, const std::string& name, const BenchOptions& options,
-                   const std::vector<std::string>& extra = {})
+// Fork + exec `self bench-case DRAWS FLAGS...`; time exec -> "first-frame" on its stdout.
+CaseResult runCase(const char* self, const std::string& draws, const std::vector<std::string>& flags)
 {
-    std::vector<std::string> args{self, "bench-case", name};  // bench's --frames, if any, is forwarded
-    args.insert(args.end(), options.forwarded.begin(), options.forwarded.end());
-    args.insert(args.end(), extra.begin(), extra.end());
+    std::vector<std::string> args{self, "bench-case", draws};
+    args.insert(args.end(), flags.begin(), flags.end());
     std::vector<char*> argv;
     for (auto& a : args) argv.push_back(a.data());
     argv.push_back(nullptr);
@@ -62,7 +61,14 @@ CaseResult runCase(const char* self, const std::string& name, const BenchOptions
         words >> key;
         if (key == "first-frame") result.firstFrameMs = nowMs() - start;
         else if (key == "median-ms") words >> result.medianMs;
+        else if (key == "cpu-ms") words >> result.cpuMs;
         else if (key == "renderer") std::getline(words >> std::ws, result.renderer);
+        else if (key == "step") {
+            std::string name;
+            double ms = 0;
+            words >> name >> ms;
+            result.steps.emplace_back(name, ms);
+        }
     }
     if (in) std::fclose(in);
     int status = 0;
@@ -79,13 +85,25 @@ double median(std::vector<double> values)
     return values.empty() ? 0.0 : values[values.size() / 2];
 }
 
-// A torus of 1000 x 500 quads as an OBJ of 1 million triangles, no normals or UVs (so
-// the loader computes both): the mesh case's model, written where the case can read it.
-std::filesystem::path writeMillionTriangleObj(const std::filesystem::path& folder)
+// The process's user + system CPU time, all threads (llvmpipe rasterises on its own).
+double cpuMs()
 {
-    const int around = 1000, tube = 500;
-    const std::filesystem::path path = folder / "torus-1m.obj";
-    FILE* file = std::fopen(path.c_str(), "w");
+    rusage usage{};
+    getrusage(RUSAGE_SELF, &usage);
+    auto ms = [](const timeval& t) { return double(t.tv_sec) * 1e3 + double(t.tv_usec) / 1e3; };
+    return ms(usage.ru_utime) + ms(usage.ru_stime);
+}
+
+// The bench's meshes: a torus of `around` x `tube` quads, two triangles each, as an OBJ
+// without normals or UVs (so the loader computes both). Deterministic: the same numbers
+// give the same file, byte for byte, so it is written once into `folder` and kept.
+std::filesystem::path writeTorusObj(const std::filesystem::path& folder, int around, int tube)
+{
+    const std::filesystem::path path = folder / ("torus-" + std::to_string(around) + "x" + std::to_string(tube) + ".obj");
+    std::error_code error;
+    if (std::filesystem::is_regular_file(path, error)) return path;
+    const std::filesystem::path partial = path.string() + ".partial";
+    FILE* file = std::fopen(partial.c_str(), "w");
     if (!file) throw InputError(path.string() + ": cannot write the bench mesh (check TMPDIR)");
     const double tau = 2.0 * std::numbers::pi;
     for (int j = 0; j < tube; ++j)
@@ -100,66 +118,161 @@ std::filesystem::path writeMillionTriangleObj(const std::filesystem::path& folde
             std::fprintf(file, "f %d %d %d\nf %d %d %d\n", at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j),
                          at(i + 1, j + 1), at(i, j + 1));
     const bool ok = std::fclose(file) == 0;
-    if (!ok) throw InputError(path.string() + ": cannot write the bench mesh (disk full?)");
+    if (!ok || std::rename(partial.c_str(), path.c_str()) != 0)
+        throw InputError(path.string() + ": cannot write the bench mesh (disk full?)");
     return path;
+}
+
+// bench's own flags with `flag VALUE` in place of any it had (the case's value wins).
+std::vector<std::string> withFlag(std::vector<std::string> flags, const std::string& flag, const std::string& value)
+{
+    for (std::size_t k = 0; k < flags.size();) {
+        if (flags[k] == flag) flags.erase(flags.begin() + long(k), flags.begin() + long(std::min(k + 2, flags.size())));
+        else if (flags[k].rfind(flag + "=", 0) == 0) flags.erase(flags.begin() + long(k));
+        else ++k;
+    }
+    flags.push_back(flag);
+    flags.push_back(value);
+    return flags;
+}
+
+// One row per case, each its own process. `draws` is the child's case (clear, quad or
+// scene), `flags` replace bench's own flags of the same name, `torus` generates a mesh
+// of around x tube quads, and `floor` is the textured-quad case of the same output size
+// that --compare divides by. Add rows here: nothing else needs to change.
+struct BenchCase {
+    const char* name;
+    const char* draws;
+    std::vector<std::pair<std::string, std::string>> flags;
+    const char* floor;
+    const char* what;
+    std::pair<int, int> torus{0, 0};
+};
+
+const std::vector<BenchCase>& benchCases()
+{
+    static const std::vector<BenchCase> cases{
+        {"clear", "clear", {{"--size", "1920x1080"}}, "quad", "glClear only, 1920x1080: the floor of any program"},
+        {"quad-720", "quad", {{"--size", "1280x720"}}, "quad-720", "fullscreen textured quad (1024², linear), 1280x720"},
+        {"quad", "quad", {{"--size", "1920x1080"}}, "quad", "fullscreen textured quad, 1920x1080"},
+        {"quad-4k", "quad", {{"--size", "3840x2160"}}, "quad-4k", "fullscreen textured quad, 3840x2160"},
+        {"scene-720", "scene", {{"--size", "1280x720"}}, "quad-720", "default scene, 1280x720"},
+        {"scene", "scene", {{"--size", "1920x1080"}}, "quad", "default scene (torus knot), 1920x1080"},
+        {"scene-4k", "scene", {{"--size", "3840x2160"}}, "quad-4k", "default scene, 3840x2160"},
+        {"scale-4k", "scene", {{"--size", "3840x2160"}, {"--render-scale", "0.5"}}, "quad-4k",
+         "default scene at 1920x1080, upscaled by GL to 3840x2160"},
+        {"rough", "scene", {{"--size", "1920x1080"}, {"--roughness", "true"}}, "quad", "roughness on, 1920x1080"},
+        {"rot90", "scene", {{"--size", "1920x1080"}, {"--rotation", "90"}}, "quad", "rotation 90, 1920x1080"},
+        {"mesh-100k", "mesh", {{"--size", "1920x1080"}}, "quad", "100k-triangle OBJ torus, 1920x1080", {250, 200}},
+        {"mesh-1m", "mesh", {{"--size", "1920x1080"}}, "quad", "1M-triangle OBJ torus, 1920x1080", {1000, 500}},
+    };
+    return cases;
+}
+
+// Where the bench's meshes are kept: $XDG_CACHE_HOME or ~/.cache, else the temp folder.
+std::filesystem::path meshFolder()
+{
+    const char* xdg = std::getenv("XDG_CACHE_HOME");
+    const char* home = std::getenv("HOME");
+    std::filesystem::path folder = xdg && *xdg ? std::filesystem::path(xdg) : home && *home ? std::filesystem::path(home) / ".cache"
+                                                                               : std::filesystem::temp_directory_path();
+    folder /= "spheremap-bench";
+    std::error_code error;
+    std::filesystem::create_directories(folder, error);
+    if (error) throw InputError(folder.string() + ": cannot make a folder for the bench meshes (" + error.message() + ")");
+    return folder;
+}
+
+const CaseResult* find(const std::vector<CaseResult>& results, const std::string& name)
+{
+    const auto& cases = benchCases();
+    for (std::size_t i = 0; i < cases.size() && i < results.size(); ++i)
+        if (cases[i].name == name) return &results[i];
+    return nullptr;
+}
+
+// What a user needs to pick a board and a scale: which outputs fit a 60 Hz refresh here.
+void printAdvice(const std::vector<CaseResult>& results)
+{
+    const double budget = 1000.0 / 60.0;
+    auto fits = [&](const char* name) {
+        const CaseResult* r = find(results, name);
+        return r && r->medianMs <= budget;
+    };
+    std::printf("At 60 Hz a frame has %.1f ms. On this renderer: 720p %s, 1080p %s, 4K native %s, "
+                "4K at render_scale = 0.5 %s.\n",
+                budget, fits("scene-720") ? "fits" : "misses", fits("scene") ? "fits" : "misses",
+                fits("scene-4k") ? "fits" : "misses", fits("scale-4k") ? "fits" : "misses");
+    const CaseResult *native = find(results, "scene-4k"), *scaled = find(results, "scale-4k"), *quad = find(results, "quad-4k");
+    if (native && scaled && quad)
+        std::printf("4K: render_scale = 0.5 costs %.2fx native; of its %.1f ms the GL upscale pass is about one 4K "
+                    "quad (%.1f ms), which a display plane that scales (atomic KMS) does for nothing.\n",
+                    scaled->medianMs / native->medianMs, scaled->medianMs, quad->medianMs);
 }
 
 }  // namespace
 
 int bench(const char* self, const BenchOptions& options)
 {
-    const char* names[] = {"clear", "quad", "scene", "mesh"};
-    std::string folder = (std::filesystem::temp_directory_path() / "spheremap-bench-XXXXXX").string();
-    if (!mkdtemp(folder.data())) throw InputError(folder + ": cannot make a folder for the bench mesh (check TMPDIR)");
-    const std::filesystem::path meshFile = writeMillionTriangleObj(folder);
-    BenchOptions meshOptions = options;  // bench's own --mesh, if any, gives way to the bench mesh
-    auto& flags = meshOptions.forwarded;
-    for (std::size_t k = 0; k < flags.size();) {
-        if (flags[k] == "--mesh") flags.erase(flags.begin() + long(k), flags.begin() + long(std::min(k + 2, flags.size())));
-        else if (flags[k].rfind("--mesh=", 0) == 0) flags.erase(flags.begin() + long(k));
-        else ++k;
-    }
-    CaseResult results[4];
-    for (int i = 0; i < 4; ++i) {
-        results[i] = i < 3 ? runCase(self, names[i], options)
-                           : runCase(self, names[i], meshOptions, {"--mesh", meshFile.string()});
-        if (!results[i].ok) {
-            std::cerr << "spheremap: bench case '" << names[i] << "' failed (run 'spheremap bench-case "
-                      << names[i] << "' to see why)\n";
-            std::filesystem::remove_all(folder);
+    const auto& cases = benchCases();
+    std::vector<std::string> forwarded;  // bench's own flags but its own options
+    for (const auto& flag : options.forwarded)
+        if (flag != "--compare" && flag != "--steps") forwarded.push_back(flag);
+    std::vector<CaseResult> results;
+    for (const BenchCase& c : cases) {
+        std::vector<std::string> flags = forwarded;  // bench's --frames, if any, is forwarded
+        for (const auto& [flag, value] : c.flags) flags = withFlag(flags, flag, value);
+        if (c.torus.first > 0) flags = withFlag(flags, "--mesh", writeTorusObj(meshFolder(), c.torus.first, c.torus.second).string());
+        results.push_back(runCase(self, c.draws, flags));
+        if (!results.back().ok) {
+            std::cerr << "spheremap: bench case '" << c.name << "' failed (run 'spheremap bench-case " << c.draws;
+            for (const auto& f : flags) std::cerr << " " << f;
+            std::cerr << "' to see why)\n";
             return 1;
         }
     }
-    std::filesystem::remove_all(folder);
-    std::printf("renderer: %s; %d frames per case, medians\n", results[2].renderer.c_str(), options.frames);
-    std::printf("%-8s %12s %16s %14s\n", "case", "ms/frame", "first frame ms", "peak RSS MB");
-    for (int i = 0; i < 4; ++i)
-        std::printf("%-8s %12.2f %16.1f %14.1f\n", names[i], results[i].medianMs, results[i].firstFrameMs,
-                    results[i].peakRssMb);
-    const CaseResult &clear = results[0], &quad = results[1], &scene = results[2];
-    std::printf("scene / quad = %.2fx (target <= 1.3x); first frame %.0f ms (target <= 150); "
-                "RSS scene - clear = %.1f MB (target <= 25)\n",
-                scene.medianMs / quad.medianMs, scene.firstFrameMs, scene.peakRssMb - clear.peakRssMb);
-    std::printf("mesh: a 1-million-triangle OBJ to the first frame in %.0f ms (target <= 3000), peak RSS %.0f MB "
-                "(target <= 400)\n",
-                results[3].firstFrameMs, results[3].peakRssMb);
+    std::printf("renderer: %s; %d frames per case, medians\n", results[0].renderer.c_str(), options.frames);
+    std::printf("%-10s %9s %9s %8s %9s %7s%s  %s\n", "case", "ms/frame", "CPU ms", "max fps", "first ms", "RSS MB",
+                options.compare ? "  x quad" : "", "what");
+    for (std::size_t i = 0; i < cases.size(); ++i) {
+        const CaseResult& r = results[i];
+        std::printf("%-10s %9.2f %9.2f %8.0f %9.1f %7.1f", cases[i].name, r.medianMs, r.cpuMs, 1000.0 / r.medianMs,
+                    r.firstFrameMs, r.peakRssMb);
+        if (options.compare) std::printf("  %6.2fx", r.medianMs / find(results, cases[i].floor)->medianMs);
+        std::printf("  %s\n", cases[i].what);
+    }
+    const CaseResult *clear = find(results, "clear"), *scene = find(results, "scene");
+    std::printf("first frame: scene - clear = %.0f ms (target <= 25); RSS scene - clear = %.1f MB (target <= 25)\n",
+                scene->firstFrameMs - clear->firstFrameMs, scene->peakRssMb - clear->peakRssMb);
+    printAdvice(results);
+    if (options.steps)
+        for (const char* name : {"clear", "scene"}) {
+            std::printf("start-up steps of '%s', ms since main():", name);
+            for (const auto& [step, ms] : find(results, name)->steps) std::printf(" %s %.1f", step.c_str(), ms);
+            std::printf("\n");
+        }
     return 0;
 }
 
 int benchOneCase(const Overrides& overrides, const BenchOptions& options, const OpenDisplay& openDisplay)
 {
+    const double mainStart = nowMs();  // about main(): parsing the flags takes microseconds
+    auto step = [&](const char* name) { std::cout << "step " << name << " " << nowMs() - mainStart << std::endl; };
     Overrides o = overrides;
     if (!o.size) o.size = "1920x1080";
     WarningLog log;
     Settings settings = resolveSettings(o, log.warn());
     if (settings.display == "auto") settings.display = "surfaceless";
-    Session session(settings, openDisplay, log.warn(), o.environment);
+    const std::string& name = options.caseName;
+    if (name != "clear" && name != "quad" && name != "scene" && name != "mesh")
+        throw InputError("bench case '" + name + "': expected clear, quad, scene or mesh");
+    Session session(settings, openDisplay, log.warn(), o.environment, step);
     const GlApi& gl = *session.gl;
     Renderer& renderer = session.stage->renderer();
     const glm::ivec2 size = session.size();
 
     Texture quadTexture;
-    if (options.caseName == "quad") {  // a 1024^2 linear-filtered texture over the whole frame
+    if (name == "quad") {  // a 1024^2 linear-filtered texture over the whole frame
         Image image(1024, 1024);
         for (int y = 0; y < 1024; ++y)
             for (int x = 0; x < 1024; ++x) {
@@ -167,32 +280,39 @@ int benchOneCase(const Overrides& overrides, const BenchOptions& options, const 
                 p[0] = std::uint8_t(x / 4), p[1] = std::uint8_t(y / 4), p[2] = std::uint8_t((x ^ y) & 255), p[3] = 255;
             }
         quadTexture = uploadTexture(gl, image, TextureUse::SphereMap);
-    } else if (options.caseName == "mesh") {
+    } else if (name == "mesh" && log.count > 0) {
         // The built-in object after a warning would time the wrong thing.
-        if (log.count > 0) throw InputError("bench case 'mesh': the mesh did not load (see the line above)");
-    } else if (options.caseName != "clear" && options.caseName != "scene") {
-        throw InputError("bench case '" + options.caseName + "': expected clear, quad, scene or mesh");
+        throw InputError("bench case 'mesh': the mesh did not load (see the line above)");
     }
-    // The mesh case measures its first frame; a few more give its frame time.
-    const int frames = options.caseName == "mesh" ? std::min(options.frames, 5) : options.frames;
-    Show show(session.stage->environmentCount(), settings.rotationSpeed, ShowState{session.startEnvironment});
+    // A mesh case measures its first frame; a few more give its frame time.
+    const int frames = name == "mesh" ? std::min(options.frames, 5) : options.frames;
+    Show show(session.stage->environmentCount(), settings.rotationSpeed,
+              ShowState{session.startEnvironment, settings.startRoughness, false, 0.0});
     std::vector<double> frameMs;
+    double cpuFirstDone = 0;
     for (int frame = 0; frame < frames; ++frame) {
         const double start = nowMs();
-        if (options.caseName == "clear") {
+        if (name == "clear") {
             gl.ClearColor(0.1f, 0.1f, 0.1f, 1.0f);
             gl.Clear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
-        } else if (options.caseName == "quad") {
+        } else if (name == "quad") {
             renderer.drawQuad(quadTexture, size);
         } else {
             session.stage->draw(show.state(), size);
             show.advance(1.0 / settings.fps);
         }
+        if (frame == 0) step("first-draw-issued");
         gl.Finish();  // the frame is done only when the rasteriser is
-        if (frame == 0) std::cout << "first-frame" << std::endl;
-        else frameMs.push_back(nowMs() - start);  // frame 0 includes one-off uploads
+        if (frame == 0) {
+            step("first-frame");
+            std::cout << "first-frame" << std::endl;
+            cpuFirstDone = cpuMs();
+        } else {
+            frameMs.push_back(nowMs() - start);  // frame 0 includes one-off uploads
+        }
     }
     std::cout << "renderer " << renderer.describe() << "\n";
+    std::cout << "cpu-ms " << (frames > 1 ? (cpuMs() - cpuFirstDone) / (frames - 1) : 0.0) << "\n";
     std::cout << "median-ms " << median(frameMs) << std::endl;
     return 0;
 }

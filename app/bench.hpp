@@ -12,11 +12,13 @@ namespace spheremap {
 struct BenchOptions {
     int frames = 60;
     std::string caseName;                // for bench-case: clear, quad, scene or mesh
+    bool compare = false;                // print each case's ratio to the textured quad
+    bool steps = false;                  // print the start-up steps of clear and scene
     std::vector<std::string> forwarded;  // bench's own flags, passed on to each case
 };
 
-// Runs the clear, quad, scene and mesh (a 1-million-triangle OBJ) cases and prints a table
-// and the ratios.
+// Runs every case of the table in bench.cpp and prints their figures, and what they say
+// about which output sizes and render scales fit a 60 Hz refresh here.
 int bench(const char* self, const BenchOptions& options);
 // One case, in the child: prints "first-frame" when frame 0 is done, then its timings.
 int benchOneCase(const Overrides& overrides, const BenchOptions& options, const OpenDisplay& openDisplay);

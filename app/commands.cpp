@@ -33,6 +33,7 @@ void addSceneOptions(CLI::App& command, Overrides& o)
     command.add_option("--fov", o.fov, "Vertical field of view, degrees");
     command.add_option("--fps", o.fps, "Frames per second of the fixed timestep");
     command.add_option("--assets", o.assets, "Folder with the default maps");
+    command.add_option("--render-scale", o.renderScale, "Draw at a fraction of the size (0.25-1), auto, or WIDTHxHEIGHT");
 }
 
 struct RenderOptions {
@@ -215,10 +216,12 @@ int runCommandLine(int argc, char** argv, const Platform& platform)
     CLI::App* benchCommand = app.add_subcommand("bench", "Print frame time, first-frame time and peak RSS");
     addSceneOptions(*benchCommand, overrides);
     benchCommand->add_option("--frames", b.frames, "Frames per case")->check(CLI::Range(3, 100000));
+    benchCommand->add_flag("--compare", b.compare, "Also print each case's ratio to the textured quad of its size");
+    benchCommand->add_flag("--steps", b.steps, "Also print the start-up steps of the clear and scene cases");
     CLI::App* benchCase = app.add_subcommand("bench-case", "One benchmark case (bench runs these)");
     benchCase->group("");  // internal: hidden from --help
     addSceneOptions(*benchCase, overrides);
-    benchCase->add_option("case", b.caseName, "clear, quad or scene")->required();
+    benchCase->add_option("case", b.caseName, "clear, quad, scene or mesh")->required();
     benchCase->add_option("--frames", b.frames, "Frames");
 
     try {

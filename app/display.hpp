@@ -41,6 +41,12 @@ public:
     virtual void handleDeadline() {}
     // Frame-pacing figures, one line; empty where there are none.
     virtual std::string stats() const { return {}; }
+    // True when size() is already the render scale's size and the display hardware (a
+    // scaling plane) shows it at the screen's size: the app then draws at size() with no
+    // upscale pass of its own.
+    virtual bool renderScaleApplied() const { return false; }
+    // The screen's refresh rate, for the auto render scale; 0 where there is none.
+    virtual double refreshHz() const { return 0.0; }
 };
 
 }  // namespace spheremap

@@ -77,6 +77,7 @@ public:
     Framebuffer(const GlApi& gl, glm::ivec2 size);
     void bind() const;
     glm::ivec2 size() const { return size_; }
+    const Texture& colour() const { return colour_; }
 
 private:
     const GlApi& gl_;

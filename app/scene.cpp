@@ -1,6 +1,8 @@
 #include "scene.hpp"
 
+#include <chrono>
 #include <cstdlib>
+#include <iostream>
 #include <unistd.h>
 
 #include "bake.hpp"
@@ -132,10 +134,50 @@ bool Stage::preloadOne()
     return false;
 }
 
+glm::ivec2 Stage::renderSize(glm::ivec2 viewport)
+{
+    const RenderScale& scale = settings_.kms.renderScale;
+    if (!display_ || display_->renderScaleApplied()) return viewport;
+    if (!scale.automatic) return renderSizeFor(viewport, scale, scale.factor);
+    // Auto: the interval since the last frame began, against the refresh.
+    using namespace std::chrono;
+    const double now = duration<double>(steady_clock::now().time_since_epoch()).count();
+    const double refresh = display_->refreshHz();
+    if (lastFrameSeconds_ >= 0 && refresh > 0) autoScale_.frame(now - lastFrameSeconds_, 1.0 / refresh);
+    lastFrameSeconds_ = now;
+    return renderSizeFor(viewport, scale, autoScale_.factor());
+}
+
+void Stage::drawScene(const ShowState& state, glm::ivec2 size)
+{
+    const View view = makeTurnedView(settings_.camera, size, float(state.angleDegrees), settings_.rotation);
+    renderer_.draw(view, environment(state.environment), state.roughness, size, settings_.background);
+}
+
 void Stage::draw(const ShowState& state, glm::ivec2 viewport)
 {
-    const View view = makeTurnedView(settings_.camera, viewport, float(state.angleDegrees), settings_.rotation);
-    renderer_.draw(view, environment(state.environment), state.roughness, viewport, settings_.background);
+    const glm::ivec2 size = renderSize(viewport);
+    if (size == viewport) {
+        drawScene(state, viewport);
+        return;
+    }
+    const GlApi& gl = renderer_.gl();
+    GLint target = 0;  // the display's framebuffer (0 on a window, the offscreen one headless)
+    gl.GetIntegerv(GL_FRAMEBUFFER_BINDING, &target);
+    if (!scaled_ || scaled_->size() != size) {
+        scaled_.emplace(gl, size);
+        gl.BindTexture(GL_TEXTURE_2D, scaled_->colour().get());
+        gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+        gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+        gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+        gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+        std::cout << "spheremap: render scale: drawing at " << size.x << "x" << size.y << ", upscaled to " << viewport.x
+                  << "x" << viewport.y << " by a GL pass" << std::endl;
+    }
+    scaled_->bind();
+    drawScene(state, size);
+    gl.BindFramebuffer(GL_FRAMEBUFFER, GLuint(target));
+    renderer_.drawQuad(scaled_->colour(), viewport);  // linear filtering does the upscale
 }
 
 }  // namespace spheremap

@@ -5,12 +5,16 @@
 #include <filesystem>
 #include <functional>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "display.hpp"
 #include "gl_api.hpp"
+#include "gl_objects.hpp"
 #include "image.hpp"
 #include "mesh.hpp"
+#include "render_scale.hpp"
 #include "renderer.hpp"
 #include "settings.hpp"
 #include "show.hpp"
@@ -44,6 +48,10 @@ class Stage {
 public:
     Stage(const GlApi& gl, const Settings& settings, const Warn& warn);
 
+    // The display drawn on: with a render scale it does not apply itself, the scene is
+    // drawn into a framebuffer of the scaled size and a GL pass upscales it to the
+    // viewport. Without a display (tests), no scaling.
+    void showOn(const Display& display) { display_ = &display; }
     void draw(const ShowState& state, glm::ivec2 viewport);
     bool preloadOne();  // loads one environment not yet loaded; false when all are
     int environmentCount() const { return int(sources_.size()); }
@@ -52,8 +60,14 @@ public:
 
 private:
     const GpuEnvironment& environment(int index);
+    glm::ivec2 renderSize(glm::ivec2 viewport);
+    void drawScene(const ShowState& state, glm::ivec2 size);
 
     Renderer renderer_;
+    const Display* display_ = nullptr;
+    std::optional<Framebuffer> scaled_;  // the scene at the render scale, before the upscale
+    AutoScale autoScale_;
+    double lastFrameSeconds_ = -1;
     Settings settings_;
     Warn warn_;
     std::vector<EnvironmentSource> sources_;

@@ -4,6 +4,8 @@
 #include <charconv>
 #include <iostream>
 
+#include "render_scale.hpp"
+
 namespace spheremap {
 
 Warn WarningLog::warn()
@@ -76,20 +78,28 @@ Settings resolveSettings(const Overrides& o, const Warn& warn)
     if (o.attractAfter) settings.input.attractAfter = ranged(o.attractAfter, "--attract-after", 0, 86400);
     if (o.samples) settings.kms.samples = int(ranged(double(*o.samples), "--samples", 0, 16));
     if (o.assets) settings.assets = *o.assets;
+    if (o.renderScale) settings.kms.renderScale = parseRenderScale(*o.renderScale);
     return settings;
 }
 
 Session::Session(const Settings& s, const OpenDisplay& openDisplay, const Warn& warn,
-                 const std::optional<std::string>& environment)
+                 const std::optional<std::string>& environment, const std::function<void(const char*)>& step)
     : settings(s)
 {
+    const auto mark = [&](const char* name) {
+        if (step) step(name);
+    };
     display = openDisplay(settings, warn);
+    mark("display");
     gl = std::make_unique<GlApi>(display->procAddress());
     if (display->offscreen()) {
         offscreen = std::make_unique<Framebuffer>(*gl, display->size());
         offscreen->bind();
     }
+    mark("gl");
     stage = std::make_unique<Stage>(*gl, settings, warn);
+    stage->showOn(*display);
+    mark("stage");
     const int count = stage->environmentCount();
     if (settings.startEnvironment >= count)  // the file's mistake: reported, then the default
         warn("scene.environment = " + std::to_string(settings.startEnvironment) + ": there are " +

@@ -1,6 +1,7 @@
 // What every drawing command sets up: settings, a display, the GL table and the stage.
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -25,6 +26,7 @@ struct Overrides {
     std::optional<int> samples;
     std::optional<double> attractAfter;
     std::optional<std::filesystem::path> assets;
+    std::optional<std::string> renderScale;  // --render-scale: 0.25-1, auto or WxH
 };
 
 // Defaults, then the file, then the flags. A bad settings file is reported in one line
@@ -46,8 +48,9 @@ struct Session {
     std::unique_ptr<Framebuffer> offscreen;  // for displays without a framebuffer of their own
     int startEnvironment = 0;
 
+    // `step` is told the name of each start-up step as it ends (the bench times them).
     Session(const Settings& settings, const OpenDisplay& openDisplay, const Warn& warn,
-            const std::optional<std::string>& environment);
+            const std::optional<std::string>& environment, const std::function<void(const char*)>& step = {});
     glm::ivec2 size() const { return display->size(); }
 };
 

@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include "image.hpp"
+#include "render_scale.hpp"
 
 namespace spheremap {
 
@@ -312,6 +313,18 @@ void loadSettingsText(const std::string& text, const std::filesystem::path& orig
         reader.string("mode", settings.kms.mode);
         reader.number("stats_interval", settings.kms.statsInterval, 0.0, 86400.0);
         reader.integer("samples", settings.kms.samples, 0, 16);
+        // render_scale: a number, or "auto"; render_size: "WIDTHxHEIGHT".
+        const toml::node* scale = kms->get("render_scale");
+        std::string scaleText, sizeText;
+        if (scale && scale->is_string()) reader.string("render_scale", scaleText, {"auto"});
+        else reader.number("render_scale", settings.kms.renderScale.factor, 0.25, 1.0);
+        settings.kms.renderScale.automatic = scaleText == "auto";
+        reader.string("render_size", sizeText);
+        if (!sizeText.empty()) {
+            settings.kms.renderScale.size = parseRenderSize(sizeText);
+            if (settings.kms.renderScale.size.x == 0)
+                throw reader.error(*kms->get("render_size"), "render_size", "expected WIDTHxHEIGHT, e.g. 1920x1080, got '" + sizeText + "'");
+        }
         reader.rejectUnknown();
     }
     readEnvironments(top, origin, settings);

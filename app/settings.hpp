@@ -22,6 +22,15 @@ struct EnvironmentSource {
     std::filesystem::path blurred;
 };
 
+// How large the scene is drawn before it is shown at the screen's size ([kms]
+// render_scale, render_size): a fraction of each side, a fixed size, or auto (from the
+// frame times, see render_scale.hpp). Headless `render` and `bench` take it too.
+struct RenderScale {
+    double factor = 1.0;     // 0.25 to 1 of each side
+    glm::ivec2 size{0, 0};   // when set, wins over factor
+    bool automatic = false;  // factor chosen at run time
+};
+
 // The kiosk display (KMS): which card, connector and mode; empty = the first that works.
 struct KmsSettings {
     std::string card;       // "/dev/dri/card1", "card1", "1" or a driver name ("vc4")
@@ -29,6 +38,7 @@ struct KmsSettings {
     std::string mode;       // "1920x1080" or "1920x1080@60"
     double statsInterval = 0.0;  // seconds between frame-pacing lines; 0 = only at exit
     int samples = 4;             // multisampling when the EGL config offers it; 0 = off
+    RenderScale renderScale;
 };
 
 // Buttons and what they do. Inputs are named "KEY_E" (an evdev key code), "gpio:17" or
