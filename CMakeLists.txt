@@ -81,6 +81,7 @@ add_library(spheremap_app STATIC
   app/gl_objects.cpp
   app/camera.cpp
   app/renderer.cpp
+  app/program_cache.cpp
   app/render_scale.cpp
   app/scene.cpp
   app/loop.cpp

@@ -288,6 +288,12 @@ int benchOneCase(const Overrides& overrides, const BenchOptions& options, const 
     const int frames = name == "mesh" ? std::min(options.frames, 5) : options.frames;
     Show show(session.stage->environmentCount(), settings.rotationSpeed,
               ShowState{session.startEnvironment, settings.startRoughness, false, 0.0});
+    if (name == "scene" || name == "mesh") {  // the first frame's work, one step at a time
+        session.stage->preloadOne();
+        step("environment");
+        renderer.prepare(settings.startRoughness);
+        step("program");
+    }
     std::vector<double> frameMs;
     double cpuFirstDone = 0;
     for (int frame = 0; frame < frames; ++frame) {

@@ -13,6 +13,10 @@ GlApi::GlApi(GetProcAddress getProcAddress)
     if (!name) throw std::runtime_error("OpenGL ES function gl" #name " is missing (driver too old?)");
     SPHEREMAP_GL_FUNCTIONS(SPHEREMAP_GL_LOAD)
 #undef SPHEREMAP_GL_LOAD
+    if (hasExtension("GL_OES_get_program_binary")) {
+        GetProgramBinaryOES = reinterpret_cast<PFNGLGETPROGRAMBINARYOESPROC>(getProcAddress("glGetProgramBinaryOES"));
+        ProgramBinaryOES = reinterpret_cast<PFNGLPROGRAMBINARYOESPROC>(getProcAddress("glProgramBinaryOES"));
+    }
 }
 
 bool GlApi::hasExtension(const char* name) const

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <GLES2/gl2.h>
+#include <GLES2/gl2ext.h>
 
 namespace spheremap {
 
@@ -80,6 +81,10 @@ struct GlApi {
 #define SPHEREMAP_GL_MEMBER(name, type) type name = nullptr;
     SPHEREMAP_GL_FUNCTIONS(SPHEREMAP_GL_MEMBER)
 #undef SPHEREMAP_GL_MEMBER
+
+    // GL_OES_get_program_binary where the driver offers it, else null (the program cache).
+    PFNGLGETPROGRAMBINARYOESPROC GetProgramBinaryOES = nullptr;
+    PFNGLPROGRAMBINARYOESPROC ProgramBinaryOES = nullptr;
 
     // Fills every entry; throws std::runtime_error naming the first one missing.
     explicit GlApi(GetProcAddress getProcAddress);

@@ -6,6 +6,9 @@
 
 #include <glm/gtc/type_ptr.hpp>
 
+#include "program_cache.hpp"
+#include "texture_cache.hpp"
+
 namespace spheremap {
 
 namespace {
@@ -31,7 +34,8 @@ Renderer::Renderer(const GlApi& gl, bool forceMediump)
 
 Renderer::ObjectProgram Renderer::makeObjectProgram(bool roughness) const
 {
-    ObjectProgram p{buildProgram(gl_, "object.vert", "object.frag", defines_ + (roughness ? "#define ROUGHNESS 1\n" : "")),
+    ObjectProgram p{buildCachedProgram(gl_, textureCacheFolder(), "object.vert", "object.frag",
+                                       defines_ + (roughness ? "#define ROUGHNESS 1\n" : "")),
                     0, 0, 0, 0};
     const GLuint id = p.program.get();
     p.modelView = gl_.GetUniformLocation(id, "u_modelView");
@@ -79,6 +83,12 @@ void Renderer::setMesh(const Mesh& mesh)
     cullBackFaces_ = mesh.closed;
 }
 
+void Renderer::prepare(bool roughness)
+{
+    std::optional<ObjectProgram>& program = roughness ? rough_ : mirror_;
+    if (!program) program = makeObjectProgram(roughness);
+}
+
 void Renderer::setMask(const Image& mask) { mask_ = uploadTexture(gl_, mask, TextureUse::Tiled); }
 
 void Renderer::bindMesh() const
@@ -106,9 +116,8 @@ void Renderer::draw(const View& view, const GpuEnvironment& environment, bool ro
     gl_.CullFace(GL_BACK);
     if (cullBackFaces_) gl_.Enable(GL_CULL_FACE); else gl_.Disable(GL_CULL_FACE);
 
-    std::optional<ObjectProgram>& program = roughness ? rough_ : mirror_;
-    if (!program) program = makeObjectProgram(roughness);
-    const ObjectProgram& p = *program;
+    prepare(roughness);
+    const ObjectProgram& p = *(roughness ? rough_ : mirror_);
     gl_.UseProgram(p.program.get());
     gl_.UniformMatrix4fv(p.modelView, 1, GL_FALSE, glm::value_ptr(view.modelView));
     gl_.UniformMatrix4fv(p.projection, 1, GL_FALSE, glm::value_ptr(view.projection));
@@ -132,7 +141,7 @@ void Renderer::draw(const View& view, const GpuEnvironment& environment, bool ro
 void Renderer::drawQuad(const Texture& texture, glm::ivec2 viewport)
 {
     if (!quad_) {
-        quad_ = buildProgram(gl_, "quad.vert", "quad.frag");
+        quad_ = buildCachedProgram(gl_, textureCacheFolder(), "quad.vert", "quad.frag");
         gl_.UseProgram(quad_.get());
         gl_.Uniform1i(gl_.GetUniformLocation(quad_.get(), "u_texture"), kQuadUnit);
         const float corners[] = {-1, -1, 1, -1, -1, 1, 1, 1};

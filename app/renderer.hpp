@@ -26,6 +26,8 @@ public:
 
     void setMesh(const Mesh& mesh);
     void setMask(const Image& mask);  // the roughness mask, mapped through the mesh UVs
+    // Builds the object program draw() will use, if not built yet.
+    void prepare(bool roughness);
     void draw(const View& view, const GpuEnvironment& environment, bool roughness,
               glm::ivec2 viewport, glm::vec3 background);
     // A fullscreen textured quad: the benchmark's floor.
