@@ -19,6 +19,7 @@
 #include "kms_output.hpp"
 #include "kms_pacing.hpp"
 #include "kms_window.hpp"
+#include "render_scale.hpp"
 #include "service_notify.hpp"
 #include "waiting_timer.hpp"
 
@@ -67,10 +68,13 @@ public:
         if (waiting_.tick(std::chrono::steady_clock::now())) reprobe();
     }
     std::string stats() const override { return pacing_.describe(); }
+    bool renderScaleApplied() const override { return planeScales_; }
+    double refreshHz() const override { return double(mode_.vrefresh); }
 
 private:
     static void onFlip(int fd, unsigned sequence, unsigned seconds, unsigned microseconds, void* data);
     void useMode(const drmModeModeInfo& mode);
+    glm::ivec2 bufferSize(const drmModeModeInfo& mode);
     void reprobe();
 
     Console console_;  // first member: the console comes back last, after the CRTC
@@ -90,6 +94,7 @@ private:
     bool connected_ = false;
     bool needsModeset_ = true;
     bool firstShown_ = false;
+    bool planeScales_ = false;  // the buffers are the render scale's size; the plane scales them
 };
 
 KmsDisplay::KmsDisplay(const KmsSettings& settings, const Warn& note)
@@ -113,12 +118,38 @@ KmsDisplay::KmsDisplay(const KmsSettings& settings, const Warn& note)
     }
 }
 
+// The render scale: where the primary plane scales, the buffers are the scaled size and
+// cost nothing more to show; elsewhere they are the mode's size and the app upscales
+// with a GL pass (auto always does: it changes the size as it goes).
+glm::ivec2 KmsDisplay::bufferSize(const drmModeModeInfo& mode)
+{
+    const glm::ivec2 full{mode.hdisplay, mode.vdisplay};
+    const RenderScale& scale = settings_.renderScale;
+    planeScales_ = false;
+    output_.modesetter().setSourceSize(0, 0);
+    const glm::ivec2 wanted = scale.automatic ? full : renderSizeFor(full, scale, scale.factor);
+    if (scale.automatic) say("kms: render scale auto: a GL pass upscales what the frame times allow");
+    if (wanted == full) return full;
+    const std::string sizes = std::to_string(wanted.x) + "x" + std::to_string(wanted.y) + " to " +
+                              std::to_string(full.x) + "x" + std::to_string(full.y);
+    std::string why;
+    if (!output_.modesetter().canScale(std::uint32_t(wanted.x), std::uint32_t(wanted.y), mode, why)) {
+        say("kms: render scale " + sizes + " by a GL pass: " + why);
+        return full;
+    }
+    say("kms: render scale " + sizes + " by the display plane (atomic SRC != CRTC, checked with TEST_ONLY)");
+    output_.modesetter().setSourceSize(std::uint32_t(wanted.x), std::uint32_t(wanted.y));
+    planeScales_ = true;
+    return wanted;
+}
+
 void KmsDisplay::useMode(const drmModeModeInfo& mode)
 {
     window_.reset();  // the old buffers and their framebuffers first
     mode_ = mode;
-    window_.emplace(gbm_.get(), egl_, mode);
-    surfaceSize_ = {mode.hdisplay, mode.vdisplay};
+    const glm::ivec2 buffers = bufferSize(mode);
+    window_.emplace(gbm_.get(), egl_, std::uint32_t(buffers.x), std::uint32_t(buffers.y));
+    surfaceSize_ = buffers;
     pacing_.setRefresh(int(mode.vrefresh));
     needsModeset_ = true;
     say(std::string("kms: mode ") + std::to_string(mode.hdisplay) + "x" + std::to_string(mode.vdisplay) + "@" +
@@ -136,6 +167,11 @@ void KmsDisplay::present()
         if (!ok && std::string(output_.modesetter().name()) == "atomic") {
             note_("atomic modesetting failed (" + error + "); using legacy modesetting");
             output_.fallBackToLegacy();
+            if (planeScales_) {  // legacy shows buffers of the mode's size only
+                window_->refused(bo);
+                useMode(mode_);
+                return;
+            }
             ok = output_.modesetter().modeset(fb, mode_, error);
         }
         if (!ok) {

@@ -4,6 +4,7 @@
 #include <cstring>
 #include <map>
 
+#include <drm_fourcc.h>
 #include <xf86drm.h>
 
 #include "kms_handles.hpp"
@@ -107,8 +108,44 @@ public:
         return commit(fb, false, DRM_MODE_ATOMIC_NONBLOCK | DRM_MODE_PAGE_FLIP_EVENT, data, error);
     }
 
+    bool canScale(std::uint32_t width, std::uint32_t height, const drmModeModeInfo& mode, std::string& why) override
+    {
+        // A dumb buffer of the scaled size stands in for the GBM buffers not made yet.
+        std::uint32_t handle = 0, pitch = 0, fb = 0, blob = 0;
+        std::uint64_t bytes = 0;
+        if (drmModeCreateDumbBuffer(fd_, width, height, 32, 0, &handle, &pitch, &bytes) != 0) {
+            why = errnoText("a test buffer (drmModeCreateDumbBuffer)");
+            return false;
+        }
+        const std::uint32_t handles[4] = {handle}, pitches[4] = {pitch}, offsets[4] = {};
+        bool ok = false;
+        if (drmModeAddFB2(fd_, width, height, DRM_FORMAT_XRGB8888, handles, pitches, offsets, &fb, 0) != 0) {
+            why = errnoText("drmModeAddFB2");
+        } else if (drmModeCreatePropertyBlob(fd_, &mode, sizeof mode, &blob) != 0) {
+            why = errnoText("drmModeCreatePropertyBlob");
+        } else {
+            ok = commit(fb, blob, {width, height}, {mode.hdisplay, mode.vdisplay}, true,
+                        DRM_MODE_ATOMIC_TEST_ONLY | DRM_MODE_ATOMIC_ALLOW_MODESET, nullptr, why);
+            if (!ok) why = "the driver refused a scaling primary plane in a TEST_ONLY commit (" + why + ")";
+        }
+        if (blob) drmModeDestroyPropertyBlob(fd_, blob);
+        if (fb) drmModeRmFB(fd_, fb);
+        drmModeDestroyDumbBuffer(fd_, handle);
+        return ok;
+    }
+    void setSourceSize(std::uint32_t width, std::uint32_t height) override { source_ = {width, height}; }
+
 private:
+    struct Size {
+        std::uint32_t width, height;
+    };
     bool commit(std::uint32_t fb, bool full, std::uint32_t flags, void* data, std::string& error)
+    {
+        const Size shown{width_, height_};
+        return commit(fb, modeBlob_, source_.width ? source_ : shown, shown, full, flags, data, error);
+    }
+    bool commit(std::uint32_t fb, std::uint32_t modeBlob, Size source, Size shown, bool full, std::uint32_t flags,
+                void* data, std::string& error)
     {
         drmModeAtomicReqPtr request = drmModeAtomicAlloc();
         auto set = [&](std::uint32_t object, const std::map<std::string, std::uint32_t>& props, const char* name,
@@ -116,19 +153,19 @@ private:
         try {
             if (full) {
                 set(connector_, connectorProps_, "CRTC_ID", crtc_);
-                set(crtc_, crtcProps_, "MODE_ID", modeBlob_);
+                set(crtc_, crtcProps_, "MODE_ID", modeBlob);
                 set(crtc_, crtcProps_, "ACTIVE", 1);
             }
             set(plane_, planeProps_, "FB_ID", fb);
             set(plane_, planeProps_, "CRTC_ID", crtc_);
             set(plane_, planeProps_, "SRC_X", 0);
             set(plane_, planeProps_, "SRC_Y", 0);
-            set(plane_, planeProps_, "SRC_W", std::uint64_t(width_) << 16);
-            set(plane_, planeProps_, "SRC_H", std::uint64_t(height_) << 16);
+            set(plane_, planeProps_, "SRC_W", std::uint64_t(source.width) << 16);  // 16.16 fixed point
+            set(plane_, planeProps_, "SRC_H", std::uint64_t(source.height) << 16);
             set(plane_, planeProps_, "CRTC_X", 0);
             set(plane_, planeProps_, "CRTC_Y", 0);
-            set(plane_, planeProps_, "CRTC_W", width_);
-            set(plane_, planeProps_, "CRTC_H", height_);
+            set(plane_, planeProps_, "CRTC_W", shown.width);
+            set(plane_, planeProps_, "CRTC_H", shown.height);
         } catch (const std::out_of_range&) {
             drmModeAtomicFree(request);
             error = "the driver lacks a standard atomic property";
@@ -146,6 +183,7 @@ private:
     std::map<std::string, std::uint32_t> connectorProps_, crtcProps_, planeProps_;
     std::uint32_t modeBlob_ = 0;
     std::uint32_t width_ = 0, height_ = 0;
+    Size source_{0, 0};  // 0 x 0: the mode's size
 };
 
 }  // namespace

@@ -18,6 +18,16 @@ public:
     virtual bool modeset(std::uint32_t fb, const drmModeModeInfo& mode, std::string& error) = 0;
     // Queues fb for the next vblank; a page-flip event carrying `data` follows.
     virtual bool flip(std::uint32_t fb, void* data, std::string& error) = 0;
+    // Whether the primary plane shows a width x height buffer scaled to the mode (checked
+    // with a TEST_ONLY commit, SRC_* != CRTC_*); false with `why` where it does not.
+    virtual bool canScale(std::uint32_t /*width*/, std::uint32_t /*height*/, const drmModeModeInfo& /*mode*/,
+                          std::string& why)
+    {
+        why = std::string(name()) + " modesetting cannot scale a plane";
+        return false;
+    }
+    // The size of the buffers later commits show, scaled to the mode; 0 x 0 = the mode's.
+    virtual void setSourceSize(std::uint32_t /*width*/, std::uint32_t /*height*/) {}
 };
 
 // nullptr, with `whyNot`, where the driver has no atomic support for this output.

@@ -7,8 +7,8 @@
 
 namespace spheremap {
 
-GbmWindow::GbmWindow(gbm_device* gbm, const EglContext& egl, const drmModeModeInfo& mode)
-    : egl_(egl), gbmSurface_(gbm_surface_create(gbm, mode.hdisplay, mode.vdisplay, GBM_FORMAT_XRGB8888,
+GbmWindow::GbmWindow(gbm_device* gbm, const EglContext& egl, std::uint32_t width, std::uint32_t height)
+    : egl_(egl), gbmSurface_(gbm_surface_create(gbm, width, height, GBM_FORMAT_XRGB8888,
                                                 GBM_BO_USE_SCANOUT | GBM_BO_USE_RENDERING))
 {
     if (!gbmSurface_) throw std::runtime_error("gbm_surface_create failed");

@@ -13,8 +13,9 @@ namespace spheremap {
 
 class GbmWindow {
 public:
-    // Makes `egl` current on the new surface.
-    GbmWindow(gbm_device* gbm, const EglContext& egl, const drmModeModeInfo& mode);
+    // Buffers of width x height (the mode's size, or smaller where the plane scales them);
+    // makes `egl` current on the new surface.
+    GbmWindow(gbm_device* gbm, const EglContext& egl, std::uint32_t width, std::uint32_t height);
     ~GbmWindow();
     GbmWindow(const GbmWindow&) = delete;
     GbmWindow& operator=(const GbmWindow&) = delete;

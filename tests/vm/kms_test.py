@@ -148,6 +148,7 @@ def prepare_spheremap(args, cache, folder):
                         name, "--output", os.path.join(folder, "warm.png")], env=env, check=True, capture_output=True)
     references = {}
     wanted = {0: ["--rotation", "0"], 90: ["--rotation", "90"],  # the same frames the guest shows
+              "scaled": ["--render-scale", "0.5"],  # drawn at half size, upscaled by the GL pass
               "matte": ["--environment", "matte"], "matte-rough": ["--environment", "matte", "--roughness", "true"]}
     for key, extra in wanted.items():
         out = os.path.join(folder, f"reference-{key}.png")
@@ -181,11 +182,14 @@ def scenario_spheremap(vm, console, references, assets):
         raise Failure(f"spheremap probe --json printed no JSON ({e})")
     print(f"vm: probe --json: {len(probe.get('cards', []))} card(s); auto: {probe.get('auto')}")
     pacing = []
-    for rotation in (0, 90):
-        name = f"spheremap-rot{rotation}"
+    # The render scale: bochs' primary plane (like virtio-gpu's) refuses scaling, so the
+    # TEST_ONLY check fails and the GL pass upscales, which the headless reference does too.
+    variants = [(0, "spheremap-rot0", ""), (90, "spheremap-rot90", " --rotation 90"),
+                ("scaled", "spheremap-scaled", " --render-scale 0.5")]
+    for rotation, name, flags in variants:
         start = vm.log_size()
         began = time.monotonic()
-        gone = vm.start("spheremap run --display kms --speed 0" + (f" --rotation {rotation}" if rotation else ""))
+        gone = vm.start("spheremap run --display kms --speed 0" + flags)
         m = vm.wait_for(r"spheremap: first frame shown|" + gone, 180, start)
         if m.group(0).startswith("@@"):
             raise Failure(f"{name} ended before its first frame:\n{vm.log(start).strip()}")
@@ -194,6 +198,11 @@ def scenario_spheremap(vm, console, references, assets):
         if not kms:
             raise Failure(f"{name}: no 'spheremap: kms:' line")
         print("vm: " + kms.group(0).strip())
+        if rotation == "scaled":
+            scale = re.search(r"spheremap: kms: render scale .* by (a GL pass|the display plane).*", vm.log(start))
+            if not scale:
+                raise Failure(f"{name}: no 'spheremap: kms: render scale ... by ...' line:\n{vm.log(start).strip()}")
+            print("vm: " + scale.group(0).strip())
         shot = vm.screendump(name)
         if "cannot load the image module" in vm.log(start):
             raise Failure(f"{name}: the guest tried to decode images (texture cache missed)")
