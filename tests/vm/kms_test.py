@@ -184,8 +184,11 @@ def scenario_spheremap(vm, console, references, assets):
     pacing = []
     # The render scale: bochs' primary plane (like virtio-gpu's) refuses scaling, so the
     # TEST_ONLY check fails and the GL pass upscales, which the headless reference does too.
+    # Without multisampling: the scene is drawn into a plain framebuffer either way, and
+    # the upscale pass into a 4x window read its texture at other positions (1 % of the
+    # pixels off by 3-4).
     variants = [(0, "spheremap-rot0", ""), (90, "spheremap-rot90", " --rotation 90"),
-                ("scaled", "spheremap-scaled", " --render-scale 0.5")]
+                ("scaled", "spheremap-scaled", " --render-scale 0.5 --samples 0")]
     for rotation, name, flags in variants:
         start = vm.log_size()
         began = time.monotonic()
