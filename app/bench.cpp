@@ -210,6 +210,8 @@ void printAdvice(const std::vector<CaseResult>& results)
                     scaled->medianMs / native->medianMs, scaled->medianMs, quad->medianMs);
 }
 
+constexpr int kFirstFrameRuns = 7;
+
 }  // namespace
 
 int bench(const char* self, const BenchOptions& options)
@@ -241,9 +243,24 @@ int bench(const char* self, const BenchOptions& options)
         if (options.compare) std::printf("  %6.2fx", r.medianMs / find(results, cases[i].floor)->medianMs);
         std::printf("  %s\n", cases[i].what);
     }
+    // The first frame, clear against scene: more runs, taken in turns so a busy moment of
+    // the machine hits both; medians. Both open the same session (display, GL, the stage's
+    // mesh and mask), so the difference is the first frame's own work.
+    std::vector<double> clearFirst, sceneFirst;
+    for (int run = 0; run < kFirstFrameRuns; ++run)
+        for (const char* name : {"clear", "scene"}) {
+            std::vector<std::string> flags = forwarded;
+            for (const BenchCase& c : cases)
+                if (c.name == std::string(name))
+                    for (const auto& [flag, value] : c.flags) flags = withFlag(flags, flag, value);
+            const CaseResult r = runCase(self, name, withFlag(flags, "--frames", "3"));
+            (name == std::string("clear") ? clearFirst : sceneFirst).push_back(r.firstFrameMs);
+        }
+    const double clearMs = median(clearFirst), sceneMs = median(sceneFirst);
     const CaseResult *clear = find(results, "clear"), *scene = find(results, "scene");
-    std::printf("first frame: scene - clear = %.0f ms (target <= 25); RSS scene - clear = %.1f MB (target <= 25)\n",
-                scene->firstFrameMs - clear->firstFrameMs, scene->peakRssMb - clear->peakRssMb);
+    std::printf("first frame (medians of %d runs each): clear %.0f ms, scene %.0f ms, scene - clear = %.0f ms "
+                "(target <= 25); RSS scene - clear = %.1f MB (target <= 25)\n",
+                kFirstFrameRuns, clearMs, sceneMs, sceneMs - clearMs, scene->peakRssMb - clear->peakRssMb);
     printAdvice(results);
     if (options.steps)
         for (const char* name : {"clear", "scene"}) {
