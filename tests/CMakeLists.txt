@@ -53,6 +53,8 @@ spheremap_test(test_packaged_settings unit test_packaged_settings.cpp)
 spheremap_test(test_reload render test_reload.cpp)
 spheremap_test(test_operate render test_operate.cpp)
 add_dependencies(test_operate spheremap)
+spheremap_test(test_render_scale unit test_render_scale.cpp)
+spheremap_test(test_render_scale_gl render test_render_scale_gl.cpp)
 
 # The systemd unit: systemd-analyze verify is clean, security exposure <= 2.0.
 add_test(NAME packaging_unit COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/packaging/unit_test.sh ${CMAKE_SOURCE_DIR})

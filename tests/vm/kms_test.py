@@ -41,6 +41,11 @@ GUEST_ENV = "/usr/lib/x86_64-linux-gnu:/lib/x86_64-linux-gnu"  # no ld.so.cache 
 # reference shifted by one pixel is 1.3 % off by more than 2, rotated 29 %. Pass: at most
 # 0.5 % of the pixels have a channel off by more than 2 (guest and host run the same Mesa).
 TOLERANCE, MAX_BAD = 2, 0.005
+# The render scale's frame (half size, upscaled by the GL pass) is filtered twice; guest
+# and host differ on it by up to 4 (0.95 % of pixels by 3-4, across the object, cause not
+# established: perhaps llvmpipe's filtering on the guest's TCG CPU features). Against the
+# native-size reference the same shot is 1.1 % off by more than 4, so 4 still tells them apart.
+SCALED_TOLERANCE = 4
 
 
 def mesa_files():
@@ -89,11 +94,11 @@ def build_initramfs(cache, modules, program, extra_files, env, extra_programs=()
     return path
 
 
-def check_image(shot, reference, what):
-    bad, worst = images.compare(shot, reference, TOLERANCE)
-    print(f"vm: {what}: {bad * 100:.3f} % of pixels off by > {TOLERANCE} (largest difference {worst})")
+def check_image(shot, reference, what, tolerance=TOLERANCE):
+    bad, worst = images.compare(shot, reference, tolerance)
+    print(f"vm: {what}: {bad * 100:.3f} % of pixels off by > {tolerance} (largest difference {worst})")
     if bad > MAX_BAD:
-        raise Failure(f"{what}: {bad * 100:.2f} % of pixels differ by more than {TOLERANCE} (allowed {MAX_BAD * 100} %)")
+        raise Failure(f"{what}: {bad * 100:.2f} % of pixels differ by more than {tolerance} (allowed {MAX_BAD * 100} %)")
 
 
 def stop_and_check_console(vm, console, expect_status, name, start, gone):
@@ -148,6 +153,7 @@ def prepare_spheremap(args, cache, folder):
                         name, "--output", os.path.join(folder, "warm.png")], env=env, check=True, capture_output=True)
     references = {}
     wanted = {0: ["--rotation", "0"], 90: ["--rotation", "90"],  # the same frames the guest shows
+              "scaled": ["--render-scale", "0.5"],  # drawn at half size, upscaled by the GL pass
               "matte": ["--environment", "matte"], "matte-rough": ["--environment", "matte", "--roughness", "true"]}
     for key, extra in wanted.items():
         out = os.path.join(folder, f"reference-{key}.png")
@@ -181,11 +187,14 @@ def scenario_spheremap(vm, console, references, assets):
         raise Failure(f"spheremap probe --json printed no JSON ({e})")
     print(f"vm: probe --json: {len(probe.get('cards', []))} card(s); auto: {probe.get('auto')}")
     pacing = []
-    for rotation in (0, 90):
-        name = f"spheremap-rot{rotation}"
+    # The render scale: bochs' primary plane (like virtio-gpu's) refuses scaling, so the
+    # TEST_ONLY check fails and the GL pass upscales, which the headless reference does too.
+    variants = [(0, "spheremap-rot0", ""), (90, "spheremap-rot90", " --rotation 90"),
+                ("scaled", "spheremap-scaled", " --render-scale 0.5")]
+    for rotation, name, flags in variants:
         start = vm.log_size()
         began = time.monotonic()
-        gone = vm.start("spheremap run --display kms --speed 0" + (f" --rotation {rotation}" if rotation else ""))
+        gone = vm.start("spheremap run --display kms --speed 0" + flags)
         m = vm.wait_for(r"spheremap: first frame shown|" + gone, 180, start)
         if m.group(0).startswith("@@"):
             raise Failure(f"{name} ended before its first frame:\n{vm.log(start).strip()}")
@@ -194,12 +203,18 @@ def scenario_spheremap(vm, console, references, assets):
         if not kms:
             raise Failure(f"{name}: no 'spheremap: kms:' line")
         print("vm: " + kms.group(0).strip())
+        if rotation == "scaled":
+            scale = re.search(r"spheremap: kms: render scale .* by (a GL pass|the display plane).*", vm.log(start))
+            if not scale:
+                raise Failure(f"{name}: no 'spheremap: kms: render scale ... by ...' line:\n{vm.log(start).strip()}")
+            print("vm: " + scale.group(0).strip())
         shot = vm.screendump(name)
         if "cannot load the image module" in vm.log(start):
             raise Failure(f"{name}: the guest tried to decode images (texture cache missed)")
         if isinstance(references[rotation], Failure):
             raise references[rotation]
-        check_image(shot, references[rotation], f"{name} vs headless reference")
+        check_image(shot, references[rotation], f"{name} vs headless reference",
+                    SCALED_TOLERANCE if rotation == "scaled" else TOLERANCE)
         stop_and_check_console(vm, console, {0}, name, start, gone)
         line = re.search(r"spheremap: frames.*", vm.log(start))
         if not line:
