@@ -83,6 +83,10 @@ add_library(spheremap_app STATIC
   app/renderer.cpp
   app/scene.cpp
   app/loop.cpp
+  app/schedule.cpp
+  app/control.cpp
+  app/control_socket.cpp
+  app/ctl.cpp
   app/commands.cpp
   app/session.cpp
   app/gallery.cpp
@@ -155,6 +159,7 @@ add_library(spheremap_platform STATIC
   platform/kms_output.cpp
   platform/kms_window.cpp
   platform/kms_modeset.cpp
+  platform/kms_power.cpp
   platform/kms_select.cpp
   platform/console.cpp
   platform/service_notify.cpp

@@ -7,6 +7,8 @@
 
 #include "bake.hpp"
 #include "bench.hpp"
+#include "control_socket.hpp"
+#include "ctl.hpp"
 #include "decoder.hpp"
 #include "gallery.hpp"
 #include "loop.hpp"
@@ -99,26 +101,49 @@ int run(const Overrides& overrides, const std::string& outputFolder, const Platf
               ShowState{session.startEnvironment, settings.startRoughness, false, 0.0});
     LoopOptions options;
     options.fixedTimestep = false;
+    options.drawOnlyChanges = true;  // a still show costs nothing
     options.fps = settings.fps;
     options.statsInterval = settings.kms.statsInterval;
     options.attractAfter = settings.input.attractAfter;
     options.attractInterval = settings.input.attractInterval;
+    options.schedule = settings.schedule;
     Loop loop(*session.display, *session.stage, show, options, settings.input.buttons);
     const auto inputs = platform.openInputs(settings, log.warn());
     for (const auto& input : inputs) loop.addSource(*input);
+    // The control socket (spheremap ctl); one that cannot be made is reported, and the
+    // show goes on without it.
+    std::unique_ptr<ControlSocket> control;
+    if (const std::string path = controlSocketPath(settings.controlSocket); !path.empty()) try {
+            control = std::make_unique<ControlSocket>(path, log.warn());
+            loop.addControl(*control);
+            std::cout << "spheremap: control socket " << path << std::endl;
+        } catch (const InputError& e) {
+            log.warn()(std::string(e.what()) + "; running without a control socket");
+        }
+    loop.onLastWarning([&] { return log.last; });
     // Screenshot: the next frame's pixels, read before it is shown.
-    bool screenshot = false;
+    std::optional<std::filesystem::path> screenshot;
+    const auto stampedPath = [&] {
+        const auto stamp = std::chrono::system_clock::now().time_since_epoch() / std::chrono::milliseconds(1);
+        return settings.input.screenshots / ("spheremap-" + std::to_string(stamp) + ".png");
+    };
+    loop.onScreenshotPath([&](const std::string& requested) {
+        std::filesystem::path path = requested.empty() ? stampedPath() : std::filesystem::path(requested);
+        if (path.extension() != ".png") throw InputError("screenshot '" + requested + "': expected a path ending in .png");
+        if (path.is_relative()) path = settings.input.screenshots / path;  // a name: in the screenshots folder
+        screenshot = path;
+        return path.string();
+    });
     loop.onAction([&](Action action, long) {
-        screenshot = screenshot || action == Action::Screenshot;
+        if (action == Action::Screenshot && !screenshot) screenshot = stampedPath();
         const ShowState& state = show.state();  // one line per action: the kiosk's journal
         std::cout << "spheremap: " << actionName(action) << ": environment " << session.stage->environmentName(state.environment)
                   << ", roughness " << (state.roughness ? "on" : "off") << (state.paused ? ", paused" : "") << std::endl;
     });
     loop.onFrameDone([&](long, const ShowState&) {
         if (!screenshot) return;
-        screenshot = false;
-        const auto stamp = std::chrono::system_clock::now().time_since_epoch() / std::chrono::milliseconds(1);
-        const auto path = settings.input.screenshots / ("spheremap-" + std::to_string(stamp) + ".png");
+        const auto path = *screenshot;
+        screenshot.reset();
         try {
             writeImage(path, readPixels(*session.gl, session.size()));
             std::cout << "spheremap: screenshot " << path.string() << std::endl;
@@ -191,6 +216,14 @@ int runCommandLine(int argc, char** argv, const Platform& platform)
     runCommand->add_option("--samples", overrides.samples, "Multisampling when offered; 0 = off (default 4)");
     runCommand->add_option("--stats-interval", overrides.statsInterval, "Print frame pacing every N seconds");
     runCommand->add_option("--attract-after", overrides.attractAfter, "Cycle environments after N seconds with no press");
+    runCommand->add_option("--control-socket", overrides.controlSocket, "Listen for spheremap ctl here (none: no socket)");
+
+    std::string ctlSocket = kDefaultControlSocket;
+    std::vector<std::string> ctlWords;
+    CLI::App* ctlCommand = app.add_subcommand("ctl", "Send a command to the running show: next, environment NAME, status, ...");
+    ctlCommand->add_option("--socket", ctlSocket, "The show's control socket");
+    ctlCommand->add_option("command", ctlWords, "The command and its argument (docs/control.md)")->required();
+    ctlCommand->positionals_at_end();
 
     bool probeJson = false;
     CLI::App* probeCommand = app.add_subcommand("probe", "List DRM cards, connectors and modes, and the display auto picks");
@@ -234,6 +267,7 @@ int runCommandLine(int argc, char** argv, const Platform& platform)
                              ": expected a number of seconds above 0 and at most 86400");
         if (*renderCommand) return render(overrides, r, openDisplay);
         if (*bakeCommand) return bake(bakeOutput);
+        if (*ctlCommand) return runControlClient(ctlSocket, ctlWords);
         if (*probeCommand) {
             std::cout << platform.probe(probeJson);
             return 0;

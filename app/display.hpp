@@ -41,6 +41,22 @@ public:
     virtual void handleDeadline() {}
     // Frame-pacing figures, one line; empty where there are none.
     virtual std::string stats() const { return {}; }
+
+    // Display power (DPMS). Off blanks the panel; the loop draws nothing while it is off.
+    // On: the next frame drawn is shown with a full modeset.
+    virtual void setPowered(bool /*on*/) {}
+    virtual bool powered() const { return true; }
+    // The screen lost its picture (a new mode, powered on again) and wants a frame drawn
+    // even though nothing in the show changed.
+    virtual bool needsFrame() const { return false; }
+    // For `ctl status`: what the picture is shown on; empty fields where there is none.
+    struct Status {
+        std::string connector;  // "HDMI-A-1"
+        std::string mode;       // "1920x1080@60"
+        bool connected = true;  // false: waiting for something to be plugged in
+        long lateFrames = 0;
+    };
+    virtual Status status() const { return {}; }
 };
 
 }  // namespace spheremap

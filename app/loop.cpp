@@ -52,14 +52,30 @@ double steadySeconds()
 
 Loop::Loop(Display& display, Stage& stage, Show& show, LoopOptions options, std::vector<ButtonConfig> buttons)
     : display_(display), stage_(stage), show_(show), options_(std::move(options)), buttons_(std::move(buttons)),
-      attract_(options_.attractAfter, options_.attractInterval)
+      attract_(options_.attractAfter, options_.attractInterval), power_(options_.schedule),
+      note_([](const std::string& line) { std::cout << "spheremap: " << line << std::endl; })
 {
+}
+
+void Loop::addControl(ControlSocket& control)
+{
+    control_ = &control;
+    control.onLine([this](const std::string& line) { return this->control(line); });
+}
+
+double Loop::wallNow() const
+{
+    if (options_.wallClock) return options_.wallClock();
+    using namespace std::chrono;
+    return duration<double>(system_clock::now().time_since_epoch()).count();
 }
 
 void Loop::apply(Action action, long frame)
 {
     show_.apply(action);
+    changed_ = true;
     if (onAction_) onAction_(action, frame);
+    if (action == Action::Reload && onReload_) onReload_();
 }
 
 void Loop::drawFrame(long frame, double now)
@@ -71,13 +87,35 @@ void Loop::drawFrame(long frame, double now)
     stage_.draw(show_.state(), display_.size());
     if (frameDone_) frameDone_(frame, show_.state());
     display_.present();
+    changed_ = false;
 }
 
-// Ready for a frame: don't block. Otherwise until the nearest timer: the loop's own
-// (in its clock) or the display's (in steady time).
+// A frame now: the display can take one, it is on, and there is something new to show.
+bool Loop::frameWanted() const
+{
+    if (!poweredOn_ || !display_.readyForFrame()) return false;
+    return !options_.drawOnlyChanges || changed_ || !show_.still() || display_.needsFrame();
+}
+
+// The schedule, a control command or a waking press may have changed what the screen
+// should be; tell the display once per change.
+void Loop::updatePower()
+{
+    const double wall = wallNow();
+    const bool on = power_.on(wall);
+    if (on == poweredOn_) return;
+    poweredOn_ = on;
+    display_.setPowered(on);
+    if (on) changed_ = true;  // the current picture, on the first flip
+    note_(std::string("display ") + (on ? "on" : "off") + " (" + power_.reason(wall) + ")");
+}
+
+// A frame to draw: don't block. Otherwise until the nearest timer: the loop's own (in
+// its clock), the display's and the control socket's (steady time), the schedule's (wall
+// time, looked at every minute at the least, so a clock set by NTP after boot is noticed).
 int Loop::timeoutMs(double now, double nextStats) const
 {
-    if (display_.readyForFrame()) return 0;
+    if (frameWanted()) return 0;
     int timeout = -1;
     auto within = [&](double seconds) {
         const int ms = int(std::ceil(std::clamp(seconds, 0.0, 86400.0) * 1000.0));
@@ -86,28 +124,122 @@ int Loop::timeoutMs(double now, double nextStats) const
     auto until = [&](std::optional<double> deadline) {
         if (deadline) within(*deadline - now);
     };
-    if (const auto deadline = display_.nextDeadline())
-        within(std::chrono::duration<double>(*deadline - std::chrono::steady_clock::now()).count());
+    auto untilSteady = [&](std::optional<std::chrono::steady_clock::time_point> deadline) {
+        if (deadline) within(std::chrono::duration<double>(*deadline - std::chrono::steady_clock::now()).count());
+    };
+    untilSteady(display_.nextDeadline());
+    if (control_) untilSteady(control_->nextDeadline());
     until(buttons_.nextDeadline());
     until(attract_.nextDeadline());
     if (options_.statsInterval > 0) until(nextStats);
+    const double wall = wallNow();
+    if (const auto change = power_.nextChange(wall)) within(*change - wall);
+    if (options_.schedule.enabled) within(60.0);
     return timeout;
+}
+
+std::string Loop::environmentReply() const
+{
+    const int index = show_.state().environment;
+    return "ok environment " + stage_.environmentName(index) + " (" + std::to_string(index) + ")";
+}
+
+std::string Loop::control(const std::string& line)
+{
+    const ParsedControl parsed = parseControlLine(line);
+    if (!parsed.request) return parsed.error;
+    using Kind = ControlRequest::Kind;
+    const ControlRequest& request = *parsed.request;
+    const std::string& argument = request.argument;
+    const ShowState& state = show_.state();
+    switch (request.kind) {
+    case Kind::Next: apply(Action::NextEnvironment, frames_); return environmentReply();
+    case Kind::Previous: apply(Action::PreviousEnvironment, frames_); return environmentReply();
+    case Kind::Environment: {
+        for (int i = 0; i < stage_.environmentCount(); ++i)
+            if (stage_.environmentName(i) == argument || std::to_string(i) == argument) {
+                show_.select(i);
+                changed_ = true;
+                note_("control: environment " + stage_.environmentName(i));
+                return environmentReply();
+            }
+        std::string names;
+        for (int i = 0; i < stage_.environmentCount(); ++i) names += (i ? ", " : "") + stage_.environmentName(i);
+        return "error no environment '" + argument.substr(0, 64) + "' (choose " + names + " or an index from 0 to " +
+               std::to_string(stage_.environmentCount() - 1) + ")";
+    }
+    case Kind::Roughness: {
+        const bool wanted = argument == "toggle" ? !state.roughness : argument == "on";
+        if (wanted != state.roughness) apply(Action::ToggleRoughness, frames_);
+        return std::string("ok roughness ") + (wanted ? "on" : "off");
+    }
+    case Kind::Pause:
+    case Kind::Resume: {
+        const bool wanted = request.kind == Kind::Pause;
+        if (wanted != state.paused) apply(Action::PauseRotation, frames_);
+        return wanted ? "ok paused" : "ok resumed";
+    }
+    case Kind::Screenshot: {
+        if (!poweredOn_) return "error the display is off: no frame to take (ctl display on first)";
+        std::string path = argument;
+        try {
+            if (screenshotPath_) path = screenshotPath_(argument);
+        } catch (const InputError& e) {
+            return std::string("error ") + e.what();
+        }
+        apply(Action::Screenshot, frames_);
+        return "ok screenshot " + path + " (written with the next frame)";
+    }
+    case Kind::Display:
+        power_.set(argument == "on", wallNow());
+        updatePower();
+        return "ok display " + argument;
+    case Kind::Reload:
+        apply(Action::Reload, frames_);
+        return "ok reload";
+    case Kind::Status: return "ok " + statusJson(status());
+    }
+    return "error unhandled command";
+}
+
+KioskStatus Loop::status() const
+{
+    KioskStatus s;
+    const ShowState& state = show_.state();
+    s.environment = stage_.environmentName(state.environment);
+    s.environmentIndex = state.environment;
+    s.environmentCount = stage_.environmentCount();
+    s.roughness = state.roughness;
+    s.paused = state.paused;
+    const Display::Status display = display_.status();
+    s.display = !poweredOn_ ? "off" : display.connected ? "on" : "waiting";
+    s.powerReason = power_.reason(wallNow());
+    s.connector = display.connector;
+    s.mode = display.mode;
+    s.frames = frames_;
+    s.lateFrames = display.lateFrames;
+    s.uptimeSeconds = started_ > 0.0 ? steadySeconds() - started_ : 0.0;
+    if (lastWarning_) s.lastWarning = lastWarning_();
+    return s;
 }
 
 long Loop::run()
 {
     const SignalFd signals;
-    const double start = steadySeconds();
+    started_ = steadySeconds();
+    const double start = started_;
     auto clock = [&](long frame) { return options_.fixedTimestep ? double(frame) / options_.fps : steadySeconds() - start; };
-    long frame = 0;
+    frames_ = 0;
     bool preloading = true;
     double nextStats = options_.statsInterval;
     std::vector<pollfd> fds;
     std::vector<InputSource*> owners;  // the source of each input fd
-    while (options_.maxFrames < 0 || frame < options_.maxFrames) {
-        // Waiting for a flip: fetch one environment not yet loaded (a few ms from the
-        // texture cache), so a later switch shows at once.
-        if (preloading && !display_.readyForFrame()) preloading = stage_.preloadOne();
+    updatePower();  // the schedule may say off from the start
+    while (options_.maxFrames < 0 || frames_ < options_.maxFrames) {
+        // Waiting for a flip, or idle: fetch one environment not yet loaded (a few ms
+        // from the texture cache), so a later switch shows at once.
+        const bool idle = display_.readyForFrame() && !frameWanted();
+        if (preloading && (!display_.readyForFrame() || idle)) preloading = stage_.preloadOne();
         fds.assign(1, pollfd{signals.fd(), POLLIN, 0});
         for (const int fd : display_.pollFds()) fds.push_back({fd, POLLIN, 0});
         const std::size_t firstInput = fds.size();
@@ -117,8 +249,12 @@ long Loop::run()
                 fds.push_back({fd, POLLIN, 0});
                 owners.push_back(source);
             }
+        const std::size_t firstControl = fds.size();
+        if (control_)
+            for (const pollfd& fd : control_->pollFds()) fds.push_back(fd);
 
-        const int ready = poll(fds.data(), nfds_t(fds.size()), timeoutMs(clock(frame), nextStats));
+        const int timeout = preloading && idle ? 0 : timeoutMs(clock(frames_), nextStats);
+        const int ready = poll(fds.data(), nfds_t(fds.size()), timeout);
         if (ready < 0 && errno != EINTR) throw std::runtime_error(std::string("poll failed: ") + std::strerror(errno));
         if (fds[0].revents & POLLIN) {
             // Take the signal off the fd: left pending, it would be delivered (and kill
@@ -128,7 +264,8 @@ long Loop::run()
             stoppedBySignal_ = true;
             break;
         }
-        const double now = clock(frame);
+        const double now = clock(frames_);
+        if (show_.still()) lastTime_ = now;  // resuming after a long pause turns from here, not by the pause
         // The display is called for its own deadline only: a wake-up for attract mode
         // or stats says nothing about whether its flips are completing.
         if (const auto deadline = display_.nextDeadline(); deadline && std::chrono::steady_clock::now() >= *deadline)
@@ -136,23 +273,35 @@ long Loop::run()
         for (std::size_t i = 1; i < firstInput; ++i)
             if (fds[i].revents & POLLIN) display_.handleReadable(fds[i].fd);
         std::vector<ButtonEdge> edges;
-        for (std::size_t i = firstInput; i < fds.size(); ++i)
+        for (std::size_t i = firstInput; i < firstControl; ++i)
             if (fds[i].revents & (POLLIN | POLLHUP | POLLERR)) owners[i - firstInput]->handleReadable(fds[i].fd, now, edges);
         for (const ButtonEdge& edge : edges) buttons_.edge(edge);
-        for (const Action action : buttons_.advance(now)) apply(action, frame);
+        for (const Action action : buttons_.advance(now)) {
+            if (power_.press(wallNow())) {  // a dark screen: the press only wakes it
+                updatePower();
+                continue;
+            }
+            apply(action, frames_);
+        }
         for (int steps = attract_.advance(now, buttons_.lastPress().value_or(0.0)); steps > 0; --steps)
-            apply(Action::NextEnvironment, frame);
+            apply(Action::NextEnvironment, frames_);
+        for (std::size_t i = firstControl; i < fds.size(); ++i)
+            if (fds[i].revents) control_->handle(fds[i]);
+        if (const auto deadline = control_ ? control_->nextDeadline() : std::nullopt;
+            deadline && std::chrono::steady_clock::now() >= *deadline)
+            control_->handleDeadline(std::chrono::steady_clock::now());
         if (options_.statsInterval > 0 && now >= nextStats) {
             if (const auto line = display_.stats(); !line.empty()) std::cout << "spheremap: " << line << std::endl;
             nextStats += options_.statsInterval;
         }
+        updatePower();
 
-        if (display_.readyForFrame()) {
-            drawFrame(frame, now);
-            ++frame;
+        if (frameWanted()) {
+            drawFrame(frames_, now);
+            ++frames_;
         }
     }
-    return frame;
+    return frames_;
 }
 
 }  // namespace spheremap

@@ -10,6 +10,7 @@ Warn WarningLog::warn()
 {
     return [this](const std::string& line) {
         ++count;
+        last = line;
         std::cerr << "spheremap: " << line << "\n";
     };
 }
@@ -76,6 +77,7 @@ Settings resolveSettings(const Overrides& o, const Warn& warn)
     if (o.attractAfter) settings.input.attractAfter = ranged(o.attractAfter, "--attract-after", 0, 86400);
     if (o.samples) settings.kms.samples = int(ranged(double(*o.samples), "--samples", 0, 16));
     if (o.assets) settings.assets = *o.assets;
+    if (o.controlSocket) settings.controlSocket = *o.controlSocket;
     return settings;
 }
 

@@ -25,6 +25,7 @@ struct Overrides {
     std::optional<int> samples;
     std::optional<double> attractAfter;
     std::optional<std::filesystem::path> assets;
+    std::optional<std::string> controlSocket;
 };
 
 // Defaults, then the file, then the flags. A bad settings file is reported in one line
@@ -35,6 +36,7 @@ Settings resolveSettings(const Overrides& overrides, const Warn& warn);
 // Prints one line to stderr as "spheremap: ..." and counts it.
 struct WarningLog {
     int count = 0;
+    std::string last;  // for `ctl status`
     Warn warn();
 };
 

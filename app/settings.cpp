@@ -267,6 +267,34 @@ void readEnvironments(Reader& top, const std::filesystem::path& origin, Settings
     }
 }
 
+// [schedule]: monday..sunday (and every_day for the days not named) as "HH:MM-HH:MM",
+// "on" or "off"; wake_minutes for a press on a dark screen.
+void readSchedule(Reader& top, const std::filesystem::path& origin, Settings& settings)
+{
+    const toml::table* table = subTable(top, "schedule");
+    if (!table) return;
+    Reader reader(*table, "schedule.", origin);
+    ScheduleSettings& schedule = settings.schedule;
+    schedule.enabled = true;
+    auto window = [&](const char* key, DayWindow& out) {
+        std::string text;
+        reader.string(key, text);
+        if (text.empty()) return false;
+        const auto parsed = parseDayWindow(text);
+        if (!parsed)
+            throw reader.error(keyNode(*table, key), key, "expected \"HH:MM-HH:MM\" (on, then off, the same day), \"on\" or \"off\", got '" + text + "'");
+        out = *parsed;
+        return true;
+    };
+    DayWindow everyDay;
+    window("every_day", everyDay);
+    static constexpr const char* kDays[] = {"sunday", "monday", "tuesday", "wednesday", "thursday", "friday", "saturday"};
+    for (std::size_t day = 0; day < 7; ++day)
+        if (!window(kDays[day], schedule.days[day])) schedule.days[day] = everyDay;
+    reader.number("wake_minutes", schedule.wakeMinutes, 0.0, 1440.0);
+    reader.rejectUnknown();
+}
+
 }  // namespace
 
 void loadSettingsText(const std::string& text, const std::filesystem::path& origin, Settings& settings)
@@ -316,6 +344,12 @@ void loadSettingsText(const std::string& text, const std::filesystem::path& orig
     }
     readEnvironments(top, origin, settings);
     readInput(top, origin, settings);
+    readSchedule(top, origin, settings);
+    if (const toml::table* control = subTable(top, "control")) {
+        Reader reader(*control, "control.", origin);
+        reader.string("socket", settings.controlSocket);
+        reader.rejectUnknown();
+    }
     top.rejectUnknown();
 }
 

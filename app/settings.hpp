@@ -11,6 +11,7 @@
 
 #include "buttons.hpp"
 #include "camera.hpp"
+#include "schedule.hpp"
 
 namespace spheremap {
 
@@ -75,6 +76,11 @@ struct Settings {
     InputSettings input;
 
     double fps = 60.0;  // the fixed timestep of headless rendering
+
+    ScheduleSettings schedule;  // [schedule]: display power by weekday and local time
+    // [control] socket: the control socket's path; "" = $RUNTIME_DIRECTORY/control when
+    // systemd gives the service a runtime directory, else none; "none" = none.
+    std::string controlSocket;
 };
 
 // Reads a TOML settings file over `settings`. Relative paths in it are relative to the

@@ -15,6 +15,7 @@ constexpr std::array kActions{
     std::pair{Action::ToggleRoughness, std::string_view("ToggleRoughness")},
     std::pair{Action::PauseRotation, std::string_view("PauseRotation")},
     std::pair{Action::Screenshot, std::string_view("Screenshot")},
+    std::pair{Action::Reload, std::string_view("Reload")},
 };
 
 // "next-environment", "next_environment" and "NextEnvironment" all read the same.
@@ -66,9 +67,12 @@ void Show::apply(Action action)
         break;
     case Action::ToggleRoughness: state_.roughness = !state_.roughness; break;
     case Action::PauseRotation: state_.paused = !state_.paused; break;
-    case Action::Screenshot: break;
+    case Action::Screenshot:
+    case Action::Reload: break;
     }
 }
+
+void Show::select(int environment) { state_.environment = std::clamp(environment, 0, environmentCount_ - 1); }
 
 void Show::advance(double seconds)
 {

@@ -14,6 +14,7 @@ enum class Action {
     ToggleRoughness,      // the seed's D key
     PauseRotation,
     Screenshot,           // handled by the loop: it needs the pixels
+    Reload,               // re-read the settings (SIGHUP, ctl reload): the loop's onReload
 };
 
 std::string_view actionName(Action action);
@@ -34,6 +35,9 @@ public:
 
     void apply(Action action);
     void advance(double seconds);  // turns the object unless paused
+    void select(int environment);  // clamped to the environments there are
+    // Nothing moves: the same picture until an action (the loop then draws nothing).
+    bool still() const { return state_.paused || degreesPerSecond_ == 0.0; }
     const ShowState& state() const { return state_; }
     int environmentCount() const { return environmentCount_; }
 

@@ -18,6 +18,7 @@
 #include "kms_hotplug.hpp"
 #include "kms_output.hpp"
 #include "kms_pacing.hpp"
+#include "kms_power.hpp"
 #include "kms_window.hpp"
 #include "service_notify.hpp"
 #include "waiting_timer.hpp"
@@ -59,19 +60,38 @@ public:
         return fds;
     }
     void handleReadable(int fd) override;
-    // Only while waiting for a display: its timer re-probes (without udev) and feeds the
-    // watchdog. While showing, completed flips alone feed it (onFlip).
-    Deadline nextDeadline() const override { return waiting_.next(); }
+    // While waiting for a display: its timer re-probes (without udev) and feeds the
+    // watchdog. While showing, completed flips feed it (onFlip), and so does the idle
+    // timer, but only with no flip outstanding: a still picture or a dark screen draws
+    // nothing and is not hung; a flip that never completes still starves the watchdog.
+    Deadline nextDeadline() const override { return waiting_.running() ? waiting_.next() : idle_.next(); }
     void handleDeadline() override
     {
-        if (waiting_.tick(std::chrono::steady_clock::now())) reprobe();
+        const auto now = std::chrono::steady_clock::now();
+        if (waiting_.running()) {
+            if (waiting_.tick(now)) reprobe();
+        } else if (window_ && window_->pending()) {
+            idle_.start(now);
+        } else {
+            idle_.tick(now);
+        }
     }
     std::string stats() const override { return pacing_.describe(); }
+    void setPowered(bool on) override;
+    bool powered() const override { return powered_; }
+    bool needsFrame() const override { return powered_ && connected_ && window_ && needsModeset_; }
+    Status status() const override
+    {
+        return {output_.connectorName(),
+                std::to_string(mode_.hdisplay) + "x" + std::to_string(mode_.vdisplay) + "@" + std::to_string(mode_.vrefresh),
+                connected_, pacing_.late()};
+    }
 
 private:
     static void onFlip(int fd, unsigned sequence, unsigned seconds, unsigned microseconds, void* data);
     void useMode(const drmModeModeInfo& mode);
     void reprobe();
+    void blank();
 
     Console console_;  // first member: the console comes back last, after the CRTC
     KmsSettings settings_;
@@ -84,19 +104,23 @@ private:
     DrmHotplug hotplug_;
     ServiceNotifier notifier_;
     WaitingTimer waiting_;  // runs while there is nothing to show on
+    WaitingTimer idle_;     // feeds the watchdog while showing with no flip outstanding
     FramePacing pacing_;
     drmModeModeInfo mode_{};
     glm::ivec2 surfaceSize_{1, 1};
     bool connected_ = false;
     bool needsModeset_ = true;
     bool firstShown_ = false;
+    bool powered_ = true;   // what the loop asked for (setPowered)
+    bool blanked_ = false;  // the output is off (DPMS)
 };
 
 KmsDisplay::KmsDisplay(const KmsSettings& settings, const Warn& note)
     : settings_(settings), note_(note), output_(settings, note), gbm_(openGbm(output_.fd(), output_.path())),
       egl_(EglCalls::real(), EGL_PLATFORM_GBM_KHR, gbm_.get(), {true, GBM_FORMAT_XRGB8888, settings.samples}, "GBM"),
-      savedCrtc_(output_.fd(), output_.crtcId(), output_.connectorId()), waiting_(notifier_, !hotplug_.active())
+      savedCrtc_(output_.fd(), output_.crtcId(), output_.connectorId()), waiting_(notifier_, !hotplug_.active()), idle_(notifier_, false)
 {
+    idle_.start(std::chrono::steady_clock::now());
     const std::string& connector = output_.connectorName();
     const std::string& whyNot = output_.whyNotAtomic();
     say("kms: card " + output_.path() + " (" + output_.driver() + "), connector " + connector + ", " +
@@ -162,6 +186,35 @@ void KmsDisplay::present()
     window_->queued(bo);
 }
 
+// Off: DPMS off now, or once the flip outstanding completes (a commit would be refused
+// meanwhile). On: the next frame is a full modeset, which lights the output again.
+void KmsDisplay::setPowered(bool on)
+{
+    if (on == powered_) return;
+    powered_ = on;
+    if (on) {
+        std::string error;
+        if (blanked_ && std::string(output_.modesetter().name()) == "legacy" &&
+            !setOutputActive(output_.fd(), output_.crtcId(), output_.connectorId(), false, true, error))
+            note_(output_.connectorName() + ": display on: " + error);
+        blanked_ = false;
+        needsModeset_ = true;
+        return;
+    }
+    if (!firstShown_) notifier_.ready("display off on " + output_.connectorName());  // started dark, by the schedule
+    blank();
+}
+
+void KmsDisplay::blank()
+{
+    if (powered_ || blanked_ || (window_ && window_->pending())) return;
+    std::string error;
+    const bool atomic = std::string(output_.modesetter().name()) == "atomic";
+    if (!setOutputActive(output_.fd(), output_.crtcId(), output_.connectorId(), atomic, false, error))
+        note_(output_.connectorName() + ": display off: " + error + "; the panel stays lit, nothing is drawn");
+    blanked_ = true;
+}
+
 void KmsDisplay::onFlip(int, unsigned, unsigned seconds, unsigned microseconds, void* data)
 {
     auto* self = static_cast<KmsDisplay*>(data);
@@ -178,6 +231,7 @@ void KmsDisplay::handleReadable(int fd)
         events.version = 2;
         events.page_flip_handler = onFlip;
         drmHandleEvent(fd, &events);
+        blank();  // an off that waited for this flip
         return;
     }
     if (fd == hotplug_.fd() && hotplug_.receive() == DrmHotplug::Event::Hotplug) reprobe();

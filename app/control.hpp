@@ -1,0 +1,49 @@
+// The control protocol (docs/control.md): one command per line, one reply line each,
+// "ok ..." or "error ...". This file is the words; control_socket.hpp is the socket and
+// the loop carries the commands out.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <string_view>
+
+namespace spheremap {
+
+struct ControlRequest {
+    enum class Kind {
+        Next, Previous, Environment, Roughness, Pause, Resume, Screenshot, Display, Reload, Status,
+    };
+    Kind kind = Kind::Status;
+    std::string argument;  // environment NAME|INDEX; roughness on|off|toggle; display on|off; screenshot PATH
+};
+
+// A line (without its newline) -> the request, or the error line to send back.
+struct ParsedControl {
+    std::optional<ControlRequest> request;
+    std::string error;  // "error ..." when request is empty
+};
+ParsedControl parseControlLine(std::string_view line);
+
+// What `status` reports.
+struct KioskStatus {
+    std::string environment;
+    int environmentIndex = 0;
+    int environmentCount = 0;
+    bool roughness = false;
+    bool paused = false;
+    std::string display;       // "on", "off" or "waiting" (nothing plugged in)
+    std::string powerReason;   // "schedule", "ctl", "wake", "always"
+    std::string connector;     // empty where the display has none (headless)
+    std::string mode;          // "1920x1080@60"
+    long frames = 0;           // drawn since start
+    long lateFrames = 0;       // flips more than one refresh after the one before
+    double uptimeSeconds = 0.0;
+    std::string lastWarning;   // empty: none
+};
+// One line of JSON (no newline); strings escaped by the JSON library.
+std::string statusJson(const KioskStatus& status);
+
+// The names of the commands, for help and errors.
+std::string_view controlCommandList();
+
+}  // namespace spheremap

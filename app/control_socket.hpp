@@ -1,0 +1,70 @@
+// The control socket's server side: a Unix stream socket (mode 0660), the peers it lets
+// in (same uid, root, or the socket's group, checked with SO_PEERCRED), and the bounds
+// that keep a bad client from stalling the show: a line length limit, a client limit,
+// an idle timeout and a cap on unread replies. Everything is non-blocking; the loop
+// polls pollFds() with its other sources and passes each complete line to the handler.
+#pragma once
+
+#include <chrono>
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <poll.h>
+
+#include "errors.hpp"
+#include "fd_io.hpp"
+
+namespace spheremap {
+
+class ControlSocket {
+public:
+    using Clock = std::chrono::steady_clock;
+    // A line (without its newline) -> the reply (without its newline).
+    using Handler = std::function<std::string(const std::string& line)>;
+    struct Limits {
+        std::size_t lineBytes = 512;
+        std::size_t clients = 8;
+        std::chrono::milliseconds idle{10000};
+        std::size_t unreadReplyBytes = 64 * 1024;  // a client that sends and never reads is dropped
+    };
+
+    // Binds and listens at `path`; a stale socket there (nobody listening) is replaced.
+    // Throws InputError, one line, when it cannot (in use, not a socket, no directory).
+    ControlSocket(std::filesystem::path path, Warn log, Limits limits);
+    explicit ControlSocket(std::filesystem::path path, Warn log = {}) : ControlSocket(std::move(path), std::move(log), Limits{}) {}
+    ~ControlSocket();  // closes every client and removes the socket file
+    ControlSocket(const ControlSocket&) = delete;
+    ControlSocket& operator=(const ControlSocket&) = delete;
+
+    void onLine(Handler handler) { handler_ = std::move(handler); }
+    const std::filesystem::path& path() const { return path_; }
+    std::size_t clientCount() const { return clients_.size(); }
+
+    std::vector<pollfd> pollFds() const;
+    void handle(const pollfd& ready);
+    // The next idle timeout; handleDeadline() closes the clients past theirs.
+    std::optional<Clock::time_point> nextDeadline() const;
+    void handleDeadline(Clock::time_point now);
+
+private:
+    struct Client;
+    void accept();
+    void receive(Client& client);
+    void flush(Client& client);
+    bool allowed(int fd, std::string& who) const;
+
+    std::filesystem::path path_;
+    Warn log_;
+    Limits limits_;
+    Handler handler_;
+    Fd listener_;
+    unsigned groupId_ = 0;  // the socket file's group
+    unsigned long inode_ = 0;  // ours, so the destructor removes only our own file
+    std::vector<std::unique_ptr<Client>> clients_;
+};
+
+}  // namespace spheremap

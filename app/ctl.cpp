@@ -1,0 +1,84 @@
+#include "ctl.hpp"
+
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
+#include <iostream>
+
+#include <sys/socket.h>
+#include <sys/time.h>
+#include <sys/un.h>
+#include <unistd.h>
+
+#include "control.hpp"
+#include "fd_io.hpp"
+
+namespace spheremap {
+
+std::string controlSocketPath(const std::string& setting)
+{
+    if (setting == "none") return {};
+    if (!setting.empty()) return setting;
+    const char* runtime = std::getenv("RUNTIME_DIRECTORY");  // "a:b" when the unit names several
+    if (!runtime || !*runtime) return {};
+    const std::string first(runtime, std::strcspn(runtime, ":"));
+    return first + "/control";
+}
+
+int runControlClient(const std::string& socketPath, const std::vector<std::string>& words)
+{
+    std::string line;
+    for (const std::string& word : words) line += (line.empty() ? "" : " ") + word;
+    if (const ParsedControl parsed = parseControlLine(line); !parsed.request) {
+        std::cerr << "spheremap: ctl: " << parsed.error.substr(6) << "\n";  // without "error "
+        return 2;
+    }
+    const Fd fd(socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0));
+    sockaddr_un address{};
+    address.sun_family = AF_UNIX;
+    if (fd.get() < 0 || socketPath.empty() || socketPath.size() >= sizeof address.sun_path) {
+        std::cerr << "spheremap: ctl: cannot use control socket '" << socketPath << "'\n";
+        return 1;
+    }
+    std::memcpy(address.sun_path, socketPath.data(), socketPath.size());
+    // A show that does not answer within seconds is hung: say so rather than wait.
+    const timeval timeout{5, 0};
+    setsockopt(fd.get(), SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof timeout);
+    setsockopt(fd.get(), SOL_SOCKET, SO_SNDTIMEO, &timeout, sizeof timeout);
+    if (connect(fd.get(), reinterpret_cast<const sockaddr*>(&address), sizeof address) != 0) {
+        const int error = errno;
+        std::cerr << "spheremap: ctl: " << socketPath << ": " << std::strerror(error)
+                  << (error == ENOENT || error == ECONNREFUSED
+                          ? " (is spheremap running? the service listens on " + std::string(kDefaultControlSocket) +
+                                "; --socket PATH for another)"
+                      : error == EACCES ? " (the socket is for its owner, its group and root: add yourself to its group)"
+                                        : "")
+                  << "\n";
+        return 1;
+    }
+    const std::string request = line + "\n";
+    std::string reply;
+    char buffer[4096];
+    bool sent = send(fd.get(), request.data(), request.size(), MSG_NOSIGNAL) == ssize_t(request.size());
+    while (sent && reply.find('\n') == std::string::npos && reply.size() < 65536) {
+        const ssize_t n = recv(fd.get(), buffer, sizeof buffer, 0);
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0) break;
+        reply.append(buffer, std::size_t(n));
+    }
+    const auto end = reply.find('\n');
+    if (!sent || end == std::string::npos) {
+        std::cerr << "spheremap: ctl: " << socketPath << ": no reply"
+                  << (errno == EAGAIN ? " within 5 s (the show may be hung)" : "") << "\n";
+        return 1;
+    }
+    reply.resize(end);
+    if (reply.rfind("ok", 0) == 0) {
+        if (reply.size() > 3) std::cout << reply.substr(3) << "\n";
+        return 0;
+    }
+    std::cerr << "spheremap: ctl: " << (reply.rfind("error ", 0) == 0 ? reply.substr(6) : reply) << "\n";
+    return 1;
+}
+
+}  // namespace spheremap

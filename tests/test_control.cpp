@@ -1,0 +1,498 @@
+// The control socket through the real loop: every command with its reply and its effect
+// on the show, the status JSON, the access check with a second uid, the bounds
+// (oversized line, many clients, half-written lines, idle clients, a flood), display
+// power (off: no frames; on: a frame at once), the schedule with a fake wall clock, and
+// a still show that draws nothing and costs next to no CPU.
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdlib>
+#include <filesystem>
+#include <cstring>
+#include <functional>
+#include <map>
+#include <thread>
+
+#include <grp.h>
+#include <nlohmann/json.hpp>
+#include <pthread.h>
+#include <sys/resource.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <sys/un.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include "control_socket.hpp"
+#include "headless.hpp"
+#include "loop.hpp"
+#include "scene.hpp"
+
+using namespace spheremap;
+using namespace spheremap::testing;
+using namespace std::chrono_literals;
+
+namespace {
+
+// A display that takes every frame at once and records what the loop asked of it.
+class FakeScreen final : public Display {
+public:
+    explicit FakeScreen(const Headless& headless) : headless_(headless) {}
+    std::string name() const override { return "fake-screen"; }
+    glm::ivec2 size() const override { return headless_.display->size(); }
+    GetProcAddress procAddress() const override { return headless_.display->procAddress(); }
+    bool offscreen() const override { return false; }
+    void present() override { ++presents; }
+    void setPowered(bool on) override
+    {
+        powered_ = on;
+        ++powerChanges;
+        presentsAtPowerOn = presents.load();
+    }
+    bool powered() const override { return powered_; }
+    Status status() const override { return {"FAKE-1", "64x48@60", true, 3}; }
+
+    std::atomic<long> presents{0};
+    std::atomic<int> powerChanges{0};
+    std::atomic<long> presentsAtPowerOn{-1};
+
+private:
+    const Headless& headless_;
+    std::atomic<bool> powered_{true};
+};
+
+std::filesystem::path freshDir(const std::string& name)
+{
+    const auto dir = std::filesystem::temp_directory_path() / ("spheremap-" + name + "-" + std::to_string(getpid()));
+    std::filesystem::remove_all(dir);
+    std::filesystem::create_directories(dir);
+    return dir;
+}
+
+// A connected client with line reads.
+class Client {
+public:
+    explicit Client(const std::filesystem::path& path) : fd_(socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0))
+    {
+        sockaddr_un address{};
+        address.sun_family = AF_UNIX;
+        std::strncpy(address.sun_path, path.c_str(), sizeof address.sun_path - 1);
+        connected_ = connect(fd_, reinterpret_cast<const sockaddr*>(&address), sizeof address) == 0;
+        error_ = connected_ ? 0 : errno;
+        const timeval timeout{5, 0};
+        setsockopt(fd_, SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof timeout);
+    }
+    ~Client() { close(fd_); }
+    bool connected() const { return connected_; }
+    int error() const { return error_; }
+    void send(const std::string& text) { [[maybe_unused]] auto n = ::send(fd_, text.data(), text.size(), MSG_NOSIGNAL); }
+    void endWriting() { shutdown(fd_, SHUT_WR); }
+    // The next line without its newline; "" at the end, "<timeout>" after 5 s.
+    std::string line()
+    {
+        for (;;) {
+            if (const auto end = buffer_.find('\n'); end != std::string::npos) {
+                std::string out = buffer_.substr(0, end);
+                buffer_.erase(0, end + 1);
+                return out;
+            }
+            char chunk[4096];
+            const ssize_t n = recv(fd_, chunk, sizeof chunk, 0);
+            if (n < 0 && errno == EAGAIN) return "<timeout>";
+            if (n <= 0) return "";
+            buffer_.append(chunk, std::size_t(n));
+        }
+    }
+    std::string ask(const std::string& command)
+    {
+        send(command + "\n");
+        return line();
+    }
+    // True once the server has closed the connection (after any lines still queued).
+    bool closedByServer()
+    {
+        while (true) {
+            const std::string next = line();
+            if (next.empty()) return true;
+            if (next == "<timeout>") return false;
+        }
+    }
+
+private:
+    int fd_;
+    bool connected_ = false;
+    int error_ = 0;
+    std::string buffer_;
+};
+
+// The loop on this thread, `script` on another with the socket; the script's end stops
+// the loop (SIGTERM, as systemd stops it).
+struct Kiosk {
+    Headless headless{"surfaceless", {64, 48}};
+    std::filesystem::path dir = freshDir("control");
+    std::filesystem::path socketPath = dir / "control";
+    Settings settings;
+    std::unique_ptr<FakeScreen> screen;
+    std::unique_ptr<Stage> stage;
+    int reloads = 0;
+    std::vector<std::string> notes;
+    std::vector<Action> actions;
+
+    Kiosk()
+    {
+        if (!headless.ok()) return;
+        settings.assets = SPHEREMAP_SOURCE_ASSETS;
+        screen = std::make_unique<FakeScreen>(headless);
+        stage = std::make_unique<Stage>(*headless.gl, settings, [](const std::string& w) { ADD_FAILURE() << w; });
+        while (stage->preloadOne()) {
+        }
+    }
+
+    long run(double speed, LoopOptions options, ControlSocket::Limits limits, const std::function<void()>& script)
+    {
+        Show show(stage->environmentCount(), speed, ShowState{});
+        options.fixedTimestep = false;
+        Loop loop(*screen, *stage, show, options);
+        ControlSocket control(socketPath, [&](const std::string& line) { notes.push_back(line); }, limits);
+        loop.addControl(control);
+        loop.onReload([&] { ++reloads; });
+        loop.onAction([&](Action action, long) { actions.push_back(action); });
+        loop.onNote([&](const std::string& line) { notes.push_back(line); });
+        loop.onLastWarning([] { return std::string("a \"quoted\"\nwarning"); });
+        loop.onScreenshotPath([](const std::string& requested) { return requested.empty() ? "/tmp/auto.png" : requested; });
+        const pthread_t loopThread = pthread_self();
+        std::thread client([&] {
+            script();
+            pthread_kill(loopThread, SIGTERM);
+        });
+        const long frames = loop.run();
+        client.join();
+        EXPECT_TRUE(loop.stoppedBySignal());
+        return frames;
+    }
+};
+
+#define REQUIRE_KIOSK(kiosk) SPHEREMAP_REQUIRE((kiosk).headless)
+
+long statusFrames(Client& client)
+{
+    const std::string reply = client.ask("status");
+    if (reply.rfind("ok ", 0) != 0) return -1;
+    return nlohmann::json::parse(reply.substr(3)).at("frames").get<long>();
+}
+
+}  // namespace
+
+TEST(Control, EveryCommandThroughTheLoop)
+{
+    Kiosk kiosk;
+    REQUIRE_KIOSK(kiosk);
+    const std::string third = kiosk.stage->environmentName(3);
+    std::map<std::string, std::string> replies;
+    nlohmann::json status;
+    long framesWhileOff = -1, framesAfterOn = -1;
+    kiosk.run(20.0, {}, {}, [&] {
+        Client client(kiosk.socketPath);
+        ASSERT_TRUE(client.connected()) << std::strerror(client.error());
+        for (const char* command : {"next", "previous", "environment 2", "roughness on", "roughness toggle", "roughness on",
+                                    "pause", "resume", "pause", "screenshot", "screenshot /tmp/x.png", "reload",
+                                    "environment nowhere", "frobnicate", "next now", "roughness maybe", "display"})
+            replies[command] = client.ask(command);
+        replies["environment " + third] = client.ask("environment " + third);
+        status = nlohmann::json::parse(client.ask("status").substr(3));
+        replies["display off"] = client.ask("display off");
+        const long atOff = statusFrames(client);
+        std::this_thread::sleep_for(300ms);
+        framesWhileOff = statusFrames(client) - atOff;
+        replies["screenshot while off"] = client.ask("screenshot");
+        replies["display on"] = client.ask("display on");
+        std::this_thread::sleep_for(100ms);
+        framesAfterOn = statusFrames(client);
+    });
+    const auto name = [&](int i) { return kiosk.stage->environmentName(i); };
+    EXPECT_EQ(replies["next"], "ok environment " + name(1) + " (1)");
+    EXPECT_EQ(replies["previous"], "ok environment " + name(0) + " (0)");
+    EXPECT_EQ(replies["environment 2"], "ok environment " + name(2) + " (2)");
+    EXPECT_EQ(replies["environment " + third], "ok environment " + third + " (3)");
+    EXPECT_EQ(replies["roughness on"], "ok roughness on");
+    EXPECT_EQ(replies["roughness toggle"], "ok roughness off");
+    EXPECT_EQ(replies["pause"], "ok paused");
+    EXPECT_EQ(replies["resume"], "ok resumed");
+    EXPECT_EQ(replies["screenshot"], "ok screenshot /tmp/auto.png (written with the next frame)");
+    EXPECT_EQ(replies["screenshot /tmp/x.png"], "ok screenshot /tmp/x.png (written with the next frame)");
+    EXPECT_EQ(replies["reload"], "ok reload");
+    EXPECT_EQ(replies["environment nowhere"].rfind("error no environment 'nowhere' (choose " + name(0), 0), 0u) << replies["environment nowhere"];
+    EXPECT_EQ(replies["frobnicate"].rfind("error unknown command 'frobnicate'", 0), 0u);
+    EXPECT_EQ(replies["next now"], "error next takes no argument");
+    EXPECT_EQ(replies["roughness maybe"], "error roughness 'maybe': expected roughness on|off|toggle");
+    EXPECT_EQ(replies["display"].rfind("error display needs an argument", 0), 0u);
+    EXPECT_EQ(replies["display off"], "ok display off");
+    EXPECT_EQ(replies["screenshot while off"].rfind("error the display is off", 0), 0u);
+    EXPECT_EQ(replies["display on"], "ok display on");
+    EXPECT_EQ(kiosk.reloads, 1);
+
+    // Actions went through the show as a button's do, and were logged the same way.
+    const std::vector<Action> expected{Action::NextEnvironment, Action::PreviousEnvironment, Action::ToggleRoughness,
+                                       Action::ToggleRoughness, Action::ToggleRoughness, Action::PauseRotation,
+                                       Action::PauseRotation, Action::PauseRotation, Action::Screenshot,
+                                       Action::Screenshot, Action::Reload};
+    EXPECT_EQ(kiosk.actions, expected);
+    EXPECT_NE(std::find(kiosk.notes.begin(), kiosk.notes.end(), "control: environment " + name(2)), kiosk.notes.end());
+    EXPECT_NE(std::find(kiosk.notes.begin(), kiosk.notes.end(), "display off (ctl)"), kiosk.notes.end());
+
+    EXPECT_EQ(status.at("environment"), third);
+    EXPECT_EQ(status.at("environment_index"), 3);
+    EXPECT_EQ(status.at("environments"), kiosk.stage->environmentCount());
+    EXPECT_EQ(status.at("roughness"), true);
+    EXPECT_EQ(status.at("paused"), true);
+    EXPECT_EQ(status.at("display"), "on");
+    EXPECT_EQ(status.at("display_reason"), "always");
+    EXPECT_EQ(status.at("connector"), "FAKE-1");
+    EXPECT_EQ(status.at("mode"), "64x48@60");
+    EXPECT_GT(status.at("frames").get<long>(), 0);
+    EXPECT_EQ(status.at("late_frames"), 3);
+    EXPECT_GE(status.at("uptime_seconds").get<double>(), 0.0);
+    EXPECT_EQ(status.at("last_warning"), "a \"quoted\"\nwarning");  // escaped: still one line
+
+    EXPECT_EQ(framesWhileOff, 0);  // off: nothing drawn (the show was turning)
+    EXPECT_EQ(kiosk.screen->powerChanges, 2);
+    EXPECT_GT(framesAfterOn, 0);
+}
+
+TEST(Control, BoundsKeepBadClientsFromTheShow)
+{
+    Kiosk kiosk;
+    REQUIRE_KIOSK(kiosk);
+    ControlSocket::Limits limits;
+    limits.lineBytes = 64;
+    limits.clients = 3;
+    limits.idle = 300ms;
+    limits.unreadReplyBytes = 4096;
+    std::string oversized, busy, halfThenWhole, halfAtEnd, idle;
+    bool oversizedClosed = false, idleClosed = false, floodDropped = false, othersServed = false;
+    long framesBefore = 0, framesAfter = 0;
+    kiosk.run(20.0, {}, limits, [&] {
+        {
+            Client client(kiosk.socketPath);
+            oversized = client.ask(std::string(100, 'x'));
+            oversizedClosed = client.closedByServer();
+        }
+        {
+            std::vector<std::unique_ptr<Client>> clients;
+            for (int i = 0; i < 3; ++i) clients.push_back(std::make_unique<Client>(kiosk.socketPath));
+            clients[2]->ask("status");  // all three are in
+            Client fourth(kiosk.socketPath);
+            busy = fourth.line();
+            othersServed = clients[0]->ask("status").rfind("ok ", 0) == 0;
+        }
+        std::this_thread::sleep_for(50ms);  // the three have gone
+        {
+            Client client(kiosk.socketPath);
+            client.send("sta");
+            std::this_thread::sleep_for(50ms);
+            client.send("tus\n");
+            halfThenWhole = client.line();
+            client.send("next");
+            client.endWriting();
+            halfAtEnd = client.line();
+        }
+        {
+            Client client(kiosk.socketPath);
+            client.send("pau");  // and never the rest
+            idle = client.line();
+            idleClosed = client.closedByServer();
+        }
+        {
+            Client monitor(kiosk.socketPath);
+            framesBefore = statusFrames(monitor);
+            Client flood(kiosk.socketPath);
+            const std::string burst = [] {
+                std::string b;
+                for (int i = 0; i < 200; ++i) b += "status\n";
+                return b;
+            }();
+            for (int i = 0; i < 50; ++i) flood.send(burst);  // never reads a reply
+            std::this_thread::sleep_for(200ms);
+            framesAfter = statusFrames(monitor);
+        }
+    });
+    floodDropped = std::find_if(kiosk.notes.begin(), kiosk.notes.end(), [](const std::string& note) {
+                       return note.find("dropped a client") != std::string::npos;
+                   }) != kiosk.notes.end();
+    EXPECT_EQ(oversized, "error line too long (at most 64 bytes)");
+    EXPECT_TRUE(oversizedClosed);
+    EXPECT_EQ(busy, "error busy: 3 clients connected already; try again");
+    EXPECT_TRUE(othersServed);
+    EXPECT_EQ(halfThenWhole.rfind("ok {", 0), 0u) << halfThenWhole;
+    EXPECT_EQ(halfAtEnd, "error incomplete line (end each command with a newline)");
+    EXPECT_EQ(idle, "error idle too long; closing");
+    EXPECT_TRUE(idleClosed);
+    EXPECT_TRUE(floodDropped);
+    EXPECT_GT(framesAfter, framesBefore);  // the show went on meanwhile
+}
+
+// SO_PEERCRED: a process of another uid, not root and not in the socket's group, is
+// refused even when the file's mode would let it connect; with the mode as made (0660)
+// it cannot connect at all.
+TEST(Control, AnotherUserIsRefused)
+{
+    if (geteuid() != 0) SPHEREMAP_SKIP("needs root to run a client as another uid (CI runs as root)");
+    Kiosk kiosk;
+    REQUIRE_KIOSK(kiosk);
+    chmod(kiosk.dir.c_str(), 0755);
+    std::string asNobodyOpen, asNobodyMode;
+    std::string mode;
+    kiosk.run(20.0, {}, {}, [&] {
+        struct stat file {};
+        stat(kiosk.socketPath.c_str(), &file);
+        mode = std::to_string(file.st_mode & 0777);
+        auto asNobody = [&] {
+            int pipeFds[2];
+            if (pipe(pipeFds) != 0) return std::string("<pipe>");
+            const pid_t child = fork();
+            if (child == 0) {
+                close(pipeFds[0]);
+                std::string result;
+                if (setgroups(0, nullptr) != 0 || setgid(65534) != 0 || setuid(65534) != 0) result = "<setuid failed>";
+                else {
+                    Client client(kiosk.socketPath);
+                    result = client.connected() ? client.ask("status") : std::string("<connect: ") + std::strerror(client.error()) + ">";
+                }
+                [[maybe_unused]] auto n = write(pipeFds[1], result.data(), result.size());
+                _exit(0);
+            }
+            close(pipeFds[1]);
+            std::string result;
+            char chunk[512];
+            ssize_t n;
+            while ((n = read(pipeFds[0], chunk, sizeof chunk)) > 0) result.append(chunk, std::size_t(n));
+            close(pipeFds[0]);
+            waitpid(child, nullptr, 0);
+            return result;
+        };
+        asNobodyMode = asNobody();
+        chmod(kiosk.socketPath.c_str(), 0666);
+        asNobodyOpen = asNobody();
+        Client root(kiosk.socketPath);
+        EXPECT_EQ(root.ask("status").rfind("ok ", 0), 0u);  // root and the owner are let in
+    });
+    EXPECT_EQ(mode, std::to_string(0660));
+    EXPECT_EQ(asNobodyMode, "<connect: Permission denied>");
+    EXPECT_EQ(asNobodyOpen, "error permission denied (the socket's owner, its group and root only)");
+    EXPECT_NE(std::find_if(kiosk.notes.begin(), kiosk.notes.end(),
+                           [](const std::string& n) { return n.rfind("control: refused uid 65534", 0) == 0; }),
+              kiosk.notes.end());
+}
+
+// Speed 0: after the first frame, nothing is drawn and the loop sleeps in poll; the
+// first action is on screen at once. SPHEREMAP_IDLE_SECONDS sets how long to watch
+// (the README's figure is 30 s of it).
+TEST(Control, AStillShowDrawsNothingAndTheFirstActionShowsAtOnce)
+{
+    Kiosk kiosk;
+    REQUIRE_KIOSK(kiosk);
+    const char* env = std::getenv("SPHEREMAP_IDLE_SECONDS");
+    const double seconds = env ? std::atof(env) : 1.0;
+    LoopOptions options;
+    options.drawOnlyChanges = true;
+    long idleFrames = -1, afterAction = -1;
+    double cpuSeconds = -1, latencyMs = -1;
+    kiosk.run(0.0, options, {}, [&] {
+        Client client(kiosk.socketPath);
+        std::this_thread::sleep_for(200ms);  // the first frame
+        const long first = kiosk.screen->presents;
+        rusage before{}, after{};
+        getrusage(RUSAGE_SELF, &before);
+        std::this_thread::sleep_for(std::chrono::duration<double>(seconds));
+        getrusage(RUSAGE_SELF, &after);
+        idleFrames = kiosk.screen->presents - first;
+        auto cpu = [](const rusage& r) {
+            return double(r.ru_utime.tv_sec + r.ru_stime.tv_sec) + 1e-6 * double(r.ru_utime.tv_usec + r.ru_stime.tv_usec);
+        };
+        cpuSeconds = cpu(after) - cpu(before);
+        const auto asked = std::chrono::steady_clock::now();
+        client.ask("next");
+        while (kiosk.screen->presents == first && std::chrono::steady_clock::now() - asked < 1s) std::this_thread::sleep_for(100us);
+        latencyMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - asked).count();
+        std::this_thread::sleep_for(100ms);
+        afterAction = kiosk.screen->presents - first;
+    });
+    std::cout << "idle " << seconds << " s: " << idleFrames << " frames, CPU " << cpuSeconds << " s ("
+              << 100.0 * cpuSeconds / seconds << " %); first action on screen after " << latencyMs << " ms\n";
+    EXPECT_EQ(idleFrames, 0);
+    EXPECT_LT(cpuSeconds, 0.02 * seconds + 0.01);  // asleep in poll, not spinning
+    EXPECT_EQ(afterAction, 1);  // that action's frame, and nothing after it
+    EXPECT_LT(latencyMs, 1000.0 / 60.0);  // within one refresh
+}
+
+// The schedule through the loop with a wall clock that starts just before 22:00 UTC:
+// the screen goes off at 22:00, then `display on` brings it back until the next
+// transition (07:00).
+TEST(Control, TheScheduleTurnsTheDisplayOffAndCtlOverridesIt)
+{
+    Kiosk kiosk;
+    REQUIRE_KIOSK(kiosk);
+    setenv("TZ", "UTC", 1);
+    tzset();
+    LoopOptions options;
+    options.drawOnlyChanges = true;
+    options.schedule.enabled = true;
+    options.schedule.days.fill({7 * 60, 22 * 60});
+    std::tm t{};
+    t.tm_year = 2026 - 1900, t.tm_mon = 0, t.tm_mday = 14, t.tm_hour = 21, t.tm_min = 59, t.tm_sec = 59;
+    const double base = double(timegm(&t)) + 0.7;  // 21:59:59.7
+    const auto began = std::chrono::steady_clock::now();
+    options.wallClock = [&] { return base + std::chrono::duration<double>(std::chrono::steady_clock::now() - began).count(); };
+    nlohmann::json before, during, after;
+    long framesDuringOff = -1;
+    kiosk.run(20.0, options, {}, [&] {
+        Client client(kiosk.socketPath);
+        before = nlohmann::json::parse(client.ask("status").substr(3));
+        std::this_thread::sleep_for(600ms);  // past 22:00
+        during = nlohmann::json::parse(client.ask("status").substr(3));
+        const long presents = kiosk.screen->presents;
+        std::this_thread::sleep_for(200ms);
+        framesDuringOff = kiosk.screen->presents - presents;
+        client.ask("display on");
+        std::this_thread::sleep_for(100ms);
+        after = nlohmann::json::parse(client.ask("status").substr(3));
+    });
+    unsetenv("TZ");
+    tzset();
+    EXPECT_EQ(before.at("display"), "on");
+    EXPECT_EQ(during.at("display"), "off");
+    EXPECT_EQ(during.at("display_reason"), "schedule");
+    EXPECT_EQ(framesDuringOff, 0);
+    EXPECT_EQ(after.at("display"), "on");
+    EXPECT_EQ(after.at("display_reason"), "ctl");
+    EXPECT_GT(after.at("frames").get<long>(), during.at("frames").get<long>());
+    EXPECT_EQ(kiosk.screen->powerChanges, 2);
+}
+
+TEST(ControlSocket, RefusesAPathInUseAndReplacesAStaleOne)
+{
+    const auto dir = freshDir("control-path");
+    const auto path = dir / "control";
+    {
+        ControlSocket first(path);
+        try {
+            ControlSocket second(path);
+            FAIL() << "a second listener took the path";
+        } catch (const InputError& e) {
+            EXPECT_NE(std::string(e.what()).find("another program is listening there"), std::string::npos) << e.what();
+        }
+    }
+    EXPECT_FALSE(std::filesystem::exists(path));  // removed on the way out
+    {  // a socket file nobody listens on (a crash): replaced
+        const int fd = socket(AF_UNIX, SOCK_STREAM, 0);
+        sockaddr_un address{};
+        address.sun_family = AF_UNIX;
+        std::strncpy(address.sun_path, path.c_str(), sizeof address.sun_path - 1);
+        ASSERT_EQ(bind(fd, reinterpret_cast<const sockaddr*>(&address), sizeof address), 0);
+        close(fd);
+        EXPECT_NO_THROW(ControlSocket replaced(path));
+    }
+    std::filesystem::create_directory(path);
+    EXPECT_THROW(ControlSocket notASocket(path), InputError);
+    EXPECT_THROW(ControlSocket noFolder(dir / "missing" / "control"), InputError);
+}
