@@ -275,7 +275,6 @@ void readSchedule(Reader& top, const std::filesystem::path& origin, Settings& se
     if (!table) return;
     Reader reader(*table, "schedule.", origin);
     ScheduleSettings& schedule = settings.schedule;
-    schedule.enabled = true;
     auto window = [&](const char* key, DayWindow& out) {
         std::string text;
         reader.string(key, text);
@@ -293,6 +292,8 @@ void readSchedule(Reader& top, const std::filesystem::path& origin, Settings& se
         if (!window(kDays[day], schedule.days[day])) schedule.days[day] = everyDay;
     reader.number("wake_minutes", schedule.wakeMinutes, 0.0, 1440.0);
     reader.rejectUnknown();
+    // Every day on all day is no schedule at all (the packaged file says so).
+    schedule.enabled = std::any_of(schedule.days.begin(), schedule.days.end(), [](const DayWindow& d) { return d != DayWindow{}; });
 }
 
 }  // namespace

@@ -42,6 +42,7 @@ spheremap_test(test_input_choice unit test_input_choice.cpp)
 spheremap_test(test_packaged_settings unit test_packaged_settings.cpp)
 spheremap_test(test_schedule unit test_schedule.cpp)
 spheremap_test(test_control render test_control.cpp)
+add_dependencies(test_control spheremap)  # the ctl test runs the binary
 
 # The systemd unit: systemd-analyze verify is clean, security exposure <= 2.0.
 add_test(NAME packaging_unit COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/packaging/unit_test.sh ${CMAKE_SOURCE_DIR})

@@ -82,7 +82,7 @@ TEST(PackagedSettings, SetsEveryKeyTheReaderKnows)
     toml::table probed = root;
     probed.insert_or_assign(kProbe, 1);
     EXPECT_EQ(keysOf(root), knownKeys(probed, ""));
-    for (const char* name : {"scene", "kms", "input", "evdev", "gpio"}) {
+    for (const char* name : {"scene", "kms", "input", "evdev", "gpio", "schedule", "control"}) {
         const toml::table* table = root[name].as_table();
         ASSERT_NE(table, nullptr) << "no [" << name << "] table";
         toml::table copy = root;

@@ -180,6 +180,10 @@ TEST(ScheduleSettings, ReadFromTheFile)
     Settings none;
     loadSettingsText("", "/etc/spheremap.toml", none);
     EXPECT_FALSE(none.schedule.enabled);
+    Settings allOn;  // every day on all day: no schedule
+    loadSettingsText("[schedule]\nevery_day = \"on\"\nwake_minutes = 5\n", "/etc/spheremap.toml", allOn);
+    EXPECT_FALSE(allOn.schedule.enabled);
+    EXPECT_EQ(allOn.schedule.wakeMinutes, 5.0);
 
     Settings bad;
     try {

@@ -106,7 +106,7 @@ TEST(InputSettings, MistakesNameTheLineAndKey)
               "/etc/kiosk.toml:2: buttons[0].input: expected KEY_... (evdev), gpio:LINE or tty:KEY, got 'E'");
     EXPECT_EQ(errorFor("[[buttons]]\ninput = \"KEY_E\"\npress = \"Explode\"\n"),
               "/etc/kiosk.toml:3: buttons[0].press: unknown action 'Explode' (choose NextEnvironment, PreviousEnvironment, "
-              "ToggleRoughness, PauseRotation, Screenshot)");
+              "ToggleRoughness, PauseRotation, Screenshot, Reload)");
     EXPECT_EQ(errorFor("[[buttons]]\ninput = \"KEY_E\"\n"), "/etc/kiosk.toml:1: buttons[0].press: missing (give press, hold or both)");
     EXPECT_EQ(errorFor("[[buttons]]\ninput = \"KEY_E\"\npress = \"Screenshot\"\nrepeat = 0.001\n"),
               "/etc/kiosk.toml:4: buttons[0].repeat: expected 0 (no repeat) or at least 0.01 seconds");

@@ -14,7 +14,7 @@ namespace spheremap {
 namespace {
 
 constexpr Action kAllActions[] = {Action::NextEnvironment, Action::PreviousEnvironment, Action::ToggleRoughness,
-                                  Action::PauseRotation, Action::Screenshot};
+                                  Action::PauseRotation, Action::Screenshot, Action::Reload};
 
 ShowState stateWith(int environment, double angle = 0.0)
 {
@@ -242,7 +242,7 @@ TEST(Actions, NamesRoundTrip)
     EXPECT_EQ(actionName(Action::NextEnvironment), "NextEnvironment");
     EXPECT_EQ(actionName(Action::Screenshot), "Screenshot");
     EXPECT_EQ(actionNames(), joined);
-    EXPECT_EQ(actionNames(), "NextEnvironment, PreviousEnvironment, ToggleRoughness, PauseRotation, Screenshot");
+    EXPECT_EQ(actionNames(), "NextEnvironment, PreviousEnvironment, ToggleRoughness, PauseRotation, Screenshot, Reload");
 }
 
 // --- scripts --------------------------------------------------------------------------
@@ -381,6 +381,21 @@ TEST(ScriptErrors, MessagesAreOneLine)
 {
     for (const char* entry : {"10NextEnvironment", "-5:NextEnvironment", "1.5:ToggleRoughness", "10:Next"})
         EXPECT_EQ(scriptError({entry}).find('\n'), std::string::npos) << entry;
+}
+
+TEST(Show, SelectAndStill)
+{
+    Show show(4, 20.0);
+    show.select(2);
+    EXPECT_EQ(show.state().environment, 2);
+    show.select(9);  // clamped
+    EXPECT_EQ(show.state().environment, 3);
+    EXPECT_FALSE(show.still());
+    show.apply(Action::PauseRotation);
+    EXPECT_TRUE(show.still());
+    EXPECT_TRUE(Show(4, 0.0).still());
+    show.apply(Action::Reload);  // the loop's to carry out: the show is unchanged
+    EXPECT_EQ(show.state().environment, 3);
 }
 
 }  // namespace

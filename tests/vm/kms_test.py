@@ -207,6 +207,7 @@ def scenario_spheremap(vm, console, references, assets):
         pacing.append(f"{name}: {line.group(0).strip()}")
 
     scenario_keys(vm, console, references)
+    scenario_control(vm, console, references)
 
     # A turning object for a while on the virtual console: frames must keep flipping,
     # the console must be taken (graphics mode, keys off) and given back.
@@ -259,6 +260,53 @@ def scenario_card_wait(vm):
     status = vm.run("stop", timeout=90)
     if status != 0:
         raise Failure(f"{name} exited with status {status} (expected 0)")
+
+
+def scenario_control(vm, console, references):
+    """spheremap ctl on a real kernel: `environment` switches the screen; `display off`
+    turns the connector's DPMS off (the DRM property, in sysfs), and `display on` brings
+    the picture back."""
+    name = "spheremap-control"
+    socket = "/run/spheremap-control"
+    start = vm.log_size()
+    gone = vm.start(f"spheremap run --display kms --speed 0 --samples 0 --control-socket {socket}")
+    m = vm.wait_for(r"spheremap: first frame shown|" + gone, 180, start)
+    if m.group(0).startswith("@@"):
+        raise Failure(f"{name} ended before its first frame:\n{vm.log(start).strip()}")
+
+    def ctl(command):
+        mark = vm.log_size()
+        status = vm.run(f"echo \"@@ ctl $(spheremap ctl --socket {socket} {command} 2>&1)\"")
+        reply = re.search(r"@@ ctl (.*)", vm.log(mark))
+        print(f"vm: ctl {command}: {reply.group(1) if reply else '?'}")
+        if status != 0 or not reply:
+            raise Failure(f"{name}: ctl {command} failed:\n{vm.log(mark).strip()}")
+        return reply.group(1)
+
+    def dpms():
+        mark = vm.log_size()
+        vm.run('for c in /sys/class/drm/card*-*; do [ "$(cat $c/status)" = connected ] && echo "@@ dpms $(cat $c/dpms)"; done')
+        found = re.search(r"@@ dpms (\w+)", vm.log(mark))
+        return found.group(1) if found else "?"
+
+    before = vm.screendump(f"{name}-before")
+    ctl("environment matte")
+    if isinstance(references["matte"], Failure):
+        raise references["matte"]
+    check_image(vm.settled_screen(f"{name}-matte", timeout=60, unlike=before), references["matte"], "after ctl environment matte")
+    if dpms() != "On":
+        raise Failure(f"{name}: the connector's DPMS reads {dpms()} before display off")
+    ctl("display off")
+    if dpms() != "Off":
+        raise Failure(f"{name}: the connector's DPMS reads {dpms()} after ctl display off")
+    status = json.loads(ctl("status"))
+    if status.get("display") != "off":
+        raise Failure(f"{name}: status says display {status.get('display')} after display off")
+    ctl("display on")
+    if dpms() != "On":
+        raise Failure(f"{name}: the connector's DPMS reads {dpms()} after ctl display on")
+    check_image(vm.settled_screen(f"{name}-on", timeout=60), references["matte"], "after ctl display on")
+    stop_and_check_console(vm, console, {0}, name, start, gone)
 
 
 def scenario_keys(vm, console, references):
