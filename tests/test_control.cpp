@@ -398,7 +398,6 @@ TEST(Control, AStillShowDrawsNothingAndTheFirstActionShowsAtOnce)
     long idleFrames = -1, afterAction = -1;
     double cpuSeconds = -1, latencyMs = -1, replyMs = -1;
     kiosk.run(0.0, options, {}, [&] {
-        Client client(kiosk.socketPath);
         std::this_thread::sleep_for(200ms);  // the first frame
         const long first = kiosk.screen->presents;
         rusage before{}, after{};
@@ -410,6 +409,7 @@ TEST(Control, AStillShowDrawsNothingAndTheFirstActionShowsAtOnce)
             return double(r.ru_utime.tv_sec + r.ru_stime.tv_sec) + 1e-6 * double(r.ru_utime.tv_usec + r.ru_stime.tv_usec);
         };
         cpuSeconds = cpu(after) - cpu(before);
+        Client client(kiosk.socketPath);  // now: an idle connection would be closed after 10 s
         const auto asked = std::chrono::steady_clock::now();
         client.ask("next");  // answered in the iteration that applies it, before its frame is drawn
         replyMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - asked).count();
