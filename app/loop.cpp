@@ -265,7 +265,8 @@ long Loop::run()
             break;
         }
         const double now = clock(frames_);
-        if (show_.still()) lastTime_ = now;  // resuming after a long pause turns from here, not by the pause
+        // Frames skipped while still: resuming turns from here, not by the whole pause.
+        if (options_.drawOnlyChanges && show_.still()) lastTime_ = now;
         // The display is called for its own deadline only: a wake-up for attract mode
         // or stats says nothing about whether its flips are completing.
         if (const auto deadline = display_.nextDeadline(); deadline && std::chrono::steady_clock::now() >= *deadline)

@@ -15,6 +15,7 @@
 
 #include <grp.h>
 #include <nlohmann/json.hpp>
+#include <poll.h>
 #include <pthread.h>
 #include <sys/resource.h>
 #include <sys/socket.h>
@@ -107,6 +108,12 @@ public:
     {
         send(command + "\n");
         return line();
+    }
+    // True once the server has closed its end, within `timeout` (unread lines may remain).
+    bool hungUp(std::chrono::milliseconds timeout)
+    {
+        pollfd fd{fd_, POLLRDHUP, 0};
+        return poll(&fd, 1, int(timeout.count())) == 1 && (fd.revents & (POLLRDHUP | POLLHUP));
     }
     // True once the server has closed the connection (after any lines still queued).
     bool closedByServer()
@@ -269,7 +276,7 @@ TEST(Control, BoundsKeepBadClientsFromTheShow)
     limits.idle = 300ms;
     limits.unreadReplyBytes = 4096;
     std::string oversized, busy, halfThenWhole, halfAtEnd, idle;
-    bool oversizedClosed = false, idleClosed = false, floodDropped = false, othersServed = false;
+    bool oversizedClosed = false, idleClosed = false, floodDropped = false, floodHungUp = false, othersServed = false;
     long framesBefore = 0, framesAfter = 0;
     kiosk.run(20.0, {}, limits, [&] {
         {
@@ -285,7 +292,9 @@ TEST(Control, BoundsKeepBadClientsFromTheShow)
             busy = fourth.line();
             othersServed = clients[0]->ask("status").rfind("ok ", 0) == 0;
         }
-        std::this_thread::sleep_for(50ms);  // the three have gone
+        // The three have gone once the loop has seen them go: until then a newcomer is busy.
+        for (int tries = 0; tries < 100 && Client(kiosk.socketPath).ask("status").rfind("error busy", 0) == 0; ++tries)
+            std::this_thread::sleep_for(50ms);
         {
             Client client(kiosk.socketPath);
             client.send("sta");
@@ -312,7 +321,7 @@ TEST(Control, BoundsKeepBadClientsFromTheShow)
                 return b;
             }();
             for (int i = 0; i < 50; ++i) flood.send(burst);  // never reads a reply
-            std::this_thread::sleep_for(200ms);
+            floodHungUp = flood.hungUp(10s);
             framesAfter = statusFrames(monitor);
         }
     });
@@ -327,6 +336,7 @@ TEST(Control, BoundsKeepBadClientsFromTheShow)
     EXPECT_EQ(halfAtEnd, "error incomplete line (end each command with a newline)");
     EXPECT_EQ(idle, "error idle too long; closing");
     EXPECT_TRUE(idleClosed);
+    EXPECT_TRUE(floodHungUp);
     EXPECT_TRUE(floodDropped);
     EXPECT_GT(framesAfter, framesBefore);  // the show went on meanwhile
 }
