@@ -267,7 +267,8 @@ def scenario_control(vm, console, references):
     turns the connector's DPMS off (the DRM property, in sysfs), and `display on` brings
     the picture back."""
     name = "spheremap-control"
-    socket = "/run/spheremap-control"
+    socket = "/run/spheremap/control"  # where the unit's RuntimeDirectory puts it
+    vm.run("mkdir -p /run/spheremap")
     start = vm.log_size()
     gone = vm.start(f"spheremap run --display kms --speed 0 --samples 0 --control-socket {socket}")
     m = vm.wait_for(r"spheremap: first frame shown|" + gone, 180, start)
@@ -276,12 +277,12 @@ def scenario_control(vm, console, references):
 
     def ctl(command):
         mark = vm.log_size()
-        status = vm.run(f"echo \"@@ ctl $(spheremap ctl --socket {socket} {command} 2>&1)\"")
-        reply = re.search(r"@@ ctl (.*)", vm.log(mark))
-        print(f"vm: ctl {command}: {reply.group(1) if reply else '?'}")
-        if status != 0 or not reply:
+        vm.run(f"out=$(spheremap ctl --socket {socket} {command} 2>&1); echo \"@@ ctl $? $out\"")
+        reply = re.search(r"@@ ctl (\d+) (.*)", vm.log(mark))
+        print(f"vm: ctl {command}: {reply.group(2) if reply else '?'}")
+        if not reply or reply.group(1) != "0":
             raise Failure(f"{name}: ctl {command} failed:\n{vm.log(mark).strip()}")
-        return reply.group(1)
+        return reply.group(2)
 
     def dpms():
         mark = vm.log_size()
@@ -303,8 +304,12 @@ def scenario_control(vm, console, references):
     if status.get("display") != "off":
         raise Failure(f"{name}: status says display {status.get('display')} after display off")
     ctl("display on")
-    if dpms() != "On":
-        raise Failure(f"{name}: the connector's DPMS reads {dpms()} after ctl display on")
+    # On is the next frame's modeset: drawn under TCG with llvmpipe, that takes seconds.
+    deadline = time.monotonic() + 60
+    while dpms() != "On":
+        if time.monotonic() > deadline:
+            raise Failure(f"{name}: the connector's DPMS reads {dpms()} a minute after ctl display on")
+        time.sleep(0.5)
     check_image(vm.settled_screen(f"{name}-on", timeout=60), references["matte"], "after ctl display on")
     stop_and_check_console(vm, console, {0}, name, start, gone)
 
