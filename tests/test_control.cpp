@@ -408,7 +408,9 @@ TEST(Control, AStillShowDrawsNothingAndTheFirstActionShowsAtOnce)
     long idleFrames = -1, afterAction = -1;
     double cpuSeconds = -1, latencyMs = -1, replyMs = -1;
     kiosk.run(0.0, options, {}, [&] {
-        std::this_thread::sleep_for(200ms);  // the first frame
+        // The first frame (slow on a loaded machine), then a moment for anything after it.
+        for (int tries = 0; tries < 1000 && kiosk.screen->presents == 0; ++tries) std::this_thread::sleep_for(10ms);
+        std::this_thread::sleep_for(100ms);
         const long first = kiosk.screen->presents;
         rusage before{}, after{};
         getrusage(RUSAGE_SELF, &before);
