@@ -13,6 +13,7 @@
 #include "convert.hpp"
 #include "decoder.hpp"
 #include "errors.hpp"
+#include "log.hpp"
 
 namespace spheremap {
 
@@ -217,8 +218,8 @@ int runConvert(const ConvertRequest& request)
         const auto start = std::chrono::steady_clock::now();
         const ConvertedLayers loaded = convertInputs(job, layout, ball, r.options);
         if (loaded.replacedPixels > 0)
-            std::cerr << "spheremap: " << job.front() << ": " << loaded.replacedPixels
-                      << " pixels were NaN, infinite or negative; set to 0\n";
+            logWarning(job.front() + ": " + std::to_string(loaded.replacedPixels) +
+                       " pixels were NaN, infinite or negative; set to 0");
         const float ev = loaded.exposureEV;
         const std::string stem = outputStem(job.front());
         const fs::path sharpPath = toFile ? fs::path(r.output) : fs::path(r.output) / (stem + ".png");

@@ -13,6 +13,7 @@ Warn WarningLog::warn()
 {
     return [this](const std::string& line) {
         ++count;
+        last = line;
         logWarning(line);
     };
 }
@@ -88,6 +89,7 @@ Settings resolveSettings(const Overrides& o, std::vector<SettingsMistake>& mista
     if (o.samples) settings.kms.samples = int(ranged(double(*o.samples), "--samples", 0, 16));
     if (o.assets) settings.assets = *o.assets;
     if (o.renderScale) settings.kms.renderScale = parseRenderScale(*o.renderScale);
+    if (o.controlSocket) settings.controlSocket = *o.controlSocket;
     return settings;
 }
 

@@ -27,6 +27,7 @@ struct Overrides {
     std::optional<double> attractAfter;
     std::optional<std::filesystem::path> assets;
     std::optional<std::string> renderScale;  // --render-scale: 0.25-1, auto or WxH
+    std::optional<std::string> controlSocket;
 };
 
 // Defaults, then the file, then the flags. Each mistake in the settings file is reported
@@ -40,6 +41,7 @@ Settings resolveSettings(const Overrides& overrides, std::vector<SettingsMistake
 // Logs one line at warning priority (log.hpp) and counts it.
 struct WarningLog {
     int count = 0;
+    std::string last;  // for `ctl status`
     Warn warn();
 };
 

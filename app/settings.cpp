@@ -326,6 +326,39 @@ void readEnvironments(Reader& top, const std::filesystem::path& origin, Settings
     if (!sources.empty()) settings.environments = sources;
 }
 
+// [schedule]: monday..sunday (and every_day for the days not named) as "HH:MM-HH:MM",
+// "on" or "off"; wake_minutes for a press on a dark screen.
+void readSchedule(Reader& top, const std::filesystem::path& origin, Settings& settings,
+                  std::vector<SettingsMistake>& mistakes)
+{
+    const toml::table* table = subTable(top, "schedule");
+    if (!table) return;
+    Reader reader(*table, "schedule.", origin, mistakes);
+    ScheduleSettings& schedule = settings.schedule;
+    auto window = [&](const char* key, DayWindow& out) {
+        std::string text;
+        reader.string(key, text);
+        if (text.empty()) return false;
+        const auto parsed = parseDayWindow(text);
+        if (!parsed) {
+            reader.mistake(keyNode(*table, key), key,
+                           "expected \"HH:MM-HH:MM\" (on, then off, the same day), \"on\" or \"off\", got '" + text + "'");
+            return false;
+        }
+        out = *parsed;
+        return true;
+    };
+    DayWindow everyDay;
+    window("every_day", everyDay);
+    static constexpr const char* kDays[] = {"sunday", "monday", "tuesday", "wednesday", "thursday", "friday", "saturday"};
+    for (std::size_t day = 0; day < 7; ++day)
+        if (!window(kDays[day], schedule.days[day])) schedule.days[day] = everyDay;
+    reader.number("wake_minutes", schedule.wakeMinutes, 0.0, 1440.0);
+    reader.rejectUnknown();
+    // Every day on all day is no schedule at all (the packaged file says so).
+    schedule.enabled = std::any_of(schedule.days.begin(), schedule.days.end(), [](const DayWindow& d) { return d != DayWindow{}; });
+}
+
 }  // namespace
 
 std::vector<SettingsMistake> loadSettingsText(const std::string& text, const std::filesystem::path& origin,
@@ -386,12 +419,18 @@ std::vector<SettingsMistake> loadSettingsText(const std::string& text, const std
         if (!sizeText.empty()) {
             settings.kms.renderScale.size = parseRenderSize(sizeText);
             if (settings.kms.renderScale.size.x == 0)
-                throw reader.error(*kms->get("render_size"), "render_size", "expected WIDTHxHEIGHT, e.g. 1920x1080, got '" + sizeText + "'");
+                reader.mistake(*kms->get("render_size"), "render_size", "expected WIDTHxHEIGHT, e.g. 1920x1080, got '" + sizeText + "'");
         }
         reader.rejectUnknown();
     }
     readEnvironments(top, origin, settings, mistakes);
     readInput(top, origin, settings, mistakes);
+    readSchedule(top, origin, settings, mistakes);
+    if (const toml::table* control = subTable(top, "control")) {
+        Reader reader(*control, "control.", origin, mistakes);
+        reader.string("socket", settings.controlSocket);
+        reader.rejectUnknown();
+    }
     top.rejectUnknown();
     std::stable_sort(mistakes.begin(), mistakes.end(),
                      [](const SettingsMistake& a, const SettingsMistake& b) { return a.fileLine < b.fileLine; });

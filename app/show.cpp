@@ -79,6 +79,8 @@ void Show::reconfigure(int environmentCount, double degreesPerSecond, int enviro
     state_.environment = std::clamp(environment, 0, environmentCount_ - 1);
 }
 
+void Show::select(int environment) { state_.environment = std::clamp(environment, 0, environmentCount_ - 1); }
+
 void Show::advance(double seconds)
 {
     if (state_.paused || seconds <= 0.0) return;

@@ -38,6 +38,9 @@ public:
     // After a reload: another list of environments and speed; `environment` is shown,
     // roughness, pause and the object's turn stay as they were (no jump on screen).
     void reconfigure(int environmentCount, double degreesPerSecond, int environment);
+    void select(int environment);  // clamped to the environments there are
+    // Nothing moves: the same picture until an action (the loop then draws nothing).
+    bool still() const { return state_.paused || degreesPerSecond_ == 0.0; }
     const ShowState& state() const { return state_; }
     int environmentCount() const { return environmentCount_; }
 

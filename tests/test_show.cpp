@@ -383,5 +383,20 @@ TEST(ScriptErrors, MessagesAreOneLine)
         EXPECT_EQ(scriptError({entry}).find('\n'), std::string::npos) << entry;
 }
 
+TEST(Show, SelectAndStill)
+{
+    Show show(4, 20.0);
+    show.select(2);
+    EXPECT_EQ(show.state().environment, 2);
+    show.select(9);  // clamped
+    EXPECT_EQ(show.state().environment, 3);
+    EXPECT_FALSE(show.still());
+    show.apply(Action::PauseRotation);
+    EXPECT_TRUE(show.still());
+    EXPECT_TRUE(Show(4, 0.0).still());
+    show.apply(Action::Reload);  // the loop's to carry out: the show is unchanged
+    EXPECT_EQ(show.state().environment, 3);
+}
+
 }  // namespace
 }  // namespace spheremap

@@ -223,6 +223,7 @@ def scenario_spheremap(vm, console, references, assets):
 
     scenario_keys(vm, console, references)
     scenario_reload(vm, console, assets)
+    scenario_control(vm, console, references)
 
     # A turning object for a while on the virtual console: frames must keep flipping,
     # the console must be taken (graphics mode, keys off) and given back.
@@ -321,6 +322,57 @@ def scenario_reload(vm, console, assets):
         raise Failure(f"{name}: the process ended on SIGHUP:\n{vm.log(start).strip()[-2000:]}")
     if "kms: mode" in vm.log(mark):
         raise Failure(f"{name}: the reload set the mode again:\n{vm.log(mark).strip()}")
+
+
+def scenario_control(vm, console, references):
+    """spheremap ctl on a real kernel: `environment` switches the screen; `display off`
+    turns the connector's DPMS off (the DRM property, in sysfs), and `display on` brings
+    the picture back."""
+    name = "spheremap-control"
+    socket = "/run/spheremap/control"  # where the unit's RuntimeDirectory puts it
+    vm.run("mkdir -p /run/spheremap")
+    start = vm.log_size()
+    gone = vm.start(f"spheremap run --display kms --speed 0 --samples 0 --control-socket {socket}")
+    m = vm.wait_for(r"spheremap: first frame shown|" + gone, 180, start)
+    if m.group(0).startswith("@@"):
+        raise Failure(f"{name} ended before its first frame:\n{vm.log(start).strip()}")
+
+    def ctl(command):
+        mark = vm.log_size()
+        vm.run(f"out=$(spheremap ctl --socket {socket} {command} 2>&1); echo \"@@ ctl $? $out\"")
+        reply = re.search(r"@@ ctl (\d+) (.*)", vm.log(mark))
+        print(f"vm: ctl {command}: {reply.group(2) if reply else '?'}")
+        if not reply or reply.group(1) != "0":
+            raise Failure(f"{name}: ctl {command} failed:\n{vm.log(mark).strip()}")
+        return reply.group(2)
+
+    def dpms():
+        mark = vm.log_size()
+        vm.run('for c in /sys/class/drm/card*-*; do [ "$(cat $c/status)" = connected ] && echo "@@ dpms $(cat $c/dpms)"; done')
+        found = re.search(r"@@ dpms (\w+)", vm.log(mark))
+        return found.group(1) if found else "?"
+
+    before = vm.screendump(f"{name}-before")
+    ctl("environment matte")
+    if isinstance(references["matte"], Failure):
+        raise references["matte"]
+    check_image(vm.settled_screen(f"{name}-matte", timeout=60, unlike=before), references["matte"], "after ctl environment matte")
+    if dpms() != "On":
+        raise Failure(f"{name}: the connector's DPMS reads {dpms()} before display off")
+    ctl("display off")
+    if dpms() != "Off":
+        raise Failure(f"{name}: the connector's DPMS reads {dpms()} after ctl display off")
+    status = json.loads(ctl("status"))
+    if status.get("display") != "off":
+        raise Failure(f"{name}: status says display {status.get('display')} after display off")
+    ctl("display on")
+    # On is the next frame's modeset: drawn under TCG with llvmpipe, that takes seconds.
+    deadline = time.monotonic() + 60
+    while dpms() != "On":
+        if time.monotonic() > deadline:
+            raise Failure(f"{name}: the connector's DPMS reads {dpms()} a minute after ctl display on")
+        time.sleep(0.5)
+    check_image(vm.settled_screen(f"{name}-on", timeout=60), references["matte"], "after ctl display on")
     stop_and_check_console(vm, console, {0}, name, start, gone)
 
 
