@@ -63,7 +63,7 @@ void holdReloadSignal()
 Loop::Loop(Display& display, Stage& stage, Show& show, LoopOptions options, std::vector<ButtonConfig> buttons)
     : display_(display), stage_(stage), show_(show), options_(std::move(options)), buttons_(std::move(buttons)),
       attract_(options_.attractAfter, options_.attractInterval), power_(options_.schedule),
-      note_([](const std::string& line) { std::cout << "spheremap: " << line << std::endl; })
+      note_([](const std::string& line) { logNotice(line); })
 {
 }
 
@@ -273,7 +273,7 @@ long Loop::run()
             signalfd_siginfo info{};
             [[maybe_unused]] const auto bytes = read(signals.fd(), &info, sizeof info);
             if (info.ssi_signo == SIGHUP && onReload_) {
-                apply(Action::Reload, frame);
+                apply(Action::Reload, frames_);
             } else {
                 stoppedBySignal_ = true;
                 break;

@@ -4,10 +4,10 @@
 #include <cstdlib>
 
 #include <sys/stat.h>
-#include <iostream>
 #include <unistd.h>
 
 #include "bake.hpp"
+#include "log.hpp"
 #include "convert.hpp"
 #include "decoder.hpp"
 #include "install_paths.hpp"
@@ -245,8 +245,8 @@ void Stage::draw(const ShowState& state, glm::ivec2 viewport)
         gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
         gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
         gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
-        std::cout << "spheremap: render scale: drawing at " << size.x << "x" << size.y << ", upscaled to " << viewport.x
-                  << "x" << viewport.y << " by a GL pass" << std::endl;
+        logInfo("render scale: drawing at " + std::to_string(size.x) + "x" + std::to_string(size.y) + ", upscaled to " +
+                std::to_string(viewport.x) + "x" + std::to_string(viewport.y) + " by a GL pass");
     }
     scaled_->bind();
     drawScene(state, size);
