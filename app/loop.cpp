@@ -86,7 +86,6 @@ void Loop::apply(Action action, long frame)
     show_.apply(action);
     changed_ = true;
     if (onAction_) onAction_(action, frame);
-    if (action == Action::Reload && onReload_) onReload_();
 }
 
 void Loop::drawFrame(long frame, double now)

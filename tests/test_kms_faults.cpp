@@ -24,7 +24,7 @@ struct BringUp {
     bool opened = false;
     int presented = 0;  // present() calls that returned
     std::string error;  // what the display threw, if it did
-    std::string log;    // what it said on stdout, and its notes
+    std::string log;    // what it logged (stderr), and its notes
     bool showedOurs = false;  // the screen showed one of our framebuffers before the teardown
 };
 
@@ -34,7 +34,7 @@ BringUp bringUp(fake::Kms& kms, int frames = 3)
     BringUp run;
     std::vector<std::string> notes;
     const Warn note = [&](const std::string& line) { notes.push_back(line); };
-    testing::internal::CaptureStdout();
+    testing::internal::CaptureStderr();
     {
         std::unique_ptr<Display> display;
         try {
@@ -54,7 +54,7 @@ BringUp bringUp(fake::Kms& kms, int frames = 3)
         kms.event("teardown");
         display.reset();
     }
-    run.log = testing::internal::GetCapturedStdout();
+    run.log = testing::internal::GetCapturedStderr();
     for (const auto& line : notes) run.log += "note: " + line + "\n";
     return run;
 }

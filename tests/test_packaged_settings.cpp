@@ -100,7 +100,10 @@ TEST(PackagedSettings, SetsEveryKeyTheReaderKnows)
             toml::table copy = root;
             copy[name].as_array()->get(i)->as_table()->insert_or_assign(kProbe, 1);
             const std::string prefix = std::string(name) + "[" + std::to_string(i) + "].";
-            EXPECT_EQ(keysOf(*table), knownKeys(copy, prefix)) << prefix;
+            std::set<std::string> known = knownKeys(copy, prefix);
+            if (table->contains("image"))  // a sphere map, not a panorama (shown commented out)
+                for (const char* key : {"panorama", "exposure", "yaw", "pitch", "roughness"}) known.erase(key);
+            EXPECT_EQ(keysOf(*table), known) << prefix;
         }
     }
 }

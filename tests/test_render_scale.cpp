@@ -44,12 +44,11 @@ TEST(RenderScaleSettings, KmsKeys)
     EXPECT_EQ(a.kms.renderScale.size, glm::ivec2(1920, 1080));
     for (const char* bad : {"render_scale = 2", "render_scale = \"half\"", "render_size = \"big\"", "render_size = 1080"}) {
         Settings b;
-        try {
-            loadSettingsText(std::string("[kms]\n") + bad + "\n", "/cfg/k.toml", b);
-            ADD_FAILURE() << bad << ": accepted";
-        } catch (const InputError& e) {
-            EXPECT_NE(std::string(e.what()).find("/cfg/k.toml:2: kms.render_"), std::string::npos) << e.what();
-        }
+        const auto mistakes = loadSettingsText(std::string("[kms]\n") + bad + "\n", "/cfg/k.toml", b);
+        ASSERT_EQ(mistakes.size(), 1u) << bad << ": accepted";
+        EXPECT_EQ(mistakes[0].what.rfind("/cfg/k.toml:2: kms.render_", 0), 0u) << mistakes[0].line();
+        EXPECT_DOUBLE_EQ(b.kms.renderScale.factor, Settings{}.kms.renderScale.factor) << bad << ": its default kept";
+        EXPECT_EQ(b.kms.renderScale.size, Settings{}.kms.renderScale.size) << bad << ": its default kept";
     }
 }
 

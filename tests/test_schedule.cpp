@@ -186,10 +186,8 @@ TEST(ScheduleSettings, ReadFromTheFile)
     EXPECT_EQ(allOn.schedule.wakeMinutes, 5.0);
 
     Settings bad;
-    try {
-        loadSettingsText("[schedule]\nmonday = \"22:00-07:00\"\n", "/etc/spheremap.toml", bad);
-        FAIL() << "an off before the on was taken";
-    } catch (const InputError& e) {
-        EXPECT_NE(std::string(e.what()).find("/etc/spheremap.toml:2: schedule.monday: expected"), std::string::npos) << e.what();
-    }
+    const auto mistakes = loadSettingsText("[schedule]\nmonday = \"22:00-07:00\"\n", "/etc/spheremap.toml", bad);
+    ASSERT_EQ(mistakes.size(), 1u) << "an off before the on was taken";
+    EXPECT_EQ(mistakes[0].what.rfind("/etc/spheremap.toml:2: schedule.monday: expected", 0), 0u) << mistakes[0].line();
+    EXPECT_FALSE(bad.schedule.enabled) << "the bad day keeps its default (on all day)";
 }
