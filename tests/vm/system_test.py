@@ -7,6 +7,7 @@ virt board (TCG) with a virtio-gpu display and the pl061 GPIO. On that system it
 - a QMP screendump equals a headless render of the same state on the host (vm_kms's tolerance);
 - a GPIO press (QMP system_powerdown: pl061 line 3) switches the environment once per press;
 - kill -STOP of the main process: the watchdog restarts the service, the picture comes back;
+- systemctl reload keeps the process; systemctl restart (a package upgrade) brings the show back;
 - systemctl stop gives tty1 back to the getty; apt remove leaves no process, the getty returns.
 
 Packages: --deb PATH... or, by default, `<source>/dev.sh package arm64` and dist/*_arm64.deb.
@@ -249,6 +250,26 @@ def check_watchdog(system, state, refs):
     check_picture(system, refs[None], "after-watchdog")
 
 
+def check_reload_and_restart(system, refs):
+    """systemctl reload (SIGHUP: RELOADING=1 ... READY=1) keeps the process; systemctl restart
+    (also what a package upgrade does) brings the show back, not the login prompt."""
+    pid = system.show()["MainPID"]
+    system.agent.out("systemctl reload spheremap", 120)
+    state = system.wait_unit("spheremap", 60)
+    if state["MainPID"] != pid:
+        raise Failure(f"systemctl reload: pid {pid} -> {state['MainPID']}: restarted, not reloaded")
+    print(f"vm: systemctl reload: same pid {pid}, {state['ActiveState']}/{state['SubState']}")
+    system.agent.out("systemctl restart spheremap", 300)
+    new = system.wait_unit("spheremap", 300, other_pid=pid)
+    time.sleep(5)  # a getty started by the stop would take tty1 (Conflicts=) a moment later
+    after = system.show()
+    getty = system.show("getty@tty1").get("ActiveState")
+    if after.get("MainPID") != new["MainPID"] or after.get("ActiveState") != "active" or getty == "active":
+        raise Failure(f"systemctl restart: spheremap {after}, getty@tty1 {getty}: the show did not come back")
+    print(f"vm: systemctl restart: pid {pid} -> {new['MainPID']}, getty@tty1 {getty}")
+    check_picture(system, refs[None], "after-restart")
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--binary", help="the host's spheremap build (for the headless references)")
@@ -334,6 +355,11 @@ def main():
             except Failure as e:
                 print(f"vm: FAILED CHECK watchdog: {e}")
                 failures.append("watchdog")
+            try:
+                check_reload_and_restart(system, refs)
+            except Failure as e:
+                print(f"vm: FAILED CHECK reload and restart: {e}")
+                failures.append("reload and restart")
         agent.out("systemctl stop spheremap", 120)
         system.getty_back(console, "systemctl stop")
         agent.out("systemctl start spheremap", 120)
