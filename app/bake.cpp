@@ -12,6 +12,7 @@
 #include <thread>
 #include <vector>
 
+#include "parallel_rows.hpp"
 #include "sphere_map.hpp"
 
 namespace spheremap {
@@ -45,20 +46,6 @@ void storeLinear(Image& image, int x, int y, glm::vec3 linear)
     std::uint8_t* p = image.pixel(x, y);
     for (int c = 0; c < 3; ++c) p[c] = std::uint8_t(std::lround(srgbEncode(linear[c]) * 255.0f));
     p[3] = 255;
-}
-
-// Runs row(y) for every y in [0, rows) on `threads` threads. Rows are independent and each
-// is computed the same way wherever it runs, so the result does not depend on the count.
-template <class RowFn>
-void forEachRow(int rows, int threads, const RowFn& row)
-{
-    std::atomic<int> next{0};
-    auto work = [&] {
-        for (int y = next++; y < rows; y = next++) row(y);
-    };
-    std::vector<std::jthread> pool;
-    for (int i = 1; i < threads; ++i) pool.emplace_back(work);
-    work();
 }
 
 int defaultThreads() { return std::clamp(int(std::thread::hardware_concurrency()), 2, 8); }

@@ -8,6 +8,7 @@
 
 #include "bake.hpp"
 #include "convert.hpp"
+#include "parallel_rows.hpp"
 #include "sphere_map.hpp"
 
 namespace spheremap {
@@ -15,21 +16,6 @@ namespace spheremap {
 namespace {
 
 constexpr float kPi = std::numbers::pi_v<float>;
-
-// Rows are independent and computed the same way on any thread: the result does not
-// depend on the thread count.
-template <class RowFn>
-void forEachRow(int rows, int threads, const RowFn& row)
-{
-    if (threads <= 0) threads = std::clamp(int(std::thread::hardware_concurrency()), 1, 8);
-    std::atomic<int> next{0};
-    auto work = [&] {
-        for (int y = next++; y < rows; y = next++) row(y);
-    };
-    std::vector<std::jthread> pool;
-    for (int i = 1; i < threads; ++i) pool.emplace_back(work);
-    work();
-}
 
 // A sphere-map texel of side h (in disc units, x = 2s - 1) at distance rho from the centre
 // spans 2h / c radians radially and 2h c tangentially, c = sqrt(1 - rho^2) (the map is

@@ -67,4 +67,14 @@ inline ImageDiff compareImages(const Image& a, const Image& b, int tolerance)
     return compareImages(a, b, tolerance, [](int, int) { return true; });
 }
 
+// The share of a frame well above the dark background: the object's pixels.
+inline double litShare(const Image& picture)
+{
+    long lit = 0;
+    for (int y = 0; y < picture.height; ++y)
+        for (int x = 0; x < picture.width; ++x)
+            lit += picture.pixel(x, y)[0] + picture.pixel(x, y)[1] + picture.pixel(x, y)[2] > 120;
+    return double(lit) / (picture.width * picture.height);
+}
+
 }  // namespace spheremap::testing

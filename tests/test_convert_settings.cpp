@@ -53,15 +53,7 @@ protected:
         return entries;
     }
 
-    double litShare() const
-    {
-        const Image picture = decodeImageFile(dir / "frame.png");
-        long lit = 0;
-        for (int y = 0; y < picture.height; ++y)
-            for (int x = 0; x < picture.width; ++x)
-                lit += picture.pixel(x, y)[0] + picture.pixel(x, y)[1] + picture.pixel(x, y)[2] > 120;
-        return double(lit) / (picture.width * picture.height);
-    }
+    double litShare() const { return spheremap::testing::litShare(decodeImageFile(dir / "frame.png")); }
 
     fs::path dir;
 };

@@ -48,16 +48,7 @@ protected:
         return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, lines};
     }
 
-    // The share of the frame well above the dark background: the object's pixels.
-    double objectShare() const
-    {
-        const Image picture = loadImage(dir / "frame.png");
-        long lit = 0;
-        for (int y = 0; y < picture.height; ++y)
-            for (int x = 0; x < picture.width; ++x)
-                lit += picture.pixel(x, y)[0] + picture.pixel(x, y)[1] + picture.pixel(x, y)[2] > 120;
-        return double(lit) / (picture.width * picture.height);
-    }
+    double objectShare() const { return spheremap::testing::litShare(loadImage(dir / "frame.png")); }
 
     fs::path dir;
 };
