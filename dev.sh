@@ -48,7 +48,7 @@ sanitize)
     LP_NUM_THREADS=0 ASAN_OPTIONS=detect_leaks=1 \
     LSAN_OPTIONS=suppressions=$(pwd)/tests/lsan.supp:print_suppressions=0 \
     UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-        exec ctest --test-dir build-asan --output-on-failure -j "$jobs" -LE "vm|soak" "$@"  # VM tests and the soak run in ./dev.sh test
+        exec ctest --test-dir build-asan --output-on-failure -j "$jobs" -LE "vm|soak|corpus" "$@"  # VM tests, the soak and the corpus run in ./dev.sh test
     ;;
 bench)
     setup

@@ -21,7 +21,10 @@ spheremap_test(test_mesh_hostile unit test_mesh_hostile.cpp)
 spheremap_test(test_mesh_formats unit test_mesh_formats.cpp)
 spheremap_test(test_mesh_render render test_mesh_render.cpp)
 # Debian's assimp-testmodels through the binary (scripts/install-deps installs it).
-spheremap_test(test_mesh_corpus render test_mesh_corpus.cpp)
+# The corpus (label corpus): Debian 12's assimp-testmodels through `render --strict`, ~5 min;
+# its outcome table is for Debian 12's assimp 5.2, so neither the sanitizer run nor the
+# Debian 13 root (assimp 5.4, not yet measured) runs it.
+spheremap_test(test_mesh_corpus corpus test_mesh_corpus.cpp)
 add_dependencies(test_mesh_corpus spheremap)
 spheremap_test(test_bake unit test_bake.cpp)
 spheremap_test(test_convert unit test_convert.cpp)
