@@ -322,7 +322,8 @@ TEST(Control, BoundsKeepBadClientsFromTheShow)
             }();
             for (int i = 0; i < 50; ++i) flood.send(burst);  // never reads a reply
             floodHungUp = flood.hungUp(10s);
-            framesAfter = statusFrames(monitor);
+            Client after(kiosk.socketPath);  // the monitor may have idled out (300 ms) meanwhile
+            framesAfter = statusFrames(after);
         }
     });
     floodDropped = std::find_if(kiosk.notes.begin(), kiosk.notes.end(), [](const std::string& note) {
