@@ -322,6 +322,7 @@ def scenario_reload(vm, console, assets):
         raise Failure(f"{name}: the process ended on SIGHUP:\n{vm.log(start).strip()[-2000:]}")
     if "kms: mode" in vm.log(mark):
         raise Failure(f"{name}: the reload set the mode again:\n{vm.log(mark).strip()}")
+    stop_and_check_console(vm, console, {0}, name, start, gone)
 
 
 def scenario_control(vm, console, references):
