@@ -220,12 +220,7 @@ int runCommandLine(int argc, char** argv, const Platform& platform)
 {
     // The child decoder (decoder.hpp): hidden, and outside CLI11 so it stays small.
     if (argc >= 2 && std::string_view(argv[1]) == "decode-child") return runDecoderChild(argc, argv);
-#ifndef SPHEREMAP_SANITIZE
     useChildDecoder("/proc/self/exe");
-#else
-    // Sanitizer builds decode in-process: under ASan the confined child ends with status 0
-    // and no result (not yet understood); test_decoder runs the child unsanitized.
-#endif
     const OpenDisplay& openDisplay = platform.openDisplay;
     CLI::App app{"spheremap: a sphere-mapped object for kiosk displays"};
     app.require_subcommand(0, 1);

@@ -268,9 +268,13 @@ bool applySeccomp()
         seccomp_rule_add(filter, refuse, SCMP_SYS(openat), 1, SCMP_A2(SCMP_CMP_MASKED_EQ, flag, flag));
     }
     seccomp_rule_add(filter, SCMP_ACT_ERRNO(ENOSYS), SCMP_SYS(openat2), 0);
-    // Writes only to the reply pipe (1) and stderr (2, /dev/null).
+    // Writes only to the reply pipe (1) and stderr (2, /dev/null). Not in sanitizer builds:
+    // the sanitizers probe memory by writing it to a pipe of their own, and stop when that
+    // fails with anything but EFAULT (no file can be opened for writing either way).
+#ifndef SPHEREMAP_SANITIZE
     for (const int call : {SCMP_SYS(write), SCMP_SYS(writev), SCMP_SYS(pwrite64), SCMP_SYS(pwritev), SCMP_SYS(pwritev2)})
         seccomp_rule_add(filter, refuse, call, 1, SCMP_A0(SCMP_CMP_GT, 2));
+#endif
     // Signals only to itself (abort and raise use tgkill/kill with its own pid).
     const auto self = scmp_datum_t(getpid());
     seccomp_rule_add(filter, refuse, SCMP_SYS(kill), 1, SCMP_A0(SCMP_CMP_NE, self));
@@ -415,7 +419,7 @@ Mesh loadNamedMeshAtArmsLength(const std::string& nameOrPath)
     return decodeMeshInChild(decoderSetting().executable, nameOrPath, DecoderLimits{}, misbehaviourFromEnvironment());
 }
 
-int runDecoderChild(int argc, char** argv)
+static int decodeAsChild(int argc, char** argv)  // runDecoderChild without its ending
 {
     if (argc != 8) return 2;
     const std::string kind = argv[2], file = argv[3], misbehaviour = argv[4];
@@ -428,6 +432,11 @@ int runDecoderChild(int argc, char** argv)
         return 2;
     }
     close_range(3, ~0u, 0);  // whatever the show had open (DRM, input devices) is not the child's
+#ifdef SPHEREMAP_SANITIZE
+    // AddressSanitizer turns a fatal signal into exit status 1; the child dies of it as a
+    // release build's does (memory errors are still reported, on the child's stderr).
+    for (const int fatal : {SIGSEGV, SIGBUS, SIGFPE, SIGILL}) std::signal(fatal, SIG_DFL);
+#endif
     applyLimits(limits);
     if (!applySeccomp()) return replyError(Status::Refused, file + ": cannot confine the decoder (seccomp failed)");
     misbehave(misbehaviour, file, limits);
@@ -461,6 +470,18 @@ int runDecoderChild(int argc, char** argv)
     } catch (const std::exception& e) {
         return replyError(Status::Refused, file + ": " + e.what());
     }
+}
+
+int runDecoderChild(int argc, char** argv)
+{
+    const int status = decodeAsChild(argc, argv);
+#ifdef SPHEREMAP_SANITIZE
+    // LeakSanitizer's check at exit needs ptrace, which the seccomp filter refuses: the
+    // child ends here without it (its leaks would be the libraries' anyway; the parent's
+    // own code is checked in the parent).
+    _exit(status);
+#endif
+    return status;
 }
 
 }  // namespace spheremap

@@ -94,10 +94,6 @@ TEST_F(PanoramaSetting, BadPanoramaLeavesAPicture)
 // naming the file, and the built-in map is shown.
 TEST_F(PanoramaSetting, DecodedAtArmsLength)
 {
-#ifdef SPHEREMAP_SANITIZE
-    // Sanitizer builds decode in-process (app/commands.cpp; see tests/test_decoder.cpp).
-    GTEST_SKIP() << "the child decoder is not run under AddressSanitizer; this test runs in ./dev.sh test";
-#endif
     writeFloatImage(dir / "hall.hdr", equirectOf([](glm::vec3 d) { return glm::vec3(d.y > 0 ? 3.0f : 0.4f); }, 64));
     std::string err;
     EXPECT_EQ(render(kConfig, err, "SPHEREMAP_DECODER_TEST=crash"), 3) << err;

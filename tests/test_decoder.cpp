@@ -20,13 +20,6 @@ class ChildDecoder : public ::testing::Test {
 protected:
     void SetUp() override
     {
-#ifdef SPHEREMAP_SANITIZE
-        // Under AddressSanitizer the confined child ends without a result (status 0), and a
-        // crashing one exits 1 instead of dying of SIGSEGV; not yet understood. The binary
-        // decodes in-process in sanitizer builds (app/commands.cpp), and these tests run in
-        // the unsanitized suite (./dev.sh test).
-        GTEST_SKIP() << "the child decoder is not run under AddressSanitizer; these tests run in ./dev.sh test";
-#endif
         dir = fs::temp_directory_path() / ("spheremap-decoder-" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
         fs::remove_all(dir);
         fs::create_directories(dir);
