@@ -65,6 +65,9 @@ add_custom_command(
 add_library(spheremap_app STATIC
   app/image.cpp
   app/texture_cache.cpp
+  app/cache_entry.cpp
+  app/mesh_cache.cpp
+  app/mesh_cache_bench.cpp
   app/decoder.cpp
   app/install_paths.cpp
   app/mesh.cpp

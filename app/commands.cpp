@@ -15,6 +15,7 @@
 #include "gallery.hpp"
 #include "log.hpp"
 #include "loop.hpp"
+#include "mesh_cache.hpp"
 #include "reload.hpp"
 #include "session.hpp"
 
@@ -30,7 +31,7 @@ void addSceneOptions(CLI::App& command, Overrides& o)
     command.add_option("--display", o.display, "Display backend: auto, kms, surfaceless, osmesa");
     command.add_option("--rotation", o.rotation, "Turn the picture clockwise: 0, 90, 180, 270");
     command.add_option("--size", o.size, "Offscreen size WIDTHxHEIGHT (default 1280x720)");
-    command.add_option("--mesh", o.mesh, "sphere, torus, torus-knot, or a .obj/.gltf/.glb file");
+    command.add_option("--mesh", o.mesh, "sphere, torus, torus-knot, or a model file: .obj, .gltf, .glb, .fbx, .dae, .stl, .ply, .3ds");
     command.add_option("--environment", o.environment, "Environment to start with: name or index");
     command.add_option("--roughness", o.roughness, "Start with roughness on (true/false)");
     command.add_option("--camera", o.camera, "perspective or orthographic");
@@ -286,6 +287,10 @@ int runCommandLine(int argc, char** argv, const Platform& platform)
     benchCase->add_option("case", b.caseName, "clear, quad, scene or mesh")->required();
     benchCase->add_option("--frames", b.frames, "Frames");
 
+    std::filesystem::path meshCacheBenchFile;
+    CLI::App* meshCacheBench = app.add_subcommand("bench-mesh-cache", "Time a model file's first load against its load from the mesh cache");
+    meshCacheBench->add_option("file", meshCacheBenchFile, "Model file")->required();
+
     std::filesystem::path checkConfig = kServiceSettingsFile;
     CLI::App* checkCommand = app.add_subcommand("check", "Report every problem in a settings file and the files it names; exit 0 or 1");
     checkCommand->add_option("-c,--config", checkConfig, "Settings file (default: " + kServiceSettingsFile.string() + ")");
@@ -316,6 +321,7 @@ int runCommandLine(int argc, char** argv, const Platform& platform)
             return bench(argv[0], b);
         }
         if (*benchCase) return benchOneCase(overrides, b, openDisplay);
+        if (*meshCacheBench) return benchMeshCache(meshCacheBenchFile);
         return run(overrides, runOutput, platform);
     } catch (const InputError& e) {
         logError(e.what());

@@ -21,6 +21,8 @@
 
 #include "fd_io.hpp"
 #include "image_codec.hpp"
+#include "mesh_cache.hpp"
+#include "texture_cache.hpp"
 
 extern char** environ;
 
@@ -408,11 +410,17 @@ FloatImage decodeFloatImageAtArmsLength(const fs::path& file)
     return image;
 }
 
+Mesh decodeMeshAtArmsLength(const fs::path& file)
+{
+    if (!childDecoderEnabled()) return makeNamedMesh(file.string());  // loaded and fitted, as the child does
+    return decodeMeshInChild(decoderSetting().executable, file, DecoderLimits{}, misbehaviourFromEnvironment());
+}
+
 Mesh loadNamedMeshAtArmsLength(const std::string& nameOrPath)
 {
     const bool builtIn = nameOrPath == "sphere" || nameOrPath == "torus" || nameOrPath == "torus-knot";
-    if (builtIn || !childDecoderEnabled()) return makeNamedMesh(nameOrPath);
-    return decodeMeshInChild(decoderSetting().executable, nameOrPath, DecoderLimits{}, misbehaviourFromEnvironment());
+    if (builtIn) return makeNamedMesh(nameOrPath);
+    return loadMeshThroughCache(textureCacheFolder(), nameOrPath, decodeMeshAtArmsLength);  // app/mesh_cache.hpp
 }
 
 int runDecoderChild(int argc, char** argv)

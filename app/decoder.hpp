@@ -36,7 +36,10 @@ bool childDecoderEnabled();
 Image decodeImageAtArmsLength(const std::filesystem::path& file);
 // Float RGB (app/convert.hpp's panoramas), the same way: loadFloatImage in the child.
 FloatImage decodeFloatImageAtArmsLength(const std::filesystem::path& file);
-// A built-in name (sphere, torus, torus-knot) is made here; a file is decoded in a child.
+// A model file decoded in a child when enabled (in this process otherwise); no cache.
+Mesh decodeMeshAtArmsLength(const std::filesystem::path& file);
+// A built-in name (sphere, torus, torus-knot) is made here; a file comes from the mesh
+// cache (mesh_cache.hpp), or is decoded as above and stored there.
 Mesh loadNamedMeshAtArmsLength(const std::string& nameOrPath);
 
 // The same with explicit executable, limits and misbehaviour (for tests).

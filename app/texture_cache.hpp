@@ -10,6 +10,7 @@
 #include <span>
 #include <string>
 
+#include "cache_entry.hpp"
 #include "image.hpp"
 
 namespace spheremap {
@@ -51,9 +52,5 @@ std::optional<TextureCacheHeader> parseTextureCacheHeader(std::span<const std::u
 bool textureCachePixelsMatch(const TextureCacheHeader& header, std::span<const std::uint8_t> pixels);
 // The most header bytes an entry can have (read this much, or the whole entry if shorter).
 std::size_t textureCacheHeaderBytes();
-
-// 64-bit FNV-1a over the bytes, continuing from `hash`.
-constexpr std::uint64_t kFnvOffset = 0xcbf29ce484222325ull;
-std::uint64_t fnv1a64(const std::uint8_t* data, std::size_t size, std::uint64_t hash = kFnvOffset);
 
 }  // namespace spheremap

@@ -90,6 +90,10 @@ add_dependencies(test_image_hostile spheremap_oiio)
 spheremap_test(test_decoder unit test_decoder.cpp)
 add_dependencies(test_decoder spheremap)
 
+# The decoded-mesh cache, and the binary restarted with its decoder children crashing.
+spheremap_test(test_mesh_cache unit test_mesh_cache.cpp)
+add_dependencies(test_mesh_cache spheremap)
+
 # What a package ships (the binary without its debug info) names no path of this build.
 if(NOT SPHEREMAP_DEV_PATHS)
   add_test(NAME release_binary_has_no_build_paths COMMAND sh -c

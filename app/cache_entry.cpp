@@ -1,0 +1,81 @@
+#include "cache_entry.hpp"
+
+#include <cerrno>
+#include <cstdio>
+#include <cstdlib>
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "fd_io.hpp"
+
+namespace spheremap {
+
+namespace fs = std::filesystem;
+
+std::uint64_t fnv1a64(const std::uint8_t* data, std::size_t size, std::uint64_t hash)
+{
+    for (std::size_t i = 0; i < size; ++i) hash = (hash ^ data[i]) * 0x100000001b3ull;
+    return hash;
+}
+
+fs::path cacheEntryPath(const fs::path& folder, const std::string& key, const std::string& extension)
+{
+    char name[24];
+    const auto hash = fnv1a64(reinterpret_cast<const std::uint8_t*>(key.data()), key.size());
+    std::snprintf(name, sizeof name, "%016llx", static_cast<unsigned long long>(hash));
+    return folder / (name + extension);
+}
+
+CacheEntry readCacheEntry(const fs::path& file, const std::function<CacheEntry(int fd, std::uint64_t size)>& read)
+{
+    CacheEntry verdict = CacheEntry::Damaged;
+    {
+        // O_NONBLOCK: a FIFO planted here must not hang the start; O_NOFOLLOW: nor a link.
+        const Fd fd(open(file.c_str(), O_RDONLY | O_CLOEXEC | O_NOFOLLOW | O_NONBLOCK));
+        if (fd.get() < 0 && errno == ENOENT) return CacheEntry::Missing;
+        struct stat info {};
+        if (fd.get() >= 0 && fstat(fd.get(), &info) == 0 && S_ISREG(info.st_mode))
+            verdict = read(fd.get(), std::uint64_t(info.st_size));
+    }
+    if (verdict == CacheEntry::Damaged) {
+        std::error_code ignored;
+        fs::remove_all(file, ignored);  // rebuilt by the caller's decode (a planted folder too)
+    }
+    return verdict;
+}
+
+void writeCacheEntry(const fs::path& file, std::initializer_list<std::pair<const void*, std::size_t>> parts)
+{
+    std::error_code error;
+    fs::create_directories(file.parent_path(), error);
+    std::string temporary = file.string() + ".XXXXXX";
+    bool ok = false;
+    {
+        const Fd fd(mkostemp(temporary.data(), O_CLOEXEC));
+        if (fd.get() < 0) return;
+        fchmod(fd.get(), 0644);
+        ok = true;
+        for (const auto& [data, size] : parts) ok = ok && writeAll(fd.get(), data, size);
+    }
+    if (ok) {
+        if (fs::is_directory(fs::symlink_status(file, error)))
+            fs::remove_all(file, error);  // planted in the entry's place: rename cannot replace a folder
+        fs::rename(temporary, file, error);  // atomic: readers see all or nothing
+    }
+    if (!ok || error) fs::remove(temporary, error);
+}
+
+std::optional<std::string> CacheHeaderReader::magicAndKey(const char (&magic)[8])
+{
+    char found[8];
+    std::uint32_t keyLength = 0;
+    if (!take(found, 8) || std::memcmp(found, magic, 8) != 0) return std::nullopt;
+    if (!take(&keyLength, 4) || keyLength > kMaxCacheKeyLength || bytes.size() - at < keyLength) return std::nullopt;
+    std::string key(reinterpret_cast<const char*>(bytes.data() + at), keyLength);
+    at += keyLength;
+    return key;
+}
+
+}  // namespace spheremap
