@@ -338,3 +338,32 @@ TEST_F(MeshCacheThroughTheChild, ARestartShowsTheModelFromTheCache)
     EXPECT_NE(slurp(err).find("tetra.obj"), std::string::npos) << slurp(err);
     EXPECT_NE(slurp(dir / "third.ppm"), slurp(dir / "first.ppm"));
 }
+
+// The fuzz target's seeds (tests/fuzz/make_mesh_cache_entry_seeds.py) are laid out as the
+// cache writes entries: the good ones pass both steps, each damaged one fails one.
+TEST(MeshCacheSeeds, AreLaidOutAsTheCacheWritesEntries)
+{
+    const fs::path seeds = fs::path(SPHEREMAP_TESTS) / "fuzz/corpus/fuzz_mesh_cache_entry";
+    int good = 0, bad = 0;
+    for (const auto& file : fs::directory_iterator(seeds)) {
+        const std::string bytes = slurp(file.path());
+        const std::span<const std::uint8_t> all(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size());
+        const auto header = parseMeshCacheHeader(all.first(std::min(all.size(), meshCacheHeaderBytes())), all.size());
+        bool passes = false;
+        if (header) {
+            Mesh mesh;
+            mesh.vertices.resize(header->vertexCount);
+            mesh.indices.resize(header->indexCount);
+            std::memcpy(mesh.vertices.data(), bytes.data() + header->payloadOffset, mesh.vertices.size() * sizeof(Vertex));
+            std::memcpy(mesh.indices.data(), bytes.data() + header->payloadOffset + mesh.vertices.size() * sizeof(Vertex),
+                        mesh.indices.size() * 4);
+            passes = meshCacheEntryMatches(*header, mesh);
+        }
+        const bool expected = file.path().filename().string().starts_with("good") ||
+                              file.path().filename().string().starts_with("empty-key");
+        EXPECT_EQ(passes, expected) << file.path();
+        (passes ? good : bad)++;
+    }
+    EXPECT_EQ(good, 2);
+    EXPECT_EQ(bad, 5);
+}

@@ -32,6 +32,7 @@ target_compile_definitions(fuzz_gltf PRIVATE SPHEREMAP_FUZZ_GLTF=1)
 spheremap_fuzzer(fuzz_settings fuzz_settings.cpp)
 spheremap_fuzzer(fuzz_script fuzz_script.cpp)
 spheremap_fuzzer(fuzz_cache_entry fuzz_cache_entry.cpp)
+spheremap_fuzzer(fuzz_mesh_cache_entry fuzz_mesh_cache_entry.cpp)
 # The image header check lives in the OpenImageIO module: its source is compiled in.
 spheremap_fuzzer(fuzz_image_header fuzz_image_header.cpp ${PROJECT_SOURCE_DIR}/app/image_oiio.cpp)
 target_link_libraries(fuzz_image_header PRIVATE PkgConfig::OIIO)
