@@ -16,6 +16,8 @@
 #include <unistd.h>
 
 #include "log.hpp"
+#include "mesh_cache.hpp"
+#include "texture_cache.hpp"
 
 namespace spheremap {
 
@@ -227,7 +229,14 @@ int bench(const char* self, const BenchOptions& options)
     for (const BenchCase& c : cases) {
         std::vector<std::string> flags = forwarded;  // bench's --frames, if any, is forwarded
         for (const auto& [flag, value] : c.flags) flags = withFlag(flags, flag, value);
-        if (c.torus.first > 0) flags = withFlag(flags, "--mesh", writeTorusObj(meshFolder(), c.torus.first, c.torus.second).string());
+        if (c.torus.first > 0) {
+            const std::filesystem::path torus = writeTorusObj(meshFolder(), c.torus.first, c.torus.second);
+            // The case times decoding: an earlier run's mesh-cache entry is dropped first.
+            std::error_code ignored;
+            if (const auto cache = textureCacheFolder(); !cache.empty())
+                std::filesystem::remove(cachedMeshPath(cache, meshCacheKey(torus)), ignored);
+            flags = withFlag(flags, "--mesh", torus.string());
+        }
         results.push_back(runCase(self, c.draws, flags));
         if (!results.back().ok) {
             std::string command = "spheremap bench-case " + std::string(c.draws);

@@ -82,9 +82,10 @@ int benchMeshCache(const std::filesystem::path& file)
                       });
     std::printf("%s: %zu triangles, %zu vertices; cache entry %.1f MB; medians of %d runs\n", file.string().c_str(),
                 first.indices.size() / 3, first.vertices.size(), double(entryBytes) / 1e6, kRuns);
-    std::printf("first load (decoded%s, stored): %8.1f ms wall %8.1f ms CPU\n",
-                childDecoderEnabled() ? " in a child" : "", median(firstWall), median(firstCpu));
-    std::printf("from the mesh cache:            %8.1f ms wall %8.1f ms CPU (%.1fx faster)%s\n", median(cachedWall),
+    std::printf("%-42s %8.1f ms wall %8.1f ms CPU\n",
+                childDecoderEnabled() ? "first load (decoded in a child, stored):" : "first load (decoded, stored):",
+                median(firstWall), median(firstCpu));
+    std::printf("%-42s %8.1f ms wall %8.1f ms CPU (%.1fx less wall time)%s\n", "from the mesh cache:", median(cachedWall),
                 median(cachedCpu), median(firstWall) / median(cachedWall), same ? "" : "; NOT the same mesh");
     return same ? 0 : 1;
 }
