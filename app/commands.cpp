@@ -284,6 +284,7 @@ int runCommandLine(int argc, char** argv, const Platform& platform)
 
     std::filesystem::path meshCacheBenchFile;
     CLI::App* meshCacheBench = app.add_subcommand("bench-mesh-cache", "Time a model file's first load against its load from the mesh cache");
+    meshCacheBench->group("");  // a developer's measurement: hidden from --help
     meshCacheBench->add_option("file", meshCacheBenchFile, "Model file")->required();
 
     std::filesystem::path checkConfig = kServiceSettingsFile;

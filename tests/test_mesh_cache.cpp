@@ -267,10 +267,6 @@ class MeshCacheThroughTheChild : public MeshCache {
 protected:
     void SetUp() override
     {
-#ifdef SPHEREMAP_SANITIZE
-        // As tests/test_decoder.cpp: the child decoder is not run under AddressSanitizer.
-        GTEST_SKIP() << "the child decoder is not run under AddressSanitizer; these tests run in ./dev.sh test";
-#endif
         MeshCache::SetUp();
         setenv("SPHEREMAP_CACHE", cache.c_str(), 1);
         useChildDecoder(SPHEREMAP_BINARY);
