@@ -119,14 +119,17 @@ int run(const Overrides& overrides, const std::string& outputFolder, const Platf
     const auto notify = [&](const std::string& message) {
         if (platform.notify) platform.notify(message);
     };
-    // STATUS= (systemctl status) says what is shown; sent after the first frame is up
-    // (the display's READY=1 comes with it) and after each change.
-    bool statusDue = true;
+    // READY=1 with the first STATUS= (the first frame is on screen, or the display is off
+    // or waiting for a connector), then STATUS= on each change (Loop::onStatusLine).
+    bool ready = false;
+    loop.onStatusLine([&](const std::string& line) {
+        notify((ready ? "STATUS=" : "READY=1\nSTATUS=") + line);
+        ready = true;
+    });
     loop.onReload([&] {
         notify("RELOADING=1");
         reloadShow(overrides, settings, *session.stage, show);
         notify("READY=1");
-        statusDue = true;
     });
     // The control socket (spheremap ctl); one that cannot be made is reported, and the
     // show goes on without it.
@@ -154,18 +157,12 @@ int run(const Overrides& overrides, const std::string& outputFolder, const Platf
     });
     loop.onAction([&](Action action, long) {
         if (action == Action::Screenshot && !screenshot) screenshot = stampedPath();
-        statusDue = true;
         if (action == Action::Reload) return;  // reloadShow logged what it did
         const ShowState& state = show.state();  // one line per action: the kiosk's journal
         logNotice(std::string(actionName(action)) + ": environment " + session.stage->environmentName(state.environment) +
                   ", roughness " + (state.roughness ? "on" : "off") + (state.paused ? ", paused" : ""));
     });
-    loop.onFrameDone([&](long frame, const ShowState& state) {
-        if (statusDue && frame > 0) {
-            statusDue = false;
-            notify("STATUS=showing " + session.stage->environmentName(state.environment) + ", roughness " +
-                   (state.roughness ? "on" : "off") + (state.paused ? ", paused" : ""));
-        }
+    loop.onFrameDone([&](long, const ShowState&) {
         if (!screenshot) return;
         const auto path = *screenshot;
         screenshot.reset();
@@ -177,6 +174,7 @@ int run(const Overrides& overrides, const std::string& outputFolder, const Platf
         }
     });
     loop.run();
+    notify("STOPPING=1");  // the display and the socket are closed next
     return 0;
 }
 

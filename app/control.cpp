@@ -107,4 +107,13 @@ std::string statusJson(const KioskStatus& s)
     return json.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
 }
 
+std::string statusLine(const KioskStatus& s)
+{
+    const std::string shown = s.environment + " (roughness " + (s.roughness ? "on" : "off") + (s.paused ? ", paused)" : ")");
+    const std::string on = s.connector.empty() ? std::string() : " on " + s.connector;
+    if (s.display == "waiting") return "waiting for a display" + on + "; then showing " + shown;
+    if (s.display == "off") return "display off (" + s.powerReason + ")" + on + "; then showing " + shown;
+    return "showing " + shown + on;
+}
+
 }  // namespace spheremap

@@ -42,6 +42,11 @@ struct KioskStatus {
 };
 // One line of JSON (no newline); strings escaped by the JSON library.
 std::string statusJson(const KioskStatus& status);
+// systemd's STATUS= (systemctl status): what is shown and whether the screen shows it,
+// "showing studio (roughness off, paused) on HDMI-A-1", "waiting for a display on
+// HDMI-A-1; then showing ...", "display off (schedule) on HDMI-A-1; then showing ...".
+// Only what a person cares about: no counters, so it changes only when they would.
+std::string statusLine(const KioskStatus& status);
 
 // The names of the commands, for help and errors.
 std::string_view controlCommandList();

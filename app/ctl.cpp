@@ -12,6 +12,7 @@
 
 #include "control.hpp"
 #include "fd_io.hpp"
+#include "log.hpp"
 
 namespace spheremap {
 
@@ -30,14 +31,15 @@ int runControlClient(const std::string& socketPath, const std::vector<std::strin
     std::string line;
     for (const std::string& word : words) line += (line.empty() ? "" : " ") + word;
     if (const ParsedControl parsed = parseControlLine(line); !parsed.request) {
-        std::cerr << "spheremap: ctl: " << parsed.error.substr(6) << "\n";  // without "error "
+        logError("ctl: " + parsed.error.substr(6));  // without "error "
         return 2;
     }
     const Fd fd(socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0));
     sockaddr_un address{};
     address.sun_family = AF_UNIX;
     if (fd.get() < 0 || socketPath.empty() || socketPath.size() >= sizeof address.sun_path) {
-        std::cerr << "spheremap: ctl: cannot use control socket '" << socketPath << "'\n";
+        logError("ctl: cannot use control socket '" + socketPath + "' (expected a path of at most " +
+                 std::to_string(sizeof address.sun_path - 1) + " bytes)");
         return 1;
     }
     std::memcpy(address.sun_path, socketPath.data(), socketPath.size());
@@ -47,13 +49,14 @@ int runControlClient(const std::string& socketPath, const std::vector<std::strin
     setsockopt(fd.get(), SOL_SOCKET, SO_SNDTIMEO, &timeout, sizeof timeout);
     if (connect(fd.get(), reinterpret_cast<const sockaddr*>(&address), sizeof address) != 0) {
         const int error = errno;
-        std::cerr << "spheremap: ctl: " << socketPath << ": " << std::strerror(error)
-                  << (error == ENOENT || error == ECONNREFUSED
-                          ? " (is spheremap running? the service listens on " + std::string(kDefaultControlSocket) +
-                                "; --socket PATH for another)"
-                      : error == EACCES ? " (the socket is for its owner, its group and root: add yourself to its group)"
-                                        : "")
-                  << "\n";
+        const std::string what = std::string("ctl: cannot connect to ") + socketPath + ": " + std::strerror(error);
+        if (error == ENOENT || error == ECONNREFUSED)
+            logError(what + " (is spheremap running? the service listens on " + kDefaultControlSocket +
+                     "; --socket PATH for another)");
+        else if (error == EACCES || error == EPERM)
+            logError(what + " (the socket is for its owner, its group and root: is the user in group spheremap? "
+                            "sudo usermod -aG spheremap $USER, then log in again)");
+        else logError(what);
         return 1;
     }
     const std::string request = line + "\n";
@@ -68,8 +71,8 @@ int runControlClient(const std::string& socketPath, const std::vector<std::strin
     }
     const auto end = reply.find('\n');
     if (!sent || end == std::string::npos) {
-        std::cerr << "spheremap: ctl: " << socketPath << ": no reply"
-                  << (errno == EAGAIN ? " within 5 s (the show may be hung)" : "") << "\n";
+        logError("ctl: " + socketPath + ": no reply" +
+                 (errno == EAGAIN ? " within 5 s (the show may be hung: journalctl -u spheremap)" : std::string()));
         return 1;
     }
     reply.resize(end);
@@ -77,7 +80,7 @@ int runControlClient(const std::string& socketPath, const std::vector<std::strin
         if (reply.size() > 3) std::cout << reply.substr(3) << "\n";
         return 0;
     }
-    std::cerr << "spheremap: ctl: " << (reply.rfind("error ", 0) == 0 ? reply.substr(6) : reply) << "\n";
+    logError("ctl: " + (reply.rfind("error ", 0) == 0 ? reply.substr(6) : reply));
     return 1;
 }
 

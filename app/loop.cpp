@@ -82,7 +82,10 @@ double Loop::wallNow() const
 
 void Loop::apply(Action action, long frame)
 {
-    if (action == Action::Reload && onReload_) onReload_();
+    if (action == Action::Reload && onReload_) {
+        onReload_();
+        preloading_ = true;  // the new environments, fetched while idle as at start
+    }
     show_.apply(action);
     changed_ = true;
     if (onAction_) onAction_(action, frame);
@@ -146,6 +149,17 @@ int Loop::timeoutMs(double now, double nextStats) const
     if (const auto change = power_.nextChange(wall)) within(*change - wall);
     if (options_.schedule.enabled) within(60.0);
     return timeout;
+}
+
+void Loop::publishStatus()
+{
+    if (!statusLine_) return;
+    const KioskStatus now = status();
+    if (frames_ == 0 && now.display == "on") return;  // the first frame is not up yet
+    std::string line = statusLine(now);
+    if (line == statusShown_) return;
+    statusShown_ = std::move(line);
+    statusLine_(statusShown_);
 }
 
 std::string Loop::environmentReply() const
@@ -240,7 +254,7 @@ long Loop::run()
     const double start = started_;
     auto clock = [&](long frame) { return options_.fixedTimestep ? double(frame) / options_.fps : steadySeconds() - start; };
     frames_ = 0;
-    bool preloading = true;
+    preloading_ = true;
     double nextStats = options_.statsInterval;
     std::vector<pollfd> fds;
     std::vector<InputSource*> owners;  // the source of each input fd
@@ -249,7 +263,7 @@ long Loop::run()
         // Waiting for a flip, or idle: fetch one environment not yet loaded (a few ms
         // from the texture cache), so a later switch shows at once.
         const bool idle = display_.readyForFrame() && !frameWanted();
-        if (preloading && (!display_.readyForFrame() || idle)) preloading = stage_.preloadOne();
+        if (preloading_ && (!display_.readyForFrame() || idle)) preloading_ = stage_.preloadOne();
         fds.assign(1, pollfd{signals.fd(), POLLIN, 0});
         for (const int fd : display_.pollFds()) fds.push_back({fd, POLLIN, 0});
         const std::size_t firstInput = fds.size();
@@ -263,7 +277,7 @@ long Loop::run()
         if (control_)
             for (const pollfd& fd : control_->pollFds()) fds.push_back(fd);
 
-        const int timeout = preloading && idle ? 0 : timeoutMs(clock(frames_), nextStats);
+        const int timeout = preloading_ && idle ? 0 : timeoutMs(clock(frames_), nextStats);
         const int ready = poll(fds.data(), nfds_t(fds.size()), timeout);
         if (ready < 0 && errno != EINTR) throw std::runtime_error(std::string("poll failed: ") + std::strerror(errno));
         if (fds[0].revents & POLLIN) {
@@ -315,6 +329,7 @@ long Loop::run()
             drawFrame(frames_, now);
             ++frames_;
         }
+        publishStatus();
     }
     return frames_;
 }

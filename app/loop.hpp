@@ -68,6 +68,9 @@ public:
     void onLastWarning(std::function<std::string()> callback) { lastWarning_ = std::move(callback); }
     // One line for the journal: control commands without an action, display power.
     void onNote(Warn callback) { note_ = std::move(callback); }
+    // systemd's STATUS=: statusLine(status()), called each time that line changes (after
+    // the first frame, or once the display is off or waiting) and only then.
+    void onStatusLine(std::function<void(const std::string& line)> callback) { statusLine_ = std::move(callback); }
 
     // Runs until maxFrames or SIGINT/SIGTERM (or SIGHUP without onReload); returns the
     // number of frames drawn.
@@ -83,6 +86,7 @@ private:
     void drawFrame(long frame, double now);
     bool frameWanted() const;
     void updatePower();
+    void publishStatus();
     double wallNow() const;
     int timeoutMs(double now, double nextStats) const;
     std::string environmentReply() const;
@@ -102,12 +106,15 @@ private:
     ScreenshotPath screenshotPath_;
     std::function<std::string()> lastWarning_;
     Warn note_;
+    std::function<void(const std::string&)> statusLine_;
+    std::string statusShown_;  // the last line given to statusLine_
     std::size_t nextScripted_ = 0;
     double lastTime_ = 0.0;
     double started_ = 0.0;  // steady seconds at run()
     long frames_ = 0;
     bool changed_ = true;   // something to show that is not on screen yet
     bool poweredOn_ = true;
+    bool preloading_ = true;  // environments not yet loaded remain (a reload can add some)
     bool stoppedBySignal_ = false;
 };
 

@@ -7,11 +7,7 @@
 int main(int argc, char** argv)
 {
     spheremap::ServiceNotifier notifier;
-    const auto notify = [&notifier](const std::string& message) {
-        // RELOADING=1 carries the time systemd 253 wants with it (service_notify.hpp).
-        if (message == "RELOADING=1") notifier.reloading();
-        else notifier.send(message);
-    };
+    const auto notify = [&notifier](const std::string& message) { notifier.forward(message); };
     return spheremap::runCommandLine(argc, argv,
                                      {spheremap::openDisplay, spheremap::probeDisplays, spheremap::openInputSources, notify});
 }

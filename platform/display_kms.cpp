@@ -135,7 +135,6 @@ KmsDisplay::KmsDisplay(const KmsSettings& settings, const Warn& note)
     if (!output_.initialMode()) {
         waiting_.start(std::chrono::steady_clock::now());
         logWarning("kms: " + connector + " has nothing plugged in; waiting for a display");
-        notifier_.ready("waiting for a display on " + connector);
     } else {
         connected_ = true;
         useMode(*output_.initialMode());
@@ -212,10 +211,7 @@ void KmsDisplay::present()
         needsModeset_ = false;
         pacing_.shown(std::chrono::steady_clock::now());
         notifier_.alive();  // a frame reached the screen: progress
-        if (!firstShown_) {
-            say("first frame shown");
-            notifier_.ready("showing on " + connector);
-        }
+        if (!firstShown_) say("first frame shown");
         firstShown_ = true;
         return;
     }
@@ -243,7 +239,6 @@ void KmsDisplay::setPowered(bool on)
         needsModeset_ = true;
         return;
     }
-    if (!firstShown_) notifier_.ready("display off on " + output_.connectorName());  // started dark, by the schedule
     blank();
 }
 
@@ -289,11 +284,9 @@ void KmsDisplay::reprobe()
     if (!connected_) {
         waiting_.start(std::chrono::steady_clock::now());
         logWarning("kms: " + connector + " disconnected; waiting for a display");
-        notifier_.status("waiting for a display on " + connector);
         return;
     }
     logNotice("kms: " + connector + " connected");
-    notifier_.status("showing on " + connector);
     waiting_.stop();
     useMode(*mode);  // sets the mode again; rotation is in rendering
 }

@@ -1,5 +1,5 @@
 // Telling systemd how we are (Type=notify, WatchdogSec=): READY=1 once the first frame
-// is on screen, WATCHDOG=1 while frames keep flipping. Without $NOTIFY_SOCKET it does
+// is on screen (run() sends it, with STATUS=), WATCHDOG=1 while frames keep flipping. Without $NOTIFY_SOCKET it does
 // nothing. No libsystemd: the protocol is one datagram (docs/platform-notes.md, systemd).
 #pragma once
 
@@ -23,6 +23,13 @@ public:
     void reloading();
     // Any other message of the protocol.
     void send(const std::string& message) const;
+    // A message from the app (Platform::notify): as it is, but RELOADING=1 goes as
+    // reloading() sends it.
+    void forward(const std::string& message)
+    {
+        if (message == "RELOADING=1") reloading();
+        else send(message);
+    }
     // Pings the watchdog if half its interval has passed since the last ping.
     void alive();
     // How often alive() must be called at the least (-1: no watchdog).

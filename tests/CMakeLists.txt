@@ -61,6 +61,9 @@ spheremap_test(test_render_scale_gl render test_render_scale_gl.cpp)
 spheremap_test(test_schedule unit test_schedule.cpp)
 spheremap_test(test_control render test_control.cpp)
 add_dependencies(test_control spheremap)  # the ctl test runs the binary
+# run()'s messages to systemd ($NOTIFY_SOCKET) and its journal lines; ctl is the binary.
+spheremap_test(test_run_notify render test_run_notify.cpp)
+add_dependencies(test_run_notify spheremap)
 
 # The systemd unit: systemd-analyze verify is clean, security exposure <= 2.0.
 add_test(NAME packaging_unit COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/packaging/unit_test.sh ${CMAKE_SOURCE_DIR})

@@ -8,6 +8,7 @@
 #include <csignal>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <cstring>
 #include <functional>
 #include <map>
@@ -25,8 +26,10 @@
 #include <unistd.h>
 
 #include "control_socket.hpp"
+#include "fake_screen.hpp"
 #include "headless.hpp"
 #include "loop.hpp"
+#include "run_binary.hpp"
 #include "scene.hpp"
 
 using namespace spheremap;
@@ -34,33 +37,6 @@ using namespace spheremap::testing;
 using namespace std::chrono_literals;
 
 namespace {
-
-// A display that takes every frame at once and records what the loop asked of it.
-class FakeScreen final : public Display {
-public:
-    explicit FakeScreen(const Headless& headless) : headless_(headless) {}
-    std::string name() const override { return "fake-screen"; }
-    glm::ivec2 size() const override { return headless_.display->size(); }
-    GetProcAddress procAddress() const override { return headless_.display->procAddress(); }
-    bool offscreen() const override { return false; }
-    void present() override { ++presents; }
-    void setPowered(bool on) override
-    {
-        powered_ = on;
-        ++powerChanges;
-        presentsAtPowerOn = presents.load();
-    }
-    bool powered() const override { return powered_; }
-    Status status() const override { return {"FAKE-1", "64x48@60", true, 3}; }
-
-    std::atomic<long> presents{0};
-    std::atomic<int> powerChanges{0};
-    std::atomic<long> presentsAtPowerOn{-1};
-
-private:
-    const Headless& headless_;
-    std::atomic<bool> powered_{true};
-};
 
 std::filesystem::path freshDir(const std::string& name)
 {
@@ -144,6 +120,7 @@ struct Kiosk {
     int reloads = 0;
     std::vector<std::string> notes;
     std::vector<Action> actions;
+    std::vector<std::string> statusLines;  // what systemd's STATUS= would say, in order
 
     Kiosk()
     {
@@ -165,6 +142,7 @@ struct Kiosk {
         loop.onReload([&] { ++reloads; });
         loop.onAction([&](Action action, long) { actions.push_back(action); });
         loop.onNote([&](const std::string& line) { notes.push_back(line); });
+        loop.onStatusLine([&](const std::string& line) { statusLines.push_back(line); });
         loop.onLastWarning([] { return std::string("a \"quoted\"\nwarning"); });
         loop.onScreenshotPath([](const std::string& requested) { return requested.empty() ? "/tmp/auto.png" : requested; });
         const pthread_t loopThread = pthread_self();
@@ -487,6 +465,42 @@ TEST(Control, TheScheduleTurnsTheDisplayOffAndCtlOverridesIt)
     EXPECT_EQ(kiosk.screen->powerChanges, 2);
 }
 
+// systemd's STATUS=: one line made from the show's state, given on each change a person
+// would care about and only then; with the cable out and back in it still names what is
+// shown (the KMS display's hotplug wakes the loop as a control line does here).
+TEST(Control, TheStatusLineFollowsTheShowAndTheConnector)
+{
+    Kiosk kiosk;
+    REQUIRE_KIOSK(kiosk);
+    LoopOptions options;
+    options.drawOnlyChanges = true;
+    kiosk.run(0.0, options, {}, [&] {
+        Client client(kiosk.socketPath);
+        client.ask("status");
+        client.ask("roughness on");
+        client.ask("roughness on");  // no change: nothing new to say
+        client.ask("status");
+        kiosk.screen->connected = false;
+        client.ask("status");
+        kiosk.screen->connected = true;
+        client.ask("status");
+        client.ask("pause");
+        client.ask("display off");
+        client.ask("display on");
+        client.ask("status");
+    });
+    const std::string shown = kiosk.stage->environmentName(0);
+    EXPECT_EQ(kiosk.statusLines, (std::vector<std::string>{
+                                     "showing " + shown + " (roughness off) on FAKE-1",
+                                     "showing " + shown + " (roughness on) on FAKE-1",
+                                     "waiting for a display on FAKE-1; then showing " + shown + " (roughness on)",
+                                     "showing " + shown + " (roughness on) on FAKE-1",
+                                     "showing " + shown + " (roughness on, paused) on FAKE-1",
+                                     "display off (ctl) on FAKE-1; then showing " + shown + " (roughness on, paused)",
+                                     "showing " + shown + " (roughness on, paused) on FAKE-1",
+                                 }));
+}
+
 TEST(ControlSocket, RefusesAPathInUseAndReplacesAStaleOne)
 {
     const auto dir = freshDir("control-path");
@@ -515,52 +529,49 @@ TEST(ControlSocket, RefusesAPathInUseAndReplacesAStaleOne)
     EXPECT_THROW(ControlSocket noFolder(dir / "missing" / "control"), InputError);
 }
 
-namespace {
-
-struct Ran {
-    int status = -1;
-    std::string output;  // stdout and stderr
-};
-
-Ran runCtl(const std::string& arguments)
-{
-    Ran ran;
-    FILE* pipe = popen((std::string(SPHEREMAP_BINARY) + " ctl " + arguments + " 2>&1").c_str(), "r");
-    if (!pipe) return ran;
-    char chunk[4096];
-    for (std::size_t n; (n = fread(chunk, 1, sizeof chunk, pipe)) > 0;) ran.output.append(chunk, n);
-    const int status = pclose(pipe);
-    ran.status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    return ran;
-}
-
-}  // namespace
-
 // The client, the real binary: the reply printed, exit 0 / 1 / 2, one line without a show.
 TEST(Control, TheCtlCommandPrintsTheReplyAndExitsByIt)
 {
     Kiosk kiosk;
     REQUIRE_KIOSK(kiosk);
-    Ran next, status, wrongName, unknown, usage;
+    BinaryRun next, status, wrongName, unknown, usage;
+    const auto ctl = [&](const std::string& arguments) { return runBinary("ctl " + arguments, kiosk.dir); };
     kiosk.run(20.0, {}, {}, [&] {
         const std::string socket = "--socket " + kiosk.socketPath.string() + " ";
-        next = runCtl(socket + "next");
-        status = runCtl(socket + "status");
-        wrongName = runCtl(socket + "environment nowhere");
-        unknown = runCtl(socket + "frobnicate");
-        usage = runCtl(socket);
+        next = ctl(socket + "next");
+        status = ctl(socket + "status");
+        wrongName = ctl(socket + "environment nowhere");
+        unknown = ctl(socket + "frobnicate");
+        usage = ctl(socket);
     });
-    const Ran missing = runCtl("--socket " + (kiosk.dir / "absent").string() + " status");
+    const BinaryRun missing = ctl("--socket " + (kiosk.dir / "absent").string() + " status");
+    // A file where the socket should be: connect() is refused.
+    std::ofstream(kiosk.dir / "not-a-socket") << "";
+    chmod((kiosk.dir / "not-a-socket").c_str(), 0600);
+    const BinaryRun refused = ctl("--socket " + (kiosk.dir / "not-a-socket").string() + " status");
     EXPECT_EQ(next.status, 0);
-    EXPECT_EQ(next.output, "environment " + kiosk.stage->environmentName(1) + " (1)\n");
+    EXPECT_EQ(next.out, "environment " + kiosk.stage->environmentName(1) + " (1)\n");
+    EXPECT_EQ(next.err, "");
     EXPECT_EQ(status.status, 0);
-    EXPECT_EQ(nlohmann::json::parse(status.output).at("environment_index"), 1) << status.output;
+    EXPECT_EQ(nlohmann::json::parse(status.out).at("environment_index"), 1) << status.out;
+    // An error reply exits 1, a command the protocol lacks exits 2: one line each, on stderr.
     EXPECT_EQ(wrongName.status, 1);
-    EXPECT_EQ(wrongName.output.rfind("spheremap: ctl: no environment 'nowhere'", 0), 0u) << wrongName.output;
+    EXPECT_EQ(wrongName.errLines().size(), 1u) << wrongName.err;
+    EXPECT_EQ(wrongName.err.rfind("spheremap: ctl: no environment 'nowhere'", 0), 0u) << wrongName.err;
     EXPECT_EQ(unknown.status, 2);
-    EXPECT_EQ(unknown.output.rfind("spheremap: ctl: unknown command 'frobnicate'", 0), 0u) << unknown.output;
+    EXPECT_EQ(unknown.errLines().size(), 1u) << unknown.err;
+    EXPECT_EQ(unknown.err.rfind("spheremap: ctl: unknown command 'frobnicate'", 0), 0u) << unknown.err;
+    EXPECT_EQ(unknown.out, "");
     EXPECT_EQ(usage.status, 2);
+    EXPECT_EQ(usage.errLines().size(), 1u) << usage.err;
+    // No show there: one line naming the socket and what to do.
     EXPECT_EQ(missing.status, 1);
-    EXPECT_EQ(std::count(missing.output.begin(), missing.output.end(), '\n'), 1) << missing.output;
-    EXPECT_NE(missing.output.find("No such file or directory (is spheremap running?"), std::string::npos) << missing.output;
+    EXPECT_EQ(missing.errLines(), (std::vector<std::string>{
+                                      "spheremap: ctl: cannot connect to " + (kiosk.dir / "absent").string() +
+                                      ": No such file or directory (is spheremap running? the service listens on "
+                                      "/run/spheremap/control; --socket PATH for another)"}));
+    EXPECT_EQ(refused.status, 1);
+    EXPECT_EQ(refused.errLines().size(), 1u) << refused.err;
+    EXPECT_EQ(refused.err.rfind("spheremap: ctl: cannot connect to " + (kiosk.dir / "not-a-socket").string() + ": ", 0), 0u)
+        << refused.err;
 }

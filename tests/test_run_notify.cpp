@@ -1,0 +1,224 @@
+// What `spheremap run` tells systemd, through runCommandLine (what main() runs) on a
+// display that takes every frame, with $NOTIFY_SOCKET a socket this test owns: READY=1
+// with the first STATUS= once the first frame is up; STATUS= on each change a person
+// cares about (the environment, roughness, paused, the display off or on) and only then;
+// RELOADING=1 with MONOTONIC_USEC= and READY=1 around a SIGHUP reload; WATCHDOG=1 pings;
+// STOPPING=1 at SIGTERM. The show is driven as in the field: the settings file changed
+// and SIGHUP, `spheremap ctl` (the real binary) over --control-socket, SIGTERM. With
+// $JOURNAL_STREAM naming stderr, each of its lines carries the priority journalctl -p
+// filters on.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <chrono>
+#include <csignal>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <string_view>
+#include <thread>
+
+#include <fcntl.h>
+#include <pthread.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "commands.hpp"
+#include "decoder.hpp"
+#include "fake_screen.hpp"
+#include "headless.hpp"
+#include "notify_socket.hpp"
+#include "run_binary.hpp"
+#include "service_notify.hpp"
+
+using namespace spheremap;
+using namespace spheremap::testing;
+using namespace std::chrono_literals;
+
+namespace {
+
+namespace fs = std::filesystem;
+
+const fs::path kAssets = SPHEREMAP_SOURCE_ASSETS;
+
+long long monotonicUsec()
+{
+    timespec now{};
+    clock_gettime(CLOCK_MONOTONIC, &now);
+    return (long long)now.tv_sec * 1000000LL + now.tv_nsec / 1000;
+}
+
+std::string environments(const std::vector<std::pair<std::string, std::string>>& named)
+{
+    std::string text;
+    for (const auto& [name, image] : named)
+        text += "[[environments]]\nname = \"" + name + "\"\nimage = \"" + (kAssets / image).string() + "\"\n";
+    return text;
+}
+
+// stderr into `file` with JOURNAL_STREAM naming it, for as long as this lives.
+class StderrAsJournal {
+public:
+    explicit StderrAsJournal(const fs::path& file) : saved_(dup(STDERR_FILENO))
+    {
+        const int fd = open(file.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0600);
+        dup2(fd, STDERR_FILENO);
+        close(fd);
+        struct stat status {};
+        fstat(STDERR_FILENO, &status);
+        setenv("JOURNAL_STREAM", (std::to_string(status.st_dev) + ":" + std::to_string(status.st_ino)).c_str(), 1);
+    }
+    ~StderrAsJournal()
+    {
+        unsetenv("JOURNAL_STREAM");
+        dup2(saved_, STDERR_FILENO);
+        close(saved_);
+    }
+
+private:
+    int saved_;
+};
+
+}  // namespace
+
+TEST(RunNotify, ReadyStatusReloadingWatchdogAndStoppingInOrder)
+{
+    Headless headless("surfaceless", {64, 48});
+    SPHEREMAP_REQUIRE(headless);
+    const fs::path dir = fs::temp_directory_path() / ("spheremap-run-notify-" + std::to_string(getpid()));
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    const fs::path config = dir / "kiosk.toml", socket = dir / "control", journal = dir / "journal";
+    const std::string scene = "[scene]\nmesh = \"sphere\"\nrotation_speed = 0\n";
+    std::ofstream(config) << "fps = 0\n" + scene + environments({{"first", "matte.png"}, {"second", "silver.png"}});
+
+    NotifySocket systemd((dir / "notify").string());
+    setenv("NOTIFY_SOCKET", systemd.path().c_str(), 1);
+    setenv("WATCHDOG_USEC", "20000", 1);  // a ping at most every 10 ms
+    std::vector<std::string> got;         // every datagram, in order
+    // Waits (a loaded CI machine renders slowly) until `wanted` has arrived `times` times.
+    const auto waitFor = [&](const std::string& wanted, long times = 1) {
+        for (const auto until = std::chrono::steady_clock::now() + 60s; std::chrono::steady_clock::now() < until;) {
+            for (std::string& message : systemd.drain()) got.push_back(std::move(message));
+            if (std::count(got.begin(), got.end(), wanted) >= times) return true;
+            std::this_thread::sleep_for(5ms);
+        }
+        ADD_FAILURE() << "no '" << wanted << "' from the show";
+        return false;
+    };
+    std::vector<BinaryRun> replies;
+    const auto ctl = [&](const std::string& command) {
+        replies.push_back(runBinary("ctl --socket " + socket.string() + " " + command, dir));
+        EXPECT_EQ(replies.back().status, 0) << command << ": " << replies.back().err;
+    };
+
+    long long beforeReload = 0, afterReload = 0;
+    const pthread_t show = pthread_self();
+    std::thread driver([&] {
+        if (waitFor("READY=1\nSTATUS=showing first (roughness off) on FAKE-1")) {
+            ctl("roughness off");  // already off: nothing changes, nothing is sent
+            ctl("status");
+            ctl("next");
+            waitFor("STATUS=showing second (roughness off) on FAKE-1");
+            // "second" leaves the file: the reload shows the first environment of the new list.
+            std::ofstream(config) << scene + environments({{"third", "lights.png"}, {"fourth", "mountain.png"}});
+            beforeReload = monotonicUsec();
+            pthread_kill(show, SIGHUP);
+            waitFor("STATUS=showing third (roughness off) on FAKE-1");
+            afterReload = monotonicUsec();
+            ctl("pause");
+            waitFor("STATUS=showing third (roughness off, paused) on FAKE-1");
+            ctl("display off");
+            waitFor("STATUS=display off (ctl) on FAKE-1; then showing third (roughness off, paused)");
+            ctl("display on");
+            waitFor("STATUS=showing third (roughness off, paused) on FAKE-1", 2);
+        }
+        pthread_kill(show, SIGTERM);  // as systemctl stop
+    });
+    std::string programName = "spheremap";
+    std::vector<char*> argv{programName.data()};
+    std::vector<std::string> args{"run", "--config", config.string(), "--control-socket", socket.string()};
+    for (std::string& arg : args) argv.push_back(arg.data());
+    int status = -1;
+    {
+        const StderrAsJournal stderrAsJournal(journal);
+        ServiceNotifier notifier;  // main()'s
+        const Platform platform{
+            [&](const Settings&, const Warn&) { return std::make_unique<FakeScreen>(headless); },
+            [](bool) { return std::string(); },
+            [](const Settings&, const Warn&) { return std::vector<std::unique_ptr<InputSource>>(); },
+            [&](const std::string& message) { notifier.forward(message); }};
+        status = runCommandLine(int(argv.size()), argv.data(), platform);
+    }
+    driver.join();
+    unsetenv("NOTIFY_SOCKET");
+    unsetenv("WATCHDOG_USEC");
+    for (std::string& message : systemd.drain()) got.push_back(std::move(message));
+    EXPECT_EQ(status, 0);
+
+    // The order, the watchdog's pings aside.
+    std::vector<std::string> messages;
+    long pings = 0;
+    bool pingAfterStopping = false;
+    for (const std::string& message : got) {
+        if (message == "WATCHDOG=1") {
+            ++pings;
+            pingAfterStopping = pingAfterStopping || (!messages.empty() && messages.back() == "STOPPING=1");
+        } else
+            messages.push_back(message);
+    }
+    ASSERT_GE(messages.size(), 3u);
+    const std::string reloading = messages.size() > 2 ? messages[2] : "";
+    if (reloading.rfind("RELOADING=1\nMONOTONIC_USEC=", 0) == 0) {
+        const long long usec = std::stoll(reloading.substr(reloading.find('=', 12) + 1));
+        EXPECT_GE(usec, beforeReload);  // CLOCK_MONOTONIC, as systemd reads it
+        EXPECT_LE(usec, afterReload);
+        messages[2] = "RELOADING=1\nMONOTONIC_USEC=";
+    }
+    EXPECT_EQ(messages, (std::vector<std::string>{
+                            "READY=1\nSTATUS=showing first (roughness off) on FAKE-1",
+                            "STATUS=showing second (roughness off) on FAKE-1",
+                            "RELOADING=1\nMONOTONIC_USEC=",
+                            "READY=1",
+                            "STATUS=showing third (roughness off) on FAKE-1",
+                            "STATUS=showing third (roughness off, paused) on FAKE-1",
+                            "STATUS=display off (ctl) on FAKE-1; then showing third (roughness off, paused)",
+                            "STATUS=showing third (roughness off, paused) on FAKE-1",
+                            "STOPPING=1",
+                        }));
+    EXPECT_GT(pings, 0);
+    EXPECT_FALSE(pingAfterStopping);
+    EXPECT_EQ(replies.size(), 6u);
+
+    // The journal: every line with its priority and without the program's name; the
+    // settings mistake a warning (journalctl -p warning), a person's doing a notice.
+    const auto lines = linesOf(readFile(journal));
+    const auto has = [&](const std::string& prefix, const std::string& part) {
+        return std::any_of(lines.begin(), lines.end(), [&](const std::string& line) {
+            return line.rfind(prefix, 0) == 0 && line.find(part) != std::string::npos;
+        });
+    };
+    ASSERT_FALSE(lines.empty());
+    for (const std::string& line : lines) {
+        EXPECT_TRUE(line.size() > 3 && line[0] == '<' && line[1] >= '3' && line[1] <= '6' && line[2] == '>') << line;
+        EXPECT_EQ(line.find("spheremap: "), std::string::npos) << line;
+    }
+    const std::string file = config.string();
+    EXPECT_TRUE(has("<4>" + file + ":1: fps: expected a number", "using its default")) << readFile(journal);
+    EXPECT_TRUE(has("<6>control socket ", socket.string())) << readFile(journal);
+    EXPECT_TRUE(has("<5>", "environment second, roughness off")) << readFile(journal);
+    EXPECT_TRUE(has("<5>reload: " + file + " applied; showing third", "'second' is gone")) << readFile(journal);
+    EXPECT_TRUE(has("<5>display off (ctl)", "")) << readFile(journal);
+    EXPECT_TRUE(has("<5>", "pause")) << readFile(journal);
+    EXPECT_FALSE(has("<3>", "")) << readFile(journal);  // nothing failed
+    fs::remove_all(dir);
+}
+
+// runCommandLine makes /proc/self/exe (this test) the child decoder: answer as the
+// binary's main() does.
+int main(int argc, char** argv)
+{
+    if (argc >= 2 && std::string_view(argv[1]) == "decode-child") return runDecoderChild(argc, argv);
+    ::testing::InitGoogleTest(&argc, argv);
+    return RUN_ALL_TESTS();
+}
