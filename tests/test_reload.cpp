@@ -5,6 +5,7 @@
 #include <csignal>
 #include <filesystem>
 #include <fstream>
+#include <thread>
 
 #include <pthread.h>
 #include <unistd.h>
@@ -157,6 +158,41 @@ TEST_F(Reload, AFileWithMistakesKeepsTheRunningSettingsAndReportsEveryOne)
                                    file + ":6: scene.tilt: expected a number, got a string",
                                    "reload: " + file + " has 2 mistakes; keeping the running settings"})
         EXPECT_NE(run.log.find(line), std::string::npos) << line << " not in:\n" << run.log;
+}
+
+// Environments a reload adds are fetched while the show is idle, as at start, so that
+// switching to one later shows at once instead of waiting for its decode.
+TEST_F(Reload, EnvironmentsItAddsArePreloadedWhileIdle)
+{
+    Headless headless("surfaceless", {16, 16});
+    SPHEREMAP_REQUIRE(headless);
+    writeSettings(settingsText(environment("a", kAssets / "silver.png"), "[0.2, 0.4, 0.6]"));
+    Settings running = resolveSettings(overrides, [](const std::string& w) { ADD_FAILURE() << w; });
+    Stage stage(*headless.gl, running, [](const std::string& w) { ADD_FAILURE() << w; });
+    Show show(stage.environmentCount(), 0.0);
+    LoopOptions options;
+    options.drawOnlyChanges = true;  // the kiosk: idle once the frame is up
+    options.fixedTimestep = false;
+    Loop loop(*headless.display, stage, show, options);
+    bool applied = false;
+    loop.onReload([&] { applied = reloadShow(overrides, running, stage, show); });
+    const pthread_t loopThread = pthread_self();
+    loop.onFrameDone([&](long frame, const ShowState&) {
+        if (frame != 0) return;
+        writeSettings(settingsText(environment("a", kAssets / "silver.png") + environment("b", kAssets / "matte.png") +
+                                       environment("c", kAssets / "lights.png"),
+                                   "[0.2, 0.4, 0.6]"));
+        pthread_kill(loopThread, SIGHUP);
+    });
+    std::thread stopper([&] {
+        std::this_thread::sleep_for(std::chrono::seconds(3));  // the reload, its frame and two decodes, idle
+        pthread_kill(loopThread, SIGTERM);
+    });
+    loop.run();
+    stopper.join();
+    EXPECT_TRUE(applied);
+    EXPECT_EQ(stage.environmentCount(), 3);
+    EXPECT_FALSE(stage.preloadOne()) << "the loop left an environment the reload added unloaded";
 }
 
 TEST_F(Reload, KmsAndInputChangesAreNamedForARestart)
