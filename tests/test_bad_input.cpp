@@ -1,10 +1,9 @@
 // Bad input through the real binary: each case prints one clear line naming the file or
 // key, and the picture falls back to something built in, never black.
-#include <cstdlib>
 #include <fstream>
-#include <sstream>
 
 #include "headless.hpp"
+#include "run_binary.hpp"
 
 using namespace spheremap;
 using namespace spheremap::testing;
@@ -13,23 +12,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct Result {
-    int status = -1;
-    std::string out, err;
-    std::vector<std::string> errLines() const
-    {
-        std::vector<std::string> lines;
-        std::istringstream in(err);
-        for (std::string line; std::getline(in, line);) lines.push_back(line);
-        return lines;
-    }
-};
-
-std::string slurp(const fs::path& path)
-{
-    std::ifstream in(path, std::ios::binary);
-    return {std::istreambuf_iterator<char>(in), {}};
-}
+using Result = BinaryRun;
 
 void spit(const fs::path& path, const std::string& text)
 {
@@ -49,12 +32,9 @@ protected:
 
     Result render(const std::string& args, const std::string& size = "160x120")
     {
-        const fs::path out = dir / "stdout.txt", err = dir / "stderr.txt";
-        const std::string command = std::string(SPHEREMAP_BINARY) + " render --display surfaceless --size " + size + " --assets " +
-                                    SPHEREMAP_SOURCE_ASSETS + " --output " + (dir / "frame.png").string() + " " + args +
-                                    " >" + out.string() + " 2>" + err.string();
-        const int status = std::system(command.c_str());
-        return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(out), slurp(err)};
+        return runBinary("render --display surfaceless --size " + size + " --assets " + SPHEREMAP_SOURCE_ASSETS +
+                             " --output " + (dir / "frame.png").string() + " " + args,
+                         dir);
     }
 
     // The object shows: a good share of pixels is well above the dark background.
@@ -95,7 +75,7 @@ TEST_F(BadInput, MissingEnvironmentFile)
 
 TEST_F(BadInput, TruncatedPng)
 {
-    const std::string whole = slurp(fs::path(SPHEREMAP_SOURCE_ASSETS) / "lights.png");
+    const std::string whole = readFile(fs::path(SPHEREMAP_SOURCE_ASSETS) / "lights.png");
     ASSERT_GT(whole.size(), 4000u);
     spit(dir / "truncated.png", whole.substr(0, 3000));
     spit(dir / "config.toml", environmentConfig("truncated.png"));

@@ -3,13 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <cstdlib>
 #include <fstream>
-#include <sstream>
-
-#include <sys/wait.h>
 
 #include "convert_inputs.hpp"
+#include "run_binary.hpp"
 
 using namespace spheremap;
 using namespace spheremap::testing;
@@ -17,20 +14,6 @@ using namespace spheremap::testing;
 namespace {
 
 namespace fs = std::filesystem;
-
-std::string slurp(const fs::path& path)
-{
-    std::ifstream in(path, std::ios::binary);
-    return {std::istreambuf_iterator<char>(in), {}};
-}
-
-std::vector<std::string> lines(const std::string& text)
-{
-    std::vector<std::string> out;
-    std::istringstream in(text);
-    for (std::string line; std::getline(in, line);) out.push_back(line);
-    return out;
-}
 
 class ConvertCommand : public ::testing::Test {
 protected:
@@ -49,10 +32,8 @@ protected:
     };
     Result convert(const std::string& args)
     {
-        const fs::path out = dir / "stdout.txt", err = dir / "stderr.txt";
-        const std::string command = std::string(SPHEREMAP_BINARY) + " convert " + args + " >" + out.string() + " 2>" + err.string();
-        const int status = std::system(command.c_str());
-        return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, lines(slurp(out)), lines(slurp(err))};
+        const BinaryRun r = runBinary("convert " + args, dir);
+        return {r.status, r.outLines(), r.errLines()};
     }
     std::string at(const std::string& name) const { return (dir / name).string(); }
 
@@ -87,9 +68,9 @@ TEST_F(ConvertCommand, HdrPanoramaToBothLayers)
     EXPECT_GT(rough.pixel(32, 32)[0], 200);
     EXPECT_LT(sharp.pixel(32, 48)[0], 250);
     // Deterministic: the same bytes twice.
-    const std::string first = slurp(at("out/hall.png")) + slurp(at("out/hall-blurred.png"));
+    const std::string first = readFile(at("out/hall.png")) + readFile(at("out/hall-blurred.png"));
     ASSERT_EQ(convert(at("hall.hdr") + " --size 64 --output " + at("out")).status, 0);
-    EXPECT_EQ(first, slurp(at("out/hall.png")) + slurp(at("out/hall-blurred.png")));
+    EXPECT_EQ(first, readFile(at("out/hall.png")) + readFile(at("out/hall-blurred.png")));
 }
 
 TEST_F(ConvertCommand, FixedExposureAndFaces)

@@ -10,6 +10,7 @@
 
 #include "convert_inputs.hpp"
 #include "headless.hpp"
+#include "run_binary.hpp"
 
 using namespace spheremap;
 using namespace spheremap::testing;
@@ -35,14 +36,11 @@ protected:
     int render(const std::string& config, std::string& err, const std::string& environment = "")
     {
         std::ofstream(dir / "config.toml") << config;
-        const std::string command = environment + " SPHEREMAP_CACHE=" + (dir / "cache").string() + " " + SPHEREMAP_BINARY +
-                                    " render --display surfaceless --size 96x72 --strict --roughness true --config " +
-                                    (dir / "config.toml").string() + " --output " + (dir / "frame.png").string() +
-                                    " >/dev/null 2>" + (dir / "err.txt").string();
-        const int status = std::system(command.c_str());
-        std::ifstream in(dir / "err.txt");
-        err.assign(std::istreambuf_iterator<char>(in), {});
-        return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+        const BinaryRun r = runBinary("render --display surfaceless --size 96x72 --strict --roughness true --config " +
+                                          (dir / "config.toml").string() + " --output " + (dir / "frame.png").string(),
+                                      dir, environment + " SPHEREMAP_CACHE=" + (dir / "cache").string());
+        err = r.err;
+        return r.status;
     }
 
     std::map<std::string, fs::file_time_type> cacheEntries() const

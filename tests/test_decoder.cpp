@@ -9,6 +9,7 @@
 
 #include "decoder.hpp"
 #include "headless.hpp"
+#include "run_binary.hpp"
 
 using namespace spheremap;
 
@@ -155,16 +156,16 @@ TEST_F(ChildDecoder, TheShowSurvivesCrashingDecoders)
 {
     spheremap::testing::Headless probe("surfaceless", {8, 8});
     SPHEREMAP_REQUIRE(probe);
-    const fs::path err = dir / "err.txt", frame = dir / "frame.ppm";
-    const std::string command = "SPHEREMAP_DECODER_TEST=crash " SPHEREMAP_BINARY " render --display surfaceless --size 96x72 --assets " +
-                                std::string(SPHEREMAP_SOURCE_ASSETS) + " --mesh " + (dir / "tetra.obj").string() +
-                                " --output " + frame.string() + " --strict >/dev/null 2>" + err.string();
-    const int status = std::system(command.c_str());
-    EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 3) << status;
-    std::ifstream in(err);
+    const fs::path frame = dir / "frame.ppm";
+    const auto r = spheremap::testing::runBinary("render --display surfaceless --size 96x72 --assets " +
+                                                     std::string(SPHEREMAP_SOURCE_ASSETS) + " --mesh " +
+                                                     (dir / "tetra.obj").string() + " --output " + frame.string() + " --strict",
+                                                 dir, "SPHEREMAP_DECODER_TEST=crash");
+    EXPECT_EQ(r.status, 3) << r.err;
     int lines = 0;
     bool namedMesh = false;
-    for (std::string line; std::getline(in, line); ++lines) {
+    for (const std::string& line : r.errLines()) {
+        ++lines;
         EXPECT_NE(line.find("crashed (SEGV"), std::string::npos) << line;
         namedMesh = namedMesh || line.find("tetra.obj") != std::string::npos;
     }

@@ -11,6 +11,7 @@
 #include <random>
 
 #include "headless.hpp"
+#include "run_binary.hpp"
 #include "skip.hpp"
 
 using namespace spheremap;
@@ -110,17 +111,14 @@ protected:
     // One frame of `mesh` with --strict: the exit status and stderr in one line.
     std::pair<int, std::string> render(const fs::path& mesh)
     {
-        const fs::path err = dir / "stderr.txt";
-        const std::string command = std::string(SPHEREMAP_BINARY) +
-                                    " render --strict --display surfaceless --size 96x72 --speed 0 --assets " +
-                                    SPHEREMAP_SOURCE_ASSETS + " --output " + (dir / "frame.png").string() + " --mesh '" +
-                                    mesh.string() + "' >/dev/null 2>" + err.string();
-        const int status = std::system(command.c_str());
-        std::ifstream in(err);
-        std::string text, line;
-        while (std::getline(in, line))
+        const BinaryRun r = runBinary("render --strict --display surfaceless --size 96x72 --speed 0 --assets " +
+                                          std::string(SPHEREMAP_SOURCE_ASSETS) + " --output " + (dir / "frame.png").string() +
+                                          " --mesh '" + mesh.string() + "'",
+                                      dir);
+        std::string text;
+        for (const std::string& line : r.errLines())
             if (line.rfind("renderer:", 0) != 0) text += line + " ";
-        return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, text};
+        return {r.status, text};
     }
 
     double objectShare() const { return spheremap::testing::litShare(loadImage(dir / "frame.png")); }

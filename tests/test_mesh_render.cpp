@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "headless.hpp"
+#include "run_binary.hpp"
 
 using namespace spheremap;
 using namespace spheremap::testing;
@@ -36,16 +37,11 @@ protected:
     // Renders one frame of `mesh` with --strict: the exit status and the stderr lines.
     std::pair<int, std::vector<std::string>> render(const fs::path& mesh)
     {
-        const fs::path err = dir / "stderr.txt";
-        const std::string command = std::string(SPHEREMAP_BINARY) +
-                                    " render --strict --display surfaceless --size 160x120 --speed 0 --assets " +
-                                    SPHEREMAP_SOURCE_ASSETS + " --output " + (dir / "frame.png").string() + " --mesh " +
-                                    mesh.string() + " >/dev/null 2>" + err.string();
-        const int status = std::system(command.c_str());
-        std::vector<std::string> lines;
-        std::ifstream in(err);
-        for (std::string line; std::getline(in, line);) lines.push_back(line);
-        return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, lines};
+        const BinaryRun r = runBinary("render --strict --display surfaceless --size 160x120 --speed 0 --assets " +
+                                          std::string(SPHEREMAP_SOURCE_ASSETS) + " --output " + (dir / "frame.png").string() +
+                                          " --mesh " + mesh.string(),
+                                      dir);
+        return {r.status, r.errLines()};
     }
 
     double objectShare() const { return spheremap::testing::litShare(loadImage(dir / "frame.png")); }

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "headless.hpp"
+#include "run_binary.hpp"
 
 using namespace spheremap;
 using namespace spheremap::testing;
@@ -18,12 +19,6 @@ struct Result {
     int status = -1;
     std::vector<std::string> errLines;
 };
-
-std::string slurp(const fs::path& path)
-{
-    std::ifstream in(path, std::ios::binary);
-    return {std::istreambuf_iterator<char>(in), {}};
-}
 
 // Share of pixels well above the dark background in a binary PPM (P6, maxval 255).
 double litShare(const fs::path& path)
@@ -68,15 +63,11 @@ protected:
     // Renders with no texture cache, so every map must be decoded.
     Result render(const std::string& output, const std::string& extra = "")
     {
-        const fs::path err = root / "stderr.txt";
-        const std::string command = "SPHEREMAP_CACHE=off " + binary.string() +
-                                    " render --display surfaceless --size 96x72 --assets " SPHEREMAP_SOURCE_ASSETS
-                                    " --output " + (root / output).string() + " " + extra + " >/dev/null 2>" + err.string();
-        const int status = std::system(command.c_str());
-        Result result{WIFEXITED(status) ? WEXITSTATUS(status) : -1, {}};
-        std::istringstream in(slurp(err));
-        for (std::string line; std::getline(in, line);) result.errLines.push_back(line);
-        return result;
+        const BinaryRun r = runProgram(binary,
+                                       "render --display surfaceless --size 96x72 --assets " SPHEREMAP_SOURCE_ASSETS
+                                       " --output " + (root / output).string() + " " + extra,
+                                       root, "SPHEREMAP_CACHE=off");
+        return {r.status, r.errLines()};
     }
 
     // Exit 0, one line on stderr that names the module's path and the remedy, and the

@@ -17,26 +17,14 @@
 
 #include "headless.hpp"
 #include "log.hpp"
+#include "run_binary.hpp"
 
 using namespace spheremap;
+using spheremap::testing::linesOf;
 
 namespace {
 
 namespace fs = std::filesystem;
-
-std::string slurp(const fs::path& path)
-{
-    std::ifstream in(path, std::ios::binary);
-    return {std::istreambuf_iterator<char>(in), {}};
-}
-
-std::vector<std::string> linesOf(const std::string& text)
-{
-    std::vector<std::string> lines;
-    std::istringstream in(text);
-    for (std::string line; std::getline(in, line);) lines.push_back(line);
-    return lines;
-}
 
 std::string journalStreamOf(const fs::path& file)
 {
@@ -57,21 +45,12 @@ protected:
     }
     void TearDown() override { fs::remove_all(dir); }
 
-    struct Result {
-        int status = -1;
-        std::string out, err;
-    };
-    // The binary with `args`; stderr goes to a file made beforehand, so `environment` can
-    // name its device and inode in JOURNAL_STREAM.
+    using Result = spheremap::testing::BinaryRun;
+    // The binary with `args`; its stderr is dir/stderr.txt, whose device and inode
+    // `environment` can name in JOURNAL_STREAM.
     Result spheremap(const std::string& args, const std::string& environment = "") const
     {
-        const fs::path out = dir / "stdout.txt", err = dir / "stderr.txt";
-        std::ofstream{out};
-        std::ofstream{err};
-        const std::string command = "env -u JOURNAL_STREAM " + environment + " " + SPHEREMAP_BINARY + " " + args + " >>" +
-                                    out.string() + " 2>>" + err.string();
-        const int status = std::system(command.c_str());
-        return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(out), slurp(err)};
+        return spheremap::testing::runBinary(args, dir, environment);
     }
     fs::path write(const std::string& name, const std::string& text) const
     {
@@ -122,7 +101,7 @@ TEST_F(Operate, StderrIsTheJournalOnlyWhenJournalStreamNamesIt)
     if (before) setenv("JOURNAL_STREAM", kept.c_str(), 1);
     else unsetenv("JOURNAL_STREAM");
     EXPECT_EQ(seen, (std::vector<bool>{true, false, false, false}));
-    EXPECT_EQ(linesOf(slurp(file)),
+    EXPECT_EQ(linesOf(spheremap::testing::readFile(file)),
               (std::vector<std::string>{"<4>a warning", "spheremap: a warning", "spheremap: a warning", "spheremap: a warning",
                                         "<3>an error", "<5>a notice", "<6>some news"}));
 }
