@@ -329,13 +329,16 @@ TEST(Control, AnotherUserIsRefused)
     Kiosk kiosk;
     REQUIRE_KIOSK(kiosk);
     chmod(kiosk.dir.c_str(), 0755);
-    std::string asNobodyOpen, asNobodyMode;
+    std::string asNobodyOpen, asNobodyMode, ctlAsNobody;
     std::string mode;
+    const auto nobodysFolder = kiosk.dir / "nobody";  // where the ctl run as nobody writes its output
+    std::filesystem::create_directory(nobodysFolder);
+    chmod(nobodysFolder.c_str(), 0777);
     kiosk.run(20.0, {}, {}, [&] {
         struct stat file {};
         stat(kiosk.socketPath.c_str(), &file);
         mode = std::to_string(file.st_mode & 0777);
-        auto asNobody = [&] {
+        auto asNobody = [&](const std::function<std::string()>& what) {
             int pipeFds[2];
             if (pipe(pipeFds) != 0) return std::string("<pipe>");
             const pid_t child = fork();
@@ -343,10 +346,7 @@ TEST(Control, AnotherUserIsRefused)
                 close(pipeFds[0]);
                 std::string result;
                 if (setgroups(0, nullptr) != 0 || setgid(65534) != 0 || setuid(65534) != 0) result = "<setuid failed>";
-                else {
-                    Client client(kiosk.socketPath);
-                    result = client.connected() ? client.ask("status") : std::string("<connect: ") + std::strerror(client.error()) + ">";
-                }
+                else result = what();
                 [[maybe_unused]] auto n = write(pipeFds[1], result.data(), result.size());
                 _exit(0);
             }
@@ -359,14 +359,26 @@ TEST(Control, AnotherUserIsRefused)
             waitpid(child, nullptr, 0);
             return result;
         };
-        asNobodyMode = asNobody();
+        const auto ask = [&] {
+            Client client(kiosk.socketPath);
+            return client.connected() ? client.ask("status") : std::string("<connect: ") + std::strerror(client.error()) + ">";
+        };
+        asNobodyMode = asNobody(ask);
+        ctlAsNobody = asNobody([&] {
+            const BinaryRun r = runBinary("ctl --socket " + kiosk.socketPath.string() + " status", nobodysFolder);
+            return std::to_string(r.status) + " " + r.err;
+        });
         chmod(kiosk.socketPath.c_str(), 0666);
-        asNobodyOpen = asNobody();
+        asNobodyOpen = asNobody(ask);
         Client root(kiosk.socketPath);
         EXPECT_EQ(root.ask("status").rfind("ok ", 0), 0u);  // root and the owner are let in
     });
     EXPECT_EQ(mode, std::to_string(0660));
     EXPECT_EQ(asNobodyMode, "<connect: Permission denied>");
+    // The client says what to do about it, in one line, and exits 1.
+    EXPECT_EQ(ctlAsNobody, "1 spheremap: ctl: cannot connect to " + kiosk.socketPath.string() +
+                               ": Permission denied (the socket is for its owner, its group and root: is the user in group "
+                               "spheremap? sudo usermod -aG spheremap $USER, then log in again)\n");
     EXPECT_EQ(asNobodyOpen, "error permission denied (the socket's owner, its group and root only)");
     EXPECT_NE(std::find_if(kiosk.notes.begin(), kiosk.notes.end(),
                            [](const std::string& n) { return n.rfind("control: refused uid 65534", 0) == 0; }),
