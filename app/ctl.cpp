@@ -37,9 +37,13 @@ int runControlClient(const std::string& socketPath, const std::vector<std::strin
     const Fd fd(socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0));
     sockaddr_un address{};
     address.sun_family = AF_UNIX;
-    if (fd.get() < 0 || socketPath.empty() || socketPath.size() >= sizeof address.sun_path) {
-        logError("ctl: cannot use control socket '" + socketPath + "' (expected a path of at most " +
-                 std::to_string(sizeof address.sun_path - 1) + " bytes)");
+    if (socketPath.empty() || socketPath.size() >= sizeof address.sun_path) {
+        logError("ctl: --socket '" + socketPath + "': expected a path of 1 to " +
+                 std::to_string(sizeof address.sun_path - 1) + " bytes");
+        return 2;  // a usage error: nothing was tried
+    }
+    if (fd.get() < 0) {
+        logError(std::string("ctl: cannot make a socket: ") + std::strerror(errno));
         return 1;
     }
     std::memcpy(address.sun_path, socketPath.data(), socketPath.size());

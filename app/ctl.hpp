@@ -15,8 +15,9 @@ inline constexpr const char* kDefaultControlSocket = "/run/spheremap/control";
 std::string controlSocketPath(const std::string& setting);
 
 // Sends one command line, prints the reply: what follows "ok " on stdout (status: the
-// JSON), an error on stderr. Returns 0 on ok, 1 on an error reply or no socket, 2 for a
-// command the protocol does not know (checked here first, nothing is sent).
+// JSON), an error on stderr (one log line). Returns 0 on ok, 1 on an error reply or no
+// show to talk to, 2 for a command the protocol does not know or a path that cannot be a
+// socket's (checked here first, nothing is sent).
 int runControlClient(const std::string& socketPath, const std::vector<std::string>& words);
 
 }  // namespace spheremap

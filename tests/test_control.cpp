@@ -582,6 +582,10 @@ TEST(Control, TheCtlCommandPrintsTheReplyAndExitsByIt)
                                       "spheremap: ctl: cannot connect to " + (kiosk.dir / "absent").string() +
                                       ": No such file or directory (is spheremap running? the service listens on "
                                       "/run/spheremap/control; --socket PATH for another)"}));
+    const BinaryRun tooLong = ctl("--socket /" + std::string(200, 'x') + " status");
+    EXPECT_EQ(tooLong.status, 2);
+    EXPECT_EQ(tooLong.errLines().size(), 1u) << tooLong.err;
+    EXPECT_NE(tooLong.err.find("expected a path of 1 to 107 bytes"), std::string::npos) << tooLong.err;
     EXPECT_EQ(refused.status, 1);
     EXPECT_EQ(refused.errLines().size(), 1u) << refused.err;
     EXPECT_EQ(refused.err.rfind("spheremap: ctl: cannot connect to " + (kiosk.dir / "not-a-socket").string() + ": ", 0), 0u)
