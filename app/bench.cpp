@@ -29,6 +29,7 @@ double nowMs()
 
 struct CaseResult {
     double medianMs = 0, cpuMs = 0, firstFrameMs = 0, peakRssMb = 0;
+    double firstFrameCpuMs = 0;  // the process's CPU time (all threads) at its first frame
     std::string renderer;
     std::vector<std::pair<std::string, double>> steps;  // start-up steps, ms since main
     bool ok = false;
@@ -65,6 +66,7 @@ CaseResult runCase(const char* self, const std::string& draws, const std::vector
         if (key == "first-frame") result.firstFrameMs = nowMs() - start;
         else if (key == "median-ms") words >> result.medianMs;
         else if (key == "cpu-ms") words >> result.cpuMs;
+        else if (key == "cpu-first-ms") words >> result.firstFrameCpuMs;
         else if (key == "renderer") std::getline(words >> std::ws, result.renderer);
         else if (key == "step") {
             std::string name;
@@ -249,7 +251,7 @@ int bench(const char* self, const BenchOptions& options)
     // The first frame, clear against scene: more runs, taken in turns so a busy moment of
     // the machine hits both; medians. Both open the same session (display, GL, the stage's
     // mesh and mask), so the difference is the first frame's own work.
-    std::vector<double> clearFirst, sceneFirst;
+    std::vector<double> clearFirst, sceneFirst, clearCpu, sceneCpu;
     for (int run = 0; run < kFirstFrameRuns; ++run)
         for (const char* name : {"clear", "scene"}) {
             std::vector<std::string> flags = forwarded;
@@ -258,12 +260,17 @@ int bench(const char* self, const BenchOptions& options)
                     for (const auto& [flag, value] : c.flags) flags = withFlag(flags, flag, value);
             const CaseResult r = runCase(self, name, withFlag(flags, "--frames", "3"));
             (name == std::string("clear") ? clearFirst : sceneFirst).push_back(r.firstFrameMs);
+            (name == std::string("clear") ? clearCpu : sceneCpu).push_back(r.firstFrameCpuMs);
         }
     const double clearMs = median(clearFirst), sceneMs = median(sceneFirst);
     const CaseResult *clear = find(results, "clear"), *scene = find(results, "scene");
     std::printf("first frame (medians of %d runs each): clear %.0f ms, scene %.0f ms, scene - clear = %.0f ms "
                 "(target <= 25); RSS scene - clear = %.1f MB (target <= 25)\n",
                 kFirstFrameRuns, clearMs, sceneMs, sceneMs - clearMs, scene->peakRssMb - clear->peakRssMb);
+    // CPU time is steadier than wall time on a busy machine, but work moved to a worker
+    // thread (the maps, the mesh) still counts in it: it shows what was avoided, not overlapped.
+    std::printf("first frame CPU time (all threads, medians): clear %.0f ms, scene %.0f ms, scene - clear = %.0f ms\n",
+                median(clearCpu), median(sceneCpu), median(sceneCpu) - median(clearCpu));
     if (const CaseResult* mesh = find(results, "mesh-1m"))
         std::printf("mesh: a 1-million-triangle OBJ to the first frame in %.0f ms (target <= 3000), peak RSS %.0f MB "
                     "(target <= 400)\n",
@@ -342,6 +349,7 @@ int benchOneCase(const Overrides& overrides, const BenchOptions& options, const 
             step("first-frame");
             std::cout << "first-frame" << std::endl;
             cpuFirstDone = cpuMs();
+            std::cout << "cpu-first-ms " << cpuFirstDone << std::endl;
         } else {
             frameMs.push_back(nowMs() - start);  // frame 0 includes one-off uploads
         }

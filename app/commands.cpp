@@ -93,7 +93,8 @@ int run(const Overrides& overrides, const std::string& outputFolder, const Platf
     holdReloadSignal();  // from here on SIGHUP is a reload, even before the loop runs
     WarningLog log;
     Settings settings = resolveSettings(overrides, log.warn());
-    Session session(settings, platform.openDisplay, log.warn(), overrides.environment);
+    // The first frame does not wait for a model's decoder: the loop swaps it in.
+    Session session(settings, platform.openDisplay, log.warn(), overrides.environment, {}, MeshArrival::MayFollow);
     if (session.offscreen) {
         std::cout << "No display to show on (display '" << session.display->name()
                   << "' is offscreen): rendering every environment headless.\n";

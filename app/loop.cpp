@@ -262,6 +262,8 @@ long Loop::run()
         const std::size_t firstControl = fds.size();
         if (control_)
             for (const pollfd& fd : control_->pollFds()) fds.push_back(fd);
+        const std::size_t meshAt = fds.size();  // a model still being decoded: its worker's fd
+        if (const int fd = stage_.pendingMeshFd(); fd >= 0) fds.push_back({fd, POLLIN, 0});
 
         const int timeout = preloading && idle ? 0 : timeoutMs(clock(frames_), nextStats);
         const int ready = poll(fds.data(), nfds_t(fds.size()), timeout);
@@ -300,8 +302,9 @@ long Loop::run()
         }
         for (int steps = attract_.advance(now, buttons_.lastPress().value_or(0.0)); steps > 0; --steps)
             apply(Action::NextEnvironment, frames_);
-        for (std::size_t i = firstControl; i < fds.size(); ++i)
+        for (std::size_t i = firstControl; i < meshAt; ++i)
             if (fds[i].revents) control_->handle(fds[i]);
+        if (meshAt < fds.size() && (fds[meshAt].revents & POLLIN) && stage_.takePendingMesh()) changed_ = true;
         if (const auto deadline = control_ ? control_->nextDeadline() : std::nullopt;
             deadline && std::chrono::steady_clock::now() >= *deadline)
             control_->handleDeadline(std::chrono::steady_clock::now());

@@ -1,5 +1,6 @@
 #include "scene.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 
@@ -148,16 +149,87 @@ Mesh loadSceneMesh(const std::string& nameOrPath, const Warn& warn)
     }
 }
 
-Stage::Stage(const GlApi& gl, const Settings& settings, const Warn& warn)
+std::vector<EnvironmentSource> stageSources(const Settings& settings)
+{
+    return environmentSources(settings, findAssets(settings.assets));
+}
+
+StageStart beginStage(const Settings& settings, int startEnvironment)
+{
+    StageStart start;
+    start.assets = findAssets(settings.assets);
+    start.sources = environmentSources(settings, start.assets);
+    start.environment = std::clamp(startEnvironment, 0, int(start.sources.size()) - 1);
+    // Copies only: a job may outlive its stage (see background_job.hpp).
+    const EnvironmentSource source = start.sources.at(std::size_t(start.environment));
+    const std::filesystem::path mask = settings.mask.empty() ? start.assets / "mask.png" : settings.mask;
+    start.images = std::make_unique<BackgroundJob<StageStart::Images>>([source, mask] {
+        StageStart::Images images;
+        const auto keep = [](std::vector<std::string>& lines) { return [&lines](const std::string& line) { lines.push_back(line); }; };
+        images.files = environmentIdentity(source);
+        images.environment = loadEnvironment(source, keep(images.environmentWarnings));
+        images.mask = loadMask(mask, keep(images.maskWarnings));
+        return images;
+    });
+    start.mesh = beginMeshLoad(settings.mesh);
+    return start;
+}
+
+std::unique_ptr<BackgroundJob<StageStart::MeshLoad>> beginMeshLoad(const std::string& nameOrPath)
+{
+    return std::make_unique<BackgroundJob<StageStart::MeshLoad>>([nameOrPath] {
+        StageStart::MeshLoad load;
+        load.mesh = loadSceneMesh(nameOrPath, [&load](const std::string& line) { load.warnings.push_back(line); });
+        return load;
+    });
+}
+
+Stage::Stage(const GlApi& gl, const Settings& settings, const Warn& warn, StageStart start, MeshArrival arrival)
     : renderer_(gl), settings_(settings), warn_(warn)
 {
-    const auto assets = findAssets(settings.assets);
-    if (assets.empty() && settings.environments.empty())
+    if (!start.images || !start.mesh) start = beginStage(settings, 0);
+    if (start.assets.empty() && settings.environments.empty())
         warn("no default assets found (set SPHEREMAP_ASSETS or scene.assets); showing built-in ones");
-    sources_ = environmentSources(settings, assets);
+    sources_ = std::move(start.sources);
     meshFiles_ = settings.mesh + "|" + fileIdentity(settings.mesh);
-    renderer_.setMesh(loadSceneMesh(settings.mesh, warn));
-    renderer_.setMask(loadMask(settings.mask.empty() ? assets / "mask.png" : settings.mask, warn));
+    pendingMesh_ = std::move(start.mesh);
+    // mesh.hpp's procedural names are made in no time: only a file is worth not waiting for.
+    const bool procedural = settings.mesh == "sphere" || settings.mesh == "torus" || settings.mesh == "torus-knot";
+    if (arrival == MeshArrival::MayFollow && !procedural && !pendingMesh_->done()) {
+        logInfo("mesh " + settings.mesh + ": still being decoded; showing the built-in torus knot until it arrives");
+        renderer_.setMesh(makeNamedMesh("torus-knot"));
+        showingBuiltIn_ = true;
+    } else {
+        takePendingMesh();
+    }
+    startEnvironment_ = start.environment;
+    startImages_ = std::move(start.images);  // taken by the first draw: nothing before it waits for the files
+}
+
+void Stage::takeStartImages()
+{
+    if (!startImages_ || readAhead_) return;
+    readAhead_ = startImages_->take();
+    for (const auto& line : readAhead_->maskWarnings) warn_(line);
+    renderer_.setMask(readAhead_->mask);
+}
+
+bool Stage::takePendingMesh()
+{
+    if (!pendingMesh_) return false;
+    StageStart::MeshLoad load;
+    try {
+        load = pendingMesh_->take();
+    } catch (const std::exception& e) {  // the decoder could not even be started
+        load = {makeNamedMesh("torus-knot"), {settings_.mesh + ": " + e.what() + "; showing the built-in torus knot"}};
+    }
+    pendingMesh_.reset();
+    for (const auto& line : load.warnings) warn_(line);
+    // A failed decode hands back the built-in mesh: on screen already if it was shown meanwhile.
+    if (!load.warnings.empty() && showingBuiltIn_) return false;
+    renderer_.setMesh(load.mesh);
+    showingBuiltIn_ = false;
+    return true;
 }
 
 void Stage::reload(const Settings& settings)
@@ -177,12 +249,17 @@ void Stage::reload(const Settings& settings)
             }
     }
     const std::string meshFiles = settings.mesh + "|" + fileIdentity(settings.mesh);
-    if (meshFiles != meshFiles_) renderer_.setMesh(loadSceneMesh(settings.mesh, warn_));
+    if (meshFiles != meshFiles_) {
+        pendingMesh_.reset();  // a model no longer wanted: its decoder ends by itself
+        renderer_.setMesh(loadSceneMesh(settings.mesh, warn_));
+    }
     meshFiles_ = meshFiles;
     renderer_.setMask(loadMask(settings.mask.empty() ? assets / "mask.png" : settings.mask, warn_));
     settings_ = settings;
     sources_ = std::move(sources);
     loaded_ = std::move(kept);  // the rest are released here
+    startImages_.reset();  // read for the old settings (the mask was set again above)
+    readAhead_.reset();
 }
 
 const GpuEnvironment& Stage::environment(int index)
@@ -190,8 +267,18 @@ const GpuEnvironment& Stage::environment(int index)
     auto found = loaded_.find(index);
     if (found != loaded_.end()) return found->second.gpu;
     const EnvironmentSource& source = sources_.at(std::size_t(index));
-    const std::string files = environmentIdentity(source);  // before reading: a later change is seen
-    const EnvironmentImages images = loadEnvironment(source, warn_);
+    std::string files;
+    EnvironmentImages images;
+    takeStartImages();
+    if (readAhead_ && index == startEnvironment_) {  // read by beginStage()'s worker
+        for (const auto& line : readAhead_->environmentWarnings) warn_(line);
+        files = std::move(readAhead_->files);
+        images = std::move(readAhead_->environment);
+        startEnvironment_ = -1;
+    } else {
+        files = environmentIdentity(source);  // before reading: a later change is seen
+        images = loadEnvironment(source, warn_);
+    }
     const GlApi& gl = renderer_.gl();
     GpuEnvironment gpu{uploadTexture(gl, images.sharp, TextureUse::SphereMap),
                        uploadTexture(gl, images.blurred, TextureUse::SphereMap)};

@@ -5,10 +5,12 @@
 #include <filesystem>
 #include <functional>
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "background_job.hpp"
 #include "display.hpp"
 #include "gl_api.hpp"
 #include "gl_objects.hpp"
@@ -42,11 +44,45 @@ Mesh loadSceneMesh(const std::string& nameOrPath, const Warn& warn);
 // The built-in environment: a small baked sky-over-ground, never black.
 EnvironmentImages fallbackEnvironment();
 
+// What the first frame needs from files, begun on worker threads before the display and
+// EGL come up: the start environment's maps and the mask on one, the mesh (a file is
+// decoded in a child, app/decoder.hpp) on another. Each loader's warnings are kept for
+// the owner's thread to say. Empty (no jobs): the stage loads everything itself.
+struct StageStart {
+    struct Images {
+        EnvironmentImages environment;
+        std::string files;  // fileIdentity() of its maps before they were read
+        std::vector<std::string> environmentWarnings;
+        Image mask;
+        std::vector<std::string> maskWarnings;
+    };
+    struct MeshLoad {
+        Mesh mesh;
+        std::vector<std::string> warnings;
+    };
+    std::filesystem::path assets;
+    std::vector<EnvironmentSource> sources;
+    int environment = 0;  // the one whose maps are read
+    std::unique_ptr<BackgroundJob<Images>> images;
+    std::unique_ptr<BackgroundJob<MeshLoad>> mesh;
+};
+StageStart beginStage(const Settings& settings, int startEnvironment);
+// The mesh job alone: loadSceneMesh() on a thread of its own.
+std::unique_ptr<BackgroundJob<StageStart::MeshLoad>> beginMeshLoad(const std::string& nameOrPath);
+// The environments a stage of these settings will cycle (for picking the start one).
+std::vector<EnvironmentSource> stageSources(const Settings& settings);
+
+// Whether the first frame may show the built-in mesh while a model's decoder still runs
+// (the kiosk: its worker's fd wakes the loop, which swaps the model in), or waits for it
+// (a one-shot render must show the object it was asked for).
+enum class MeshArrival { Waited, MayFollow };
+
 // The scene on the GPU. Environments are read and uploaded on first use, so the first
 // frame waits for one map only; preloadOne() fetches the rest while the show runs.
 class Stage {
 public:
-    Stage(const GlApi& gl, const Settings& settings, const Warn& warn);
+    Stage(const GlApi& gl, const Settings& settings, const Warn& warn, StageStart start = {},
+          MeshArrival arrival = MeshArrival::Waited);
 
     // The display drawn on: with a render scale it does not apply itself, the scene is
     // drawn into a framebuffer of the scaled size and a GL pass upscales it to the
@@ -54,6 +90,13 @@ public:
     void showOn(const Display& display) { display_ = &display; }
     void draw(const ShowState& state, glm::ivec2 viewport);
     bool preloadOne();  // loads one environment not yet loaded; false when all are
+    // A model still being decoded (MeshArrival::MayFollow): its job's fd, readable when it
+    // ends; -1 when none is pending. takePendingMesh() then puts the model in place of
+    // the built-in mesh (or says the decoder's warning, and the built-in one stays);
+    // true if the picture changed. waitForMesh() blocks until it is in.
+    int pendingMeshFd() const { return pendingMesh_ ? pendingMesh_->fd() : -1; }
+    bool takePendingMesh();
+    void waitForMesh() { takePendingMesh(); }
     // New settings in place (a reload): the environments, mesh and mask again, keeping on
     // the GPU each environment whose files are the same (path, inode, size, mtime) and the
     // mesh if its file is unchanged. Same GL context, so nothing on screen goes black.
@@ -81,6 +124,12 @@ private:
     std::vector<EnvironmentSource> sources_;
     std::map<int, Loaded> loaded_;
     std::string meshFiles_;
+    std::unique_ptr<BackgroundJob<StageStart::MeshLoad>> pendingMesh_;
+    void takeStartImages();
+    std::unique_ptr<BackgroundJob<StageStart::Images>> startImages_;  // still being read
+    std::optional<StageStart::Images> readAhead_;  // read, its environment not yet on the GPU
+    int startEnvironment_ = -1;  // the one read ahead; -1 once uploaded
+    bool showingBuiltIn_ = false;  // in place of a model still being decoded
 };
 
 }  // namespace spheremap

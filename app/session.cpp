@@ -93,13 +93,40 @@ Settings resolveSettings(const Overrides& o, std::vector<SettingsMistake>& mista
     return settings;
 }
 
+namespace {
+
+// The start environment: the settings' one (a mistake there is reported, then 0), or the
+// --environment flag's (a bad one is refused, naming the choices).
+int pickStartEnvironment(const Settings& settings, const std::vector<EnvironmentSource>& sources,
+                         const std::optional<std::string>& environment, const Warn& warn)
+{
+    const int count = int(sources.size());
+    if (settings.startEnvironment >= count)  // the file's mistake: reported, then the default
+        warn("scene.environment = " + std::to_string(settings.startEnvironment) + ": there are " +
+             std::to_string(count) + " environments (0 to " + std::to_string(count - 1) + "); starting with 0");
+    if (!environment) return settings.startEnvironment < count ? settings.startEnvironment : 0;
+    for (int i = 0; i < count; ++i)
+        if (sources[std::size_t(i)].name == *environment || std::to_string(i) == *environment) return i;
+    std::string names;
+    for (int i = 0; i < count; ++i) names += (i ? ", " : "") + sources[std::size_t(i)].name;
+    throw InputError("--environment '" + *environment + "': no such environment (choose " + names +
+                     " or an index from 0)");
+}
+
+}  // namespace
+
 Session::Session(const Settings& s, const OpenDisplay& openDisplay, const Warn& warn,
-                 const std::optional<std::string>& environment, const std::function<void(const char*)>& step)
+                 const std::optional<std::string>& environment, const std::function<void(const char*)>& step,
+                 MeshArrival arrival)
     : settings(s)
 {
     const auto mark = [&](const char* name) {
         if (step) step(name);
     };
+    // The files first, on worker threads, so they are read while the display and EGL come up.
+    startEnvironment = pickStartEnvironment(settings, stageSources(settings), environment, warn);
+    StageStart start = beginStage(settings, startEnvironment);
+    mark("loads-begun");
     display = openDisplay(settings, warn);
     mark("display");
     gl = std::make_unique<GlApi>(display->procAddress());
@@ -108,24 +135,11 @@ Session::Session(const Settings& s, const OpenDisplay& openDisplay, const Warn& 
         offscreen->bind();
     }
     mark("gl");
-    stage = std::make_unique<Stage>(*gl, settings, warn);
+    // An offscreen display is a one-shot picture (render, the gallery): it shows the model.
+    stage = std::make_unique<Stage>(*gl, settings, warn, std::move(start),
+                                    display->offscreen() ? MeshArrival::Waited : arrival);
     stage->showOn(*display);
     mark("stage");
-    const int count = stage->environmentCount();
-    if (settings.startEnvironment >= count)  // the file's mistake: reported, then the default
-        warn("scene.environment = " + std::to_string(settings.startEnvironment) + ": there are " +
-             std::to_string(count) + " environments (0 to " + std::to_string(count - 1) + "); starting with 0");
-    startEnvironment = settings.startEnvironment < count ? settings.startEnvironment : 0;
-    if (!environment) return;
-    for (int i = 0; i < stage->environmentCount(); ++i)
-        if (stage->environmentName(i) == *environment || std::to_string(i) == *environment) {
-            startEnvironment = i;
-            return;
-        }
-    std::string names;
-    for (int i = 0; i < stage->environmentCount(); ++i) names += (i ? ", " : "") + stage->environmentName(i);
-    throw InputError("--environment '" + *environment + "': no such environment (choose " + names +
-                     " or an index from 0)");
 }
 
 }  // namespace spheremap

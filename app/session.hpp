@@ -54,8 +54,11 @@ struct Session {
     int startEnvironment = 0;
 
     // `step` is told the name of each start-up step as it ends (the bench times them).
+    // `arrival`: whether the first frame may show the built-in mesh while the model is
+    // decoded (the kiosk's show); an offscreen display always waits for the model.
     Session(const Settings& settings, const OpenDisplay& openDisplay, const Warn& warn,
-            const std::optional<std::string>& environment, const std::function<void(const char*)>& step = {});
+            const std::optional<std::string>& environment, const std::function<void(const char*)>& step = {},
+            MeshArrival arrival = MeshArrival::Waited);
     glm::ivec2 size() const { return display->size(); }
 };
 

@@ -1,0 +1,86 @@
+// Work begun on a thread of its own, so that start-up can go on beside it (the display
+// and EGL coming up while a map is read or a model decoded); its end is a readable
+// eventfd, so the poll loop learns of it with everything else and nothing waits or spins.
+// The result is taken on the owner's thread. An owner that goes first (the show stopped
+// while a decoder still runs) leaves the thread to end by itself: the work holds only
+// copies, and a decoder child has its own time limit and dies with the process.
+#pragma once
+
+#include <condition_variable>
+#include <exception>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <stdexcept>
+#include <thread>
+#include <utility>
+
+#include <sys/eventfd.h>
+#include <unistd.h>
+
+namespace spheremap {
+
+template <typename T>
+class BackgroundJob {
+public:
+    explicit BackgroundJob(std::function<T()> work) : state_(std::make_shared<State>())
+    {
+        std::thread([state = state_, work = std::move(work)] {
+            std::optional<T> value;
+            std::exception_ptr error;
+            try {
+                value.emplace(work());
+            } catch (...) {
+                error = std::current_exception();
+            }
+            {
+                const std::lock_guard lock(state->mutex);
+                state->value = std::move(value);
+                state->error = error;
+                state->done = true;
+            }
+            state->finished.notify_all();
+            eventfd_write(state->fd, 1);
+        }).detach();
+    }
+    BackgroundJob(const BackgroundJob&) = delete;
+    BackgroundJob& operator=(const BackgroundJob&) = delete;
+
+    // Readable once the work has ended (for poll()).
+    int fd() const { return state_->fd; }
+    bool done() const
+    {
+        const std::lock_guard lock(state_->mutex);
+        return state_->done;
+    }
+    // Waits for the end; its value, or what it threw, thrown here. Once only.
+    T take()
+    {
+        std::unique_lock lock(state_->mutex);
+        state_->finished.wait(lock, [&] { return state_->done; });
+        if (state_->error) std::rethrow_exception(state_->error);
+        if (!state_->value) throw std::logic_error("BackgroundJob::take() called twice");
+        T value = std::move(*state_->value);
+        state_->value.reset();
+        return value;
+    }
+
+private:
+    struct State {
+        State() : fd(eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK))
+        {
+            if (fd < 0) throw std::runtime_error("eventfd failed");
+        }
+        ~State() { close(fd); }
+        int fd;
+        std::mutex mutex;
+        std::condition_variable finished;
+        bool done = false;
+        std::optional<T> value;
+        std::exception_ptr error;
+    };
+    std::shared_ptr<State> state_;
+};
+
+}  // namespace spheremap

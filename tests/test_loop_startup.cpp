@@ -1,0 +1,211 @@
+// The show's first frame does not wait for a model's decoder: it draws the built-in torus
+// knot, says so in one line, and the model takes its place when the decoder's worker
+// reports through the fd the loop polls, with no empty frame between. A decoder that
+// crashes meanwhile is one warning line naming the file, and the built-in mesh stays.
+#include <chrono>
+#include <csignal>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <future>
+#include <string>
+#include <vector>
+
+#include <poll.h>
+#include <pthread.h>
+#include <unistd.h>
+
+#include "decoder.hpp"
+#include "headless.hpp"
+#include "loop.hpp"
+#include "scene.hpp"
+
+using namespace spheremap;
+using namespace spheremap::testing;
+
+namespace {
+
+const glm::ivec2 kSize{96, 72};
+
+// Pixels the object covers: those unlike the corner, which is background.
+long objectPixels(const Image& image)
+{
+    const std::uint8_t* corner = image.pixel(0, 0);
+    long count = 0;
+    for (int y = 0; y < image.height; ++y)
+        for (int x = 0; x < image.width; ++x) {
+            const std::uint8_t* p = image.pixel(x, y);
+            int worst = 0;
+            for (int c = 0; c < 3; ++c) worst = std::max(worst, std::abs(int(p[c]) - int(corner[c])));
+            count += worst > 8;
+        }
+    return count;
+}
+
+Settings showSettings(const std::string& mesh)
+{
+    Settings settings;
+    settings.assets = SPHEREMAP_SOURCE_ASSETS;
+    settings.mesh = mesh;
+    settings.rotationSpeed = 0;  // a still object: each mesh covers the same pixels every frame
+    return settings;
+}
+
+// The object's cover with `mesh` in place from the start.
+long referenceCover(const Headless& headless, const std::string& mesh)
+{
+    Stage stage(*headless.gl, showSettings(mesh), [](const std::string& w) { ADD_FAILURE() << w; });
+    stage.draw(ShowState{}, kSize);
+    return objectPixels(headless.read());
+}
+
+// An OBJ file the decoder is pointed at (a misbehaving one never reads it).
+std::filesystem::path writeModel()
+{
+    const auto folder = std::filesystem::temp_directory_path() / ("spheremap-startup-" + std::to_string(getpid()));
+    std::filesystem::create_directories(folder);
+    const auto path = folder / "tetra.obj";
+    std::ofstream(path) << "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n";
+    return path;
+}
+
+// The show's loop over `stage` until `stopWhen` says so (a loop that never stops fails
+// after 20 s instead of hanging); each frame's object cover.
+std::vector<long> runShow(const Headless& headless, Stage& stage, const std::function<bool(long, long)>& stopWhen)
+{
+    Show show(stage.environmentCount(), 0.0, ShowState{});
+    LoopOptions options;
+    options.fixedTimestep = false;
+    Loop loop(*headless.display, stage, show, options);
+    std::vector<long> covers;
+    const auto began = std::chrono::steady_clock::now();
+    bool stopping = false;
+    loop.onFrameDone([&](long frame, const ShowState&) {
+        covers.push_back(objectPixels(headless.read()));
+        const bool late = std::chrono::steady_clock::now() - began > std::chrono::seconds(20);
+        if (!stopping && (late || stopWhen(frame, covers.back()))) {
+            stopping = true;
+            pthread_kill(pthread_self(), SIGTERM);  // pending until the loop reads it
+        }
+    });
+    loop.run();
+    EXPECT_TRUE(loop.stoppedBySignal());
+    return covers;
+}
+
+void waitForJob(int fd)
+{
+    pollfd ready{fd, POLLIN, 0};
+    ASSERT_EQ(poll(&ready, 1, 20000), 1) << "a start-up job did not end";
+}
+
+}  // namespace
+
+TEST(LoopStartup, TheFirstFrameShowsTheBuiltInMeshAndTheModelFollowsWithoutAnEmptyFrame)
+{
+    Headless headless("surfaceless", kSize);
+    SPHEREMAP_REQUIRE(headless);
+    const long knot = referenceCover(headless, "torus-knot"), sphere = referenceCover(headless, "sphere");
+    ASSERT_GT(std::abs(knot - sphere), knot / 10) << "the two meshes must look different for this test to mean anything";
+
+    // A slow decoder the test controls: the model (a sphere) comes when the gate opens.
+    const Settings settings = showSettings(writeModel().string());
+    StageStart start = beginStage(showSettings("sphere"), 0);  // the maps, read as the show reads them
+    std::promise<void> gate;
+    std::shared_future<void> opened = gate.get_future().share();
+    start.mesh = std::make_unique<BackgroundJob<StageStart::MeshLoad>>([opened] {
+        opened.wait_for(std::chrono::seconds(20));  // a stage that waits for it fails below, it does not hang
+        return StageStart::MeshLoad{makeNamedMesh("sphere"), {}};
+    });
+    std::vector<std::string> warnings;
+    ::testing::internal::CaptureStderr();
+    Stage stage(*headless.gl, settings, [&](const std::string& w) { warnings.push_back(w); }, std::move(start),
+                MeshArrival::MayFollow);
+    const std::string said = ::testing::internal::GetCapturedStderr();
+    EXPECT_NE(said.find("still being decoded; showing the built-in torus knot"), std::string::npos) << said;
+    ASSERT_GE(stage.pendingMeshFd(), 0);
+
+    long swappedAt = -1;
+    const auto covers = runShow(headless, stage, [&](long frame, long cover) {
+        if (frame == 2) gate.set_value();  // three frames drawn while the "decoder" ran
+        if (swappedAt < 0 && cover != knot) swappedAt = frame;
+        return swappedAt >= 0 && frame >= swappedAt + 2;
+    });
+    ASSERT_GE(covers.size(), 4u);
+    for (std::size_t i = 0; i < 3; ++i) EXPECT_EQ(covers[i], knot) << "frame " << i;
+    EXPECT_GE(swappedAt, 3);
+    for (long frame = 0; frame < long(covers.size()); ++frame) EXPECT_GT(covers[std::size_t(frame)], 0) << "frame " << frame;
+    EXPECT_EQ(covers.back(), sphere);
+    EXPECT_EQ(stage.pendingMeshFd(), -1);
+    EXPECT_TRUE(warnings.empty());
+    std::filesystem::remove_all(std::filesystem::path(settings.mesh).parent_path());
+}
+
+// With the real child decoder: one that sleeps (past any show's patience) and one that crashes.
+class LoopStartupDecoder : public ::testing::Test {
+protected:
+    void SetUp() override
+    {
+        if (!headless.ok()) GTEST_SKIP() << "no headless GL here: " << headless.error;
+        if (!childDecoderEnabled()) useChildDecoder(SPHEREMAP_BINARY);  // set once: a sleeping job still reads it
+        knot = referenceCover(headless, "torus-knot");
+    }
+    // The stage as the show makes it, its mesh decoded by a child told to `misbehave`.
+    // The maps are read first, without it: they must not fall back too.
+    std::unique_ptr<Stage> misbehavingStage(const char* misbehave)
+    {
+        StageStart start = beginStage(showSettings("sphere"), 0);
+        waitForJob(start.images->fd());
+        setenv("SPHEREMAP_DECODER_TEST", misbehave, 1);
+        model = writeModel();
+        start.mesh = beginMeshLoad(model.string());
+        auto stage = std::make_unique<Stage>(*headless.gl, showSettings(model.string()),
+                                             [this](const std::string& w) { warnings.push_back(w); }, std::move(start),
+                                             MeshArrival::MayFollow);
+        return stage;
+    }
+    void TearDown() override
+    {
+        unsetenv("SPHEREMAP_DECODER_TEST");  // the jobs read it when they began
+        if (!model.empty()) std::filesystem::remove_all(model.parent_path());
+    }
+
+    Headless headless{"surfaceless", kSize};
+    long knot = 0;
+    std::filesystem::path model;
+    std::vector<std::string> warnings;
+};
+
+TEST_F(LoopStartupDecoder, ASleepingDecoderDoesNotHoldBackTheFirstFrame)
+{
+    const auto began = std::chrono::steady_clock::now();
+    const auto stage = misbehavingStage("sleep");
+    ASSERT_GE(stage->pendingMeshFd(), 0) << "the sleeping decoder cannot have finished";
+    const auto covers = runShow(headless, *stage, [&](long frame, long) { return frame >= 5; });
+    // The decoder's wall limit is 30 s; the show was up long before.
+    EXPECT_LT(std::chrono::steady_clock::now() - began, std::chrono::seconds(10));
+    ASSERT_EQ(covers.size(), 6u);
+    for (const long cover : covers) EXPECT_EQ(cover, knot);
+    EXPECT_GE(stage->pendingMeshFd(), 0);  // still decoding: the stage lets it end by itself
+    EXPECT_TRUE(warnings.empty());
+}
+
+TEST_F(LoopStartupDecoder, ADecoderThatCrashesIsOneWarningAndTheBuiltInMeshStays)
+{
+    const auto stage = misbehavingStage("crash");
+    const bool pendingAtFirstFrame = stage->pendingMeshFd() >= 0;
+    long reportedAt = -1;
+    const auto covers = runShow(headless, *stage, [&](long frame, long) {
+        if (reportedAt < 0 && !warnings.empty()) reportedAt = frame;
+        return reportedAt >= 0 && frame >= reportedAt + 3;
+    });
+    ASSERT_EQ(warnings.size(), 1u);
+    EXPECT_NE(warnings[0].find(model.string()), std::string::npos) << warnings[0];
+    EXPECT_NE(warnings[0].find("showing the built-in torus knot"), std::string::npos) << warnings[0];
+    if (pendingAtFirstFrame) {
+        EXPECT_GE(reportedAt, 0) << "the crash was reported through the loop";
+    }
+    ASSERT_GE(covers.size(), 3u);
+    for (const long cover : covers) EXPECT_EQ(cover, knot);
+    EXPECT_EQ(stage->pendingMeshFd(), -1);
+}
