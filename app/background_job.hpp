@@ -16,6 +16,8 @@
 #include <thread>
 #include <utility>
 
+#include <pthread.h>
+#include <signal.h>
 #include <sys/eventfd.h>
 #include <unistd.h>
 
@@ -26,6 +28,12 @@ class BackgroundJob {
 public:
     explicit BackgroundJob(std::function<T()> work) : state_(std::make_shared<State>())
     {
+        // The thread starts with every signal blocked: SIGTERM and SIGHUP are the loop's to
+        // read from its signalfd, and one delivered to a worker would end the process
+        // without the display's clean-up. (A decoder child's mask is set at its spawn.)
+        sigset_t all, previous;
+        sigfillset(&all);
+        pthread_sigmask(SIG_SETMASK, &all, &previous);
         std::thread([state = state_, work = std::move(work)] {
             std::optional<T> value;
             std::exception_ptr error;
@@ -43,6 +51,7 @@ public:
             state->finished.notify_all();
             eventfd_write(state->fd, 1);
         }).detach();
+        pthread_sigmask(SIG_SETMASK, &previous, nullptr);
     }
     BackgroundJob(const BackgroundJob&) = delete;
     BackgroundJob& operator=(const BackgroundJob&) = delete;

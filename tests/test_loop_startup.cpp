@@ -101,6 +101,21 @@ void waitForJob(int fd)
 
 }  // namespace
 
+TEST(LoopStartup, AWorkerThreadTakesNoSignalsThatAreTheLoops)
+{
+    BackgroundJob<sigset_t> job([] {
+        sigset_t mask;
+        pthread_sigmask(SIG_BLOCK, nullptr, &mask);
+        return mask;
+    });
+    waitForJob(job.fd());
+    const sigset_t mask = job.take();
+    for (const int signal : {SIGTERM, SIGINT, SIGHUP}) EXPECT_TRUE(sigismember(&mask, signal)) << signal;
+    sigset_t mine;
+    pthread_sigmask(SIG_BLOCK, nullptr, &mine);
+    EXPECT_FALSE(sigismember(&mine, SIGTERM)) << "the owner's mask is as it was";
+}
+
 TEST(LoopStartup, TheFirstFrameShowsTheBuiltInMeshAndTheModelFollowsWithoutAnEmptyFrame)
 {
     Headless headless("surfaceless", kSize);
