@@ -161,10 +161,6 @@ class LoopStartupDecoder : public ::testing::Test {
 protected:
     void SetUp() override
     {
-#ifdef SPHEREMAP_SANITIZE
-        // As test_decoder: under AddressSanitizer the confined child ends without a result.
-        GTEST_SKIP() << "the child decoder is not run under AddressSanitizer; these tests run in ./dev.sh test";
-#endif
         SPHEREMAP_REQUIRE(headless);
         if (!childDecoderEnabled()) useChildDecoder(SPHEREMAP_BINARY);  // set once: a sleeping job still reads it
         knot = referenceCover(headless, "torus-knot");
