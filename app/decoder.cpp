@@ -1,5 +1,6 @@
 #include "decoder.hpp"
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <functional>
@@ -7,12 +8,14 @@
 #include <csignal>
 #include <cstdlib>
 #include <cstring>
+#include <string_view>
 #include <thread>
 
 #include <fcntl.h>
 #include <poll.h>
 #include <seccomp.h>
 #include <spawn.h>
+#include <sys/mman.h>
 #include <sys/prctl.h>
 #include <sys/resource.h>
 #include <sys/socket.h>
@@ -63,6 +66,24 @@ DecoderSetting& decoderSetting()
     return setting;
 }
 
+// Ours, with malloc asked to back its large blocks with transparent huge pages: a decoder
+// fills tens of MB it has just allocated, and one fault per 2 MB instead of per 4 KB is
+// most of a large mesh's decoding time on some kernels (a VM: 10 us a fault). Kernels
+// without them, and glibc before 2.35, ignore it.
+std::vector<std::string> childEnvironment()
+{
+    constexpr std::string_view kTunables = "GLIBC_TUNABLES=";
+    std::vector<std::string> environment;
+    std::string tunables = "glibc.malloc.hugetlb=1";
+    for (char** entry = environ; *entry; ++entry) {
+        const std::string_view text = *entry;
+        if (text.starts_with(kTunables)) tunables = std::string(text.substr(kTunables.size())) + ":" + tunables;
+        else environment.emplace_back(text);
+    }
+    environment.push_back(std::string(kTunables) + tunables);
+    return environment;
+}
+
 // The running child; killed and reaped on every way out.
 class Child {
 public:
@@ -71,6 +92,9 @@ public:
         int fds[2];
         if (pipe2(fds, O_CLOEXEC) != 0) throw std::runtime_error(std::string("pipe: ") + std::strerror(errno));
         output_ = fds[0];
+        // A reply of tens of MB through the default 64 KB pipe is hundreds of wake-ups each
+        // way; 1 MB (the unprivileged maximum) makes it a few dozen. Best effort.
+        fcntl(fds[0], F_SETPIPE_SZ, 1 << 20);
         posix_spawn_file_actions_t actions;
         posix_spawn_file_actions_init(&actions);
         posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
@@ -87,7 +111,11 @@ public:
         std::vector<char*> argv;
         for (const auto& arg : args) argv.push_back(const_cast<char*>(arg.c_str()));
         argv.push_back(nullptr);
-        const int error = posix_spawn(&pid_, executable.c_str(), &actions, &attributes, argv.data(), environ);
+        std::vector<std::string> environment = childEnvironment();
+        std::vector<char*> envp;
+        for (auto& entry : environment) envp.push_back(entry.data());
+        envp.push_back(nullptr);
+        const int error = posix_spawn(&pid_, executable.c_str(), &actions, &attributes, argv.data(), envp.data());
         posix_spawn_file_actions_destroy(&actions);
         posix_spawnattr_destroy(&attributes);
         close(fds[1]);
@@ -173,10 +201,27 @@ std::string describeEnd(int status, bool killed, const DecoderLimits& limits)
     return "the decoder failed";
 }
 
-// Runs the child and returns its validated header and payload, or throws InputError.
+// Where an accepted reply's payload goes: the caller's own arrays, sized from the header,
+// so the payload is read straight into its final place (no staging buffer, no copy).
+using Destination = std::vector<std::pair<void*, std::size_t>>;
+
+// Asks for transparent huge pages under a large block not touched yet (as the child's
+// malloc does, see childEnvironment). Advice only: whatever the kernel says, nothing changes
+// but the number of page faults.
+void adviseHugePages(void* data, std::size_t bytes)
+{
+    const auto page = std::uintptr_t(sysconf(_SC_PAGESIZE));
+    const std::uintptr_t start = (std::uintptr_t(data) + page - 1) & ~(page - 1);
+    const std::uintptr_t end = (std::uintptr_t(data) + bytes) & ~(page - 1);
+    if (end > start) madvise(reinterpret_cast<void*>(start), end - start, MADV_HUGEPAGE);
+}
+
+// Runs the child, reads its payload into what `receive` gives for the validated header and
+// returns the header, or throws InputError.
 ReplyHeader runChild(const fs::path& executable, const std::string& kind, const fs::path& file,
-                     const DecoderLimits& limits, Misbehaviour misbehaviour, std::vector<std::uint8_t>& payload,
-                     const std::function<bool(const ReplyHeader&)>& consistent)
+                     const DecoderLimits& limits, Misbehaviour misbehaviour,
+                     const std::function<bool(const ReplyHeader&)>& consistent,
+                     const std::function<Destination(const ReplyHeader&)>& receive)
 {
     using Clock = std::chrono::steady_clock;
     const std::string name = file.string();
@@ -195,14 +240,20 @@ ReplyHeader runChild(const fs::path& executable, const std::string& kind, const 
     };
     ReplyHeader header;
     if (const auto got = readUntil(child.output(), &header, sizeof header, deadline); got != ReadResult::Done) throw ended(got);
-    const bool message = header.status != Status::Ok;
+    const bool isMessage = header.status != Status::Ok;
     if (std::memcmp(header.magic, "SMD1", 4) != 0) throw failure("the decoder's reply is garbled");
-    if (header.payloadBytes > (message ? kMaxMessage : limits.maxOutputBytes))
+    if (header.payloadBytes > (isMessage ? kMaxMessage : limits.maxOutputBytes))
         throw failure("the decoder's output is larger than its limit (" + std::to_string(limits.maxOutputBytes >> 20) + " MB)");
-    if (!message && !consistent(header)) throw failure("the decoder's reply is inconsistent");
-    payload.resize(std::size_t(header.payloadBytes));  // bounded by the checks above
-    if (const auto got = readUntil(child.output(), payload.data(), payload.size(), deadline); got != ReadResult::Done)
-        throw ended(got);
+    if (!isMessage && !consistent(header)) throw failure("the decoder's reply is inconsistent");
+    // Bounded by the checks above; the destination's sizes add up to the payload's.
+    std::string message(isMessage ? std::size_t(header.payloadBytes) : 0, '\0');
+    const Destination destination = isMessage ? Destination{{message.data(), message.size()}} : receive(header);
+    std::uint64_t received = 0;
+    for (const auto& [data, size] : destination) {
+        if (const auto got = readUntil(child.output(), data, size, deadline); got != ReadResult::Done) throw ended(got);
+        received += size;
+    }
+    if (received != header.payloadBytes) throw std::logic_error("decoder reply: destination of the wrong size");
     char extra;  // nothing may follow the reply; a child that lingers after it is stopped
     const auto grace = std::min(deadline, Clock::now() + std::chrono::seconds(2));
     if (readUntil(child.output(), &extra, 1, grace) == ReadResult::Done) throw failure("the decoder wrote more than its reply");
@@ -210,7 +261,7 @@ ReplyHeader runChild(const fs::path& executable, const std::string& kind, const 
     child.finish(grace, killed);
     if (header.status != Status::Ok) {
         // The child's words: one line, naming the file.
-        std::string text(payload.begin(), payload.end());
+        std::string text = std::move(message);
         for (char& c : text)
             if (static_cast<unsigned char>(c) < 0x20) c = ' ';
         if (text.find(name) == std::string::npos) text = name + ": " + text;
@@ -339,35 +390,47 @@ bool childDecoderEnabled() { return !decoderSetting().executable.empty(); }
 Image decodeImageInChild(const fs::path& executable, const fs::path& file, const DecoderLimits& limits,
                          Misbehaviour misbehaviour)
 {
-    std::vector<std::uint8_t> payload;
-    const ReplyHeader header = runChild(executable, "image", file, limits, misbehaviour, payload, [](const ReplyHeader& h) {
-        return h.first >= 1 && h.second >= 1 && h.first <= std::uint64_t(kMaxDecodedSide) &&
-               h.second <= std::uint64_t(kMaxDecodedSide) && h.payloadBytes == h.first * h.second * 4;
-    });
     Image image;
-    image.width = int(header.first);
-    image.height = int(header.second);
-    image.rgba = std::move(payload);
+    runChild(
+        executable, "image", file, limits, misbehaviour,
+        [](const ReplyHeader& h) {
+            return h.first >= 1 && h.second >= 1 && h.first <= std::uint64_t(kMaxDecodedSide) &&
+                   h.second <= std::uint64_t(kMaxDecodedSide) && h.payloadBytes == h.first * h.second * 4;
+        },
+        [&](const ReplyHeader& h) {
+            image.width = int(h.first);
+            image.height = int(h.second);
+            image.rgba.resize(std::size_t(h.payloadBytes));
+            return Destination{{image.rgba.data(), image.rgba.size()}};
+        });
     return image;
 }
 
 Mesh decodeMeshInChild(const fs::path& executable, const fs::path& file, const DecoderLimits& limits,
                        Misbehaviour misbehaviour)
 {
-    std::vector<std::uint8_t> payload;
-    const ReplyHeader header = runChild(executable, "mesh", file, limits, misbehaviour, payload, [](const ReplyHeader& h) {
-        return h.first >= 3 && h.second >= 3 && h.first <= (std::uint64_t(1) << 32) && h.second % 3 == 0 &&
-               h.payloadBytes == h.first * sizeof(Vertex) + h.second * sizeof(std::uint32_t);
-    });
     Mesh mesh;
-    mesh.vertices.resize(std::size_t(header.first));
-    mesh.indices.resize(std::size_t(header.second));
-    std::memcpy(mesh.vertices.data(), payload.data(), mesh.vertices.size() * sizeof(Vertex));
-    std::memcpy(mesh.indices.data(), payload.data() + mesh.vertices.size() * sizeof(Vertex), mesh.indices.size() * 4);
+    const ReplyHeader header = runChild(
+        executable, "mesh", file, limits, misbehaviour,
+        [](const ReplyHeader& h) {
+            return h.first >= 3 && h.second >= 3 && h.first <= (std::uint64_t(1) << 32) && h.second % 3 == 0 &&
+                   h.payloadBytes == h.first * sizeof(Vertex) + h.second * sizeof(std::uint32_t);
+        },
+        [&](const ReplyHeader& h) {  // straight into the mesh's arrays
+            mesh.vertices.reserve(std::size_t(h.first));
+            mesh.indices.reserve(std::size_t(h.second));
+            adviseHugePages(mesh.vertices.data(), mesh.vertices.capacity() * sizeof(Vertex));
+            adviseHugePages(mesh.indices.data(), mesh.indices.capacity() * sizeof(std::uint32_t));
+            mesh.vertices.resize(std::size_t(h.first));
+            mesh.indices.resize(std::size_t(h.second));
+            return Destination{{mesh.vertices.data(), mesh.vertices.size() * sizeof(Vertex)},
+                               {mesh.indices.data(), mesh.indices.size() * sizeof(std::uint32_t)}};
+        });
     mesh.closed = header.flags & 1;
     // The arrays are the child's word: check what the GPU would trust.
-    for (const std::uint32_t index : mesh.indices)
-        if (index >= mesh.vertices.size()) throw InputError(file.string() + ": the decoder returned a bad index (re-export it)");
+    const std::size_t vertexCount = mesh.vertices.size();
+    if (std::any_of(mesh.indices.begin(), mesh.indices.end(), [&](std::uint32_t i) { return i >= vertexCount; }))
+        throw InputError(file.string() + ": the decoder returned a bad index (re-export it)");
     for (const Vertex& v : mesh.vertices)
         if (!std::isfinite(v.position.x + v.position.y + v.position.z + v.normal.x + v.normal.y + v.normal.z + v.uv.x + v.uv.y))
             throw InputError(file.string() + ": the decoder returned non-finite numbers (re-export it)");
@@ -393,18 +456,20 @@ Image decodeImageAtArmsLength(const fs::path& file)
 FloatImage decodeFloatImageAtArmsLength(const fs::path& file)
 {
     if (!childDecoderEnabled()) return loadFloatImage(file);
-    std::vector<std::uint8_t> payload;
-    const ReplyHeader header = runChild(decoderSetting().executable, "float-image", file, DecoderLimits{},
-                                        misbehaviourFromEnvironment(), payload, [](const ReplyHeader& h) {
-        return h.first >= 1 && h.second >= 1 && h.first <= std::uint64_t(kMaxDecodedSide) &&
-               h.second <= std::uint64_t(kMaxDecodedSide) && h.payloadBytes == h.first * h.second * 3 * sizeof(float);
-    });
     FloatImage image;
+    const ReplyHeader header = runChild(
+        decoderSetting().executable, "float-image", file, DecoderLimits{}, misbehaviourFromEnvironment(),
+        [](const ReplyHeader& h) {
+            return h.first >= 1 && h.second >= 1 && h.first <= std::uint64_t(kMaxDecodedSide) &&
+                   h.second <= std::uint64_t(kMaxDecodedSide) && h.payloadBytes == h.first * h.second * 3 * sizeof(float);
+        },
+        [&](const ReplyHeader& h) {
+            image.rgb.resize(std::size_t(h.payloadBytes / sizeof(float)));
+            return Destination{{image.rgb.data(), std::size_t(h.payloadBytes)}};
+        });
     image.width = int(header.first);
     image.height = int(header.second);
     image.hdr = header.flags & 1;
-    image.rgb.resize(payload.size() / sizeof(float));
-    std::memcpy(image.rgb.data(), payload.data(), payload.size());
     return image;
 }
 

@@ -2,12 +2,13 @@
 #include "mesh.hpp"
 
 #include <algorithm>
+#include <array>
 #include <bit>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <numbers>
 #include <stdexcept>
-#include <tuple>
 
 namespace spheremap {
 
@@ -122,31 +123,50 @@ Mesh makeTorusKnot(int p, int q, float tubeRadius, int curveSegments, int tubeSe
     });
 }
 
+namespace {
+
+// Groups the vertices by position: groupOf[i] is the same for vertices at the same place
+// (bit for bit, -0 taken as 0); returns the number of groups. An open-addressing table of
+// representatives: linear time, a few MB, no sorting.
+std::size_t groupByPosition(const std::vector<Vertex>& vertices, std::vector<std::uint32_t>& groupOf)
+{
+    auto bits = [](float f) { return std::bit_cast<std::uint32_t>(f == 0.0f ? 0.0f : f); };
+    auto key = [&](const glm::vec3& p) { return std::array<std::uint32_t, 3>{bits(p.x), bits(p.y), bits(p.z)}; };
+    constexpr std::uint32_t kEmpty = UINT32_MAX;
+    const std::size_t slots = std::bit_ceil(std::max<std::size_t>(16, 2 * vertices.size()));  // at most half full
+    std::vector<std::uint32_t> representative(slots, kEmpty);
+    groupOf.resize(vertices.size());
+    std::size_t groups = 0;
+    for (std::size_t i = 0; i < vertices.size(); ++i) {
+        const auto k = key(vertices[i].position);
+        std::size_t slot = std::size_t((k[0] * 0x9E3779B185EBCA87ull ^ k[1] * 0xC2B2AE3D27D4EB4Full ^
+                                        k[2] * 0x165667B19E3779F9ull) >> 24);
+        for (;; ++slot) {
+            std::uint32_t& r = representative[slot & (slots - 1)];
+            if (r == kEmpty) {
+                r = std::uint32_t(i);
+                groupOf[i] = std::uint32_t(groups++);
+                break;
+            }
+            if (key(vertices[r].position) == k) {
+                groupOf[i] = groupOf[r];
+                break;
+            }
+        }
+    }
+    return groups;
+}
+
+}  // namespace
+
 std::vector<glm::vec3> smoothNormals(const Mesh& mesh)
 {
     // Vertices at one position (UV seams, split OBJ corners) share a normal, so seams do
-    // not show as creases in the reflection. Positions are grouped by sorting their bits
-    // (-0 taken as 0); sums are in double, so coordinates near the float limit do not
-    // overflow.
-    struct Key {
-        std::uint32_t x, y, z, vertex;
-        auto position() const { return std::tie(x, y, z); }
-    };
-    auto bits = [](float f) { return std::bit_cast<std::uint32_t>(f == 0.0f ? 0.0f : f); };
-    std::vector<Key> keys(mesh.vertices.size());
-    for (std::size_t i = 0; i < keys.size(); ++i) {
-        const glm::vec3 p = mesh.vertices[i].position;
-        keys[i] = {bits(p.x), bits(p.y), bits(p.z), std::uint32_t(i)};
-    }
-    std::sort(keys.begin(), keys.end(), [](const Key& a, const Key& b) { return a.position() < b.position(); });
-    std::vector<std::uint32_t> groupOf(mesh.vertices.size());
-    std::size_t groups = 0;
-    for (std::size_t k = 0; k < keys.size(); ++k) {
-        if (k > 0 && keys[k].position() != keys[k - 1].position()) ++groups;
-        groupOf[keys[k].vertex] = std::uint32_t(groups);
-    }
-    std::vector<Key>().swap(keys);
-    std::vector<glm::dvec3> sums(groups + 1, glm::dvec3(0.0));
+    // not show as creases in the reflection. Sums are in double, so coordinates near the
+    // float limit do not overflow.
+    std::vector<std::uint32_t> groupOf;
+    const std::size_t groups = groupByPosition(mesh.vertices, groupOf);
+    std::vector<glm::dvec3> sums(groups, glm::dvec3(0.0));
     for (std::size_t t = 0; t + 2 < mesh.indices.size(); t += 3) {
         const std::uint32_t ia = mesh.indices[t], ib = mesh.indices[t + 1], ic = mesh.indices[t + 2];
         const glm::dvec3 a(mesh.vertices[ia].position);

@@ -81,6 +81,7 @@ private:
             std::string_view word = nextWord(text, at);
             if (word.empty() && k < needed) lineFail(missing);
             if (word.empty()) return;
+            if (plainDecimal(word)) continue;
             const std::string written(word);
             if (word.front() == '+') word.remove_prefix(1);  // from_chars takes no plus sign
             double value = 0.0;
@@ -96,6 +97,21 @@ private:
         }
     }
 
+    // The common word, [-]digits[.digits] with at most 38 digits before the point: finite
+    // and within a float, no need to convert it (the checks below say the same of it).
+    static bool plainDecimal(std::string_view word)
+    {
+        std::size_t at = word.front() == '-' ? 1 : 0;
+        const std::size_t integerStart = at;
+        while (at < word.size() && word[at] >= '0' && word[at] <= '9') ++at;
+        const std::size_t integerDigits = at - integerStart;
+        if (integerDigits == 0 || integerDigits > 38) return false;
+        if (at == word.size()) return true;
+        if (word[at] != '.' || ++at == word.size()) return false;
+        while (at < word.size() && word[at] >= '0' && word[at] <= '9') ++at;
+        return at == word.size();
+    }
+
     // Corner indices are "v", "v/vt", "v//vn" or "v/vt/vn"; each must fit an int, or the
     // library wraps it around to some other vertex.
     void face(std::string_view text, std::size_t at)
@@ -107,6 +123,10 @@ private:
                 const std::size_t slash = std::min(word.find('/', start), word.size());
                 std::string_view part = word.substr(start, slash - start);
                 if (!part.empty() && part.front() == '-') part.remove_prefix(1);
+                if (part.size() <= 9) {  // below INT32_MAX whatever it holds
+                    start = slash + 1;
+                    continue;
+                }
                 long long value = 0;
                 const auto [end, error] = std::from_chars(part.data(), part.data() + part.size(), value);
                 if (error == std::errc::result_out_of_range || (error == std::errc() && value > INT32_MAX))

@@ -195,6 +195,38 @@ TEST(ComputeNormals, RegularTetrahedronPointsAwayFromTheCentre)
     expectWindingFollowsNormals(mesh);
 }
 
+TEST(ComputeNormals, SameAsGroupingEveryPairByHand)
+{
+    // Random triangles over a small set of positions (so most repeat, as at seams), -0 next
+    // to 0: each normal must equal, bit for bit, the one from comparing every vertex with
+    // every other and summing its group's triangles in order.
+    std::mt19937 random(7);
+    const std::vector<float> coordinates{0.0f, -0.0f, 1.0f, -2.5f, 3e-3f, 1e30f};
+    auto pick = [&] { return coordinates[random() % coordinates.size()]; };
+    Mesh mesh;
+    for (int i = 0; i < 600; ++i) mesh.vertices.push_back({{pick(), pick(), pick()}, {}, {}});
+    for (int t = 0; t < 900; ++t)
+        for (int k = 0; k < 3; ++k) mesh.indices.push_back(std::uint32_t(random() % mesh.vertices.size()));
+    auto samePlace = [](glm::vec3 a, glm::vec3 b) { return a.x == b.x && a.y == b.y && a.z == b.z; };  // -0 == 0
+    std::vector<glm::dvec3> sums(mesh.vertices.size(), glm::dvec3(0.0));
+    for (std::size_t t = 0; t < mesh.indices.size(); t += 3) {
+        const glm::dvec3 a(mesh.vertices[mesh.indices[t]].position);
+        const glm::dvec3 n = glm::cross(glm::dvec3(mesh.vertices[mesh.indices[t + 1]].position) - a,
+                                        glm::dvec3(mesh.vertices[mesh.indices[t + 2]].position) - a);
+        for (std::size_t k = 0; k < 3; ++k)
+            for (std::size_t i = 0; i < mesh.vertices.size(); ++i)
+                if (samePlace(mesh.vertices[i].position, mesh.vertices[mesh.indices[t + k]].position)) sums[i] += n;
+    }
+    const std::vector<glm::vec3> normals = smoothNormals(mesh);
+    ASSERT_EQ(normals.size(), mesh.vertices.size());
+    for (std::size_t i = 0; i < normals.size(); ++i) {  // 600 vertices over 216 places: many shared
+        const double length = glm::length(sums[i]);
+        const glm::vec3 expected =
+            length > 0.0 && std::isfinite(length) ? glm::vec3(sums[i] / length) : glm::vec3(0.0f, 0.0f, 1.0f);
+        ASSERT_EQ(normals[i], expected) << "vertex " << i;
+    }
+}
+
 // ---- files ----
 
 class MeshFile : public ::testing::Test {

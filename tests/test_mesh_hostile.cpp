@@ -185,6 +185,13 @@ TEST_F(HostileMesh, ObjNanAndInfWordsAreCaught)
     const Mesh mesh = loadMesh(write("fine.obj", "v +0 -0. 1e-400\nv .5e1 0 0 # x\nv 0 1E+1 0\nf 1 2 3\n"));
     ASSERT_EQ(mesh.vertices.size(), 3u);
     EXPECT_EQ(mesh.vertices[1].position, glm::vec3(5, 0, 0));
+    // Plain decimals skip the conversion: the edges of that shortcut say the same as before.
+    const std::string nines38(38, '9'), nines39(39, '9');
+    EXPECT_EQ(refusal(write("38.obj", "v -" + nines38 + ".5 0 0\nv 0 " + nines38 + " 0\nv 0 0 0\nf 1 2 3\n")), "");
+    expectRefused(write("39.obj", "v 0 " + nines39 + " 0\n" + rest), nines39 + " is too large for a float");
+    expectRefused(write("dots.obj", "v 0 1.2.3 0\n" + rest), "'1.2.3' is not a number");
+    expectRefused(write("sign.obj", "v 0 - 0\n" + rest), "'-' is not a number");
+    expectRefused(write("tail.obj", "v 0 12x 0\n" + rest), "'12x' is not a number");
 }
 
 TEST_F(HostileMesh, ObjFaceIndexOverflowIsRefused)
@@ -195,6 +202,9 @@ TEST_F(HostileMesh, ObjFaceIndexOverflowIsRefused)
     expectRefused(write("negative.obj", tri + "f 1 2 -99999999999999999999\n"), "is out of range");
     expectRefused(write("normal.obj", tri + "vn 0 0 1\nf 1//1 2//1 3//4294967297\n"), "3//4294967297");
     expectRefused(write("big.obj", tri + "f 1 2 2147483647\n"), "uses vertex index 2147483647");
+    // Nine digits or fewer skip the range check: ten that fit an int are still only too far.
+    expectRefused(write("ten.obj", tri + "f 1 2 0000000003/0000000001\n"), "texture coordinate index 1");
+    expectRefused(write("ten-big.obj", tri + "f 1 2 2147483648\n"), "index 2147483648 is out of range");
 }
 
 TEST_F(HostileMesh, CoordinatesNearTheFloatLimitLoadAndFit)
