@@ -7,8 +7,12 @@
 #include <charconv>
 #include <cmath>
 #include <cstdint>
+#include <exception>
 #include <limits>
+#include <optional>
 #include <streambuf>
+#include <system_error>
+#include <thread>
 #include <unordered_map>
 
 #include <glm/gtc/type_ptr.hpp>
@@ -35,12 +39,18 @@ std::string_view nextWord(std::string_view line, std::size_t& at)
 }
 
 struct ObjCounts {
-    std::size_t vertices = 0, triangles = 0;
+    std::size_t vertices = 0, triangles = 0, lines = 0;
+};
+
+// What a scan found wrong, by its line in the text scanned.
+struct ScanProblem {
+    std::size_t line;
+    std::string what;
 };
 
 class ObjScan {
 public:
-    ObjScan(std::string_view text, const fs::path& path) : text_(text), path_(path) {}
+    explicit ObjScan(std::string_view text) : text_(text) {}
 
     ObjCounts run()
     {
@@ -53,14 +63,12 @@ public:
             line(text_.substr(at, end - at));
             at = end + (end + 1 < text_.size() && text_[end] == '\r' && text_[end + 1] == '\n' ? 2 : 1);
         }
+        counts_.lines = lineNumber_;
         return counts_;
     }
 
 private:
-    [[noreturn]] void lineFail(const std::string& what) const
-    {
-        fail(path_, "line " + std::to_string(lineNumber_) + ": " + what, kFix);
-    }
+    [[noreturn]] void lineFail(const std::string& what) const { throw ScanProblem{lineNumber_, what}; }
 
     void line(std::string_view text)
     {
@@ -139,10 +147,52 @@ private:
     }
 
     std::string_view text_;
-    const fs::path& path_;
     std::size_t lineNumber_ = 0;
     ObjCounts counts_;
 };
+
+// The scan of a large file in two halves at once, split at a line end, the second on a
+// thread of its own (about a tenth of the decoding time). The first problem in
+// the file is the one reported, with its line in the file, as a scan of the whole would.
+ObjCounts scanObj(std::string_view text, const fs::path& path)
+{
+    constexpr std::size_t kSplitAbove = std::size_t(1) << 20;
+    const std::size_t newline = text.size() > kSplitAbove ? text.find('\n', text.size() / 2) : std::string_view::npos;
+    const std::size_t split = newline == std::string_view::npos ? text.size() : newline + 1;
+    ObjCounts second;
+    std::optional<ScanProblem> secondProblem;
+    std::exception_ptr secondError;
+    auto scanSecond = [&] {
+        try {
+            second = ObjScan(text.substr(split)).run();
+        } catch (ScanProblem& problem) {
+            secondProblem = std::move(problem);
+        } catch (...) {
+            secondError = std::current_exception();
+        }
+    };
+    bool secondHere = split == text.size();
+    std::jthread other;
+    if (!secondHere) {
+        try {
+            other = std::jthread(scanSecond);
+        } catch (const std::system_error&) {  // no thread to be had: one after the other
+            secondHere = true;
+        }
+    }
+    ObjCounts first;
+    try {
+        first = ObjScan(text.substr(0, split)).run();
+    } catch (const ScanProblem& problem) {
+        fail(path, "line " + std::to_string(problem.line) + ": " + problem.what, kFix);
+    }
+    if (secondHere) scanSecond();
+    if (other.joinable()) other.join();
+    if (secondError) std::rethrow_exception(secondError);
+    if (secondProblem)
+        fail(path, "line " + std::to_string(first.lines + secondProblem->line) + ": " + secondProblem->what, kFix);
+    return {first.vertices + second.vertices, first.triangles + second.triangles, first.lines + second.lines};
+}
 
 // The library reads from a stream: this one reads the text in place, without a copy.
 struct TextBuffer : std::streambuf {
@@ -321,7 +371,7 @@ struct ObjBuilder {
 
 Mesh readObj(std::string_view text, const fs::path& path)
 {
-    const ObjCounts counts = ObjScan(text, path).run();
+    const ObjCounts counts = scanObj(text, path);
     checkBudget(path, counts.vertices, counts.triangles);
     ObjBuilder builder(path, counts.triangles);
     builder.positions.reserve(3 * counts.vertices);

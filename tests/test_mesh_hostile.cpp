@@ -194,6 +194,24 @@ TEST_F(HostileMesh, ObjNanAndInfWordsAreCaught)
     expectRefused(write("tail.obj", "v 0 12x 0\n" + rest), "'12x' is not a number");
 }
 
+TEST_F(HostileMesh, ALargeObjSaysTheFirstProblemWithItsLine)
+{
+    // Over 1 MB the scan runs in two halves at once: a problem in the second half still
+    // names its line in the file, and one in the first half wins over it.
+    auto lines = [](int count, const std::string& ending) {
+        std::string text;
+        for (int i = 0; i < count; ++i) text += "v 0.5 1 0" + ending;
+        return text;
+    };
+    for (const std::string ending : {"\n", "\r\n"}) {
+        const std::string before = lines(149999, ending), after = lines(50000, ending) + "f 1 2 3" + ending;
+        expectRefused(write("late.obj", before + "v 0 nan 0" + ending + after), "line 150000: 'nan' is not a finite number");
+        std::string early = before;
+        early.insert(9 * (9 + ending.size()), "v 0 0" + ending);  // a new line 10, without its z
+        expectRefused(write("both.obj", early + "v 0 nan 0" + ending + after), "line 10: a vertex needs x y z");
+    }
+}
+
 TEST_F(HostileMesh, ObjFaceIndexOverflowIsRefused)
 {
     // 2^32 + 2 wraps to 2 in an int: without the scan this would quietly use vertex 2.
