@@ -210,6 +210,7 @@ using Destination = std::vector<std::pair<void*, std::size_t>>;
 // but the number of page faults.
 void adviseHugePages(void* data, std::size_t bytes)
 {
+    if (bytes < (std::size_t(4) << 20)) return;  // a small mesh: few faults to save
     const auto page = std::uintptr_t(sysconf(_SC_PAGESIZE));
     const std::uintptr_t start = (std::uintptr_t(data) + page - 1) & ~(page - 1);
     const std::uintptr_t end = (std::uintptr_t(data) + bytes) & ~(page - 1);
