@@ -66,10 +66,10 @@ DecoderSetting& decoderSetting()
     return setting;
 }
 
-// Ours, with malloc asked to back its large blocks with transparent huge pages: a decoder
-// fills tens of MB it has just allocated, and one fault per 2 MB instead of per 4 KB is
-// most of a large mesh's decoding time on some kernels (a VM: 10 us a fault). Kernels
-// without them, and glibc before 2.35, ignore it.
+// The child's environment: ours, with malloc asked to back large blocks with transparent
+// huge pages. A decoder fills tens of MB it has just allocated, and one fault per 2 MB
+// instead of per 4 KB was a third of a large mesh's decoding time here (a VM: ~10 us a
+// fault). Kernels without them, and glibc before 2.35, ignore it.
 std::vector<std::string> childEnvironment()
 {
     constexpr std::string_view kTunables = "GLIBC_TUNABLES=";
@@ -93,7 +93,7 @@ public:
         if (pipe2(fds, O_CLOEXEC) != 0) throw std::runtime_error(std::string("pipe: ") + std::strerror(errno));
         output_ = fds[0];
         // A reply of tens of MB through the default 64 KB pipe is hundreds of wake-ups each
-        // way; 1 MB (the unprivileged maximum) makes it a few dozen. Best effort.
+        // way; 1 MB (pipe-max-size's default) makes it a few dozen. Best effort.
         fcntl(fds[0], F_SETPIPE_SZ, 1 << 20);
         posix_spawn_file_actions_t actions;
         posix_spawn_file_actions_init(&actions);
