@@ -68,7 +68,7 @@ DecoderSetting& decoderSetting()
 
 // The child's environment: ours, with malloc asked to back large blocks with transparent
 // huge pages. A decoder fills tens of MB it has just allocated, and one fault per 2 MB
-// instead of per 4 KB was a third of a large mesh's decoding time here (a VM: ~10 us a
+// instead of per 4 KB was over a quarter of a large mesh's decoding time here (a VM: ~10 us a
 // fault). Kernels without them, and glibc before 2.35, ignore it.
 std::vector<std::string> childEnvironment()
 {
