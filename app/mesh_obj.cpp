@@ -7,8 +7,12 @@
 #include <charconv>
 #include <cmath>
 #include <cstdint>
+#include <exception>
 #include <limits>
+#include <optional>
 #include <streambuf>
+#include <system_error>
+#include <thread>
 #include <unordered_map>
 
 #include <glm/gtc/type_ptr.hpp>
@@ -35,12 +39,18 @@ std::string_view nextWord(std::string_view line, std::size_t& at)
 }
 
 struct ObjCounts {
-    std::size_t vertices = 0, triangles = 0;
+    std::size_t vertices = 0, triangles = 0, lines = 0;
+};
+
+// What a scan found wrong, by its line in the text scanned.
+struct ScanProblem {
+    std::size_t line;
+    std::string what;
 };
 
 class ObjScan {
 public:
-    ObjScan(std::string_view text, const fs::path& path) : text_(text), path_(path) {}
+    explicit ObjScan(std::string_view text) : text_(text) {}
 
     ObjCounts run()
     {
@@ -53,14 +63,12 @@ public:
             line(text_.substr(at, end - at));
             at = end + (end + 1 < text_.size() && text_[end] == '\r' && text_[end + 1] == '\n' ? 2 : 1);
         }
+        counts_.lines = lineNumber_;
         return counts_;
     }
 
 private:
-    [[noreturn]] void lineFail(const std::string& what) const
-    {
-        fail(path_, "line " + std::to_string(lineNumber_) + ": " + what, kFix);
-    }
+    [[noreturn]] void lineFail(const std::string& what) const { throw ScanProblem{lineNumber_, what}; }
 
     void line(std::string_view text)
     {
@@ -81,6 +89,7 @@ private:
             std::string_view word = nextWord(text, at);
             if (word.empty() && k < needed) lineFail(missing);
             if (word.empty()) return;
+            if (plainDecimal(word)) continue;
             const std::string written(word);
             if (word.front() == '+') word.remove_prefix(1);  // from_chars takes no plus sign
             double value = 0.0;
@@ -96,6 +105,21 @@ private:
         }
     }
 
+    // The common word, [-]digits[.digits] with at most 38 digits before the point: finite
+    // and within a float, no need to convert it (the checks below say the same of it).
+    static bool plainDecimal(std::string_view word)
+    {
+        std::size_t at = word.front() == '-' ? 1 : 0;
+        const std::size_t integerStart = at;
+        while (at < word.size() && word[at] >= '0' && word[at] <= '9') ++at;
+        const std::size_t integerDigits = at - integerStart;
+        if (integerDigits == 0 || integerDigits > 38) return false;
+        if (at == word.size()) return true;
+        if (word[at] != '.' || ++at == word.size()) return false;
+        while (at < word.size() && word[at] >= '0' && word[at] <= '9') ++at;
+        return at == word.size();
+    }
+
     // Corner indices are "v", "v/vt", "v//vn" or "v/vt/vn"; each must fit an int, or the
     // library wraps it around to some other vertex.
     void face(std::string_view text, std::size_t at)
@@ -107,6 +131,10 @@ private:
                 const std::size_t slash = std::min(word.find('/', start), word.size());
                 std::string_view part = word.substr(start, slash - start);
                 if (!part.empty() && part.front() == '-') part.remove_prefix(1);
+                if (part.size() <= 9) {  // below INT32_MAX whatever it holds
+                    start = slash + 1;
+                    continue;
+                }
                 long long value = 0;
                 const auto [end, error] = std::from_chars(part.data(), part.data() + part.size(), value);
                 if (error == std::errc::result_out_of_range || (error == std::errc() && value > INT32_MAX))
@@ -119,10 +147,52 @@ private:
     }
 
     std::string_view text_;
-    const fs::path& path_;
     std::size_t lineNumber_ = 0;
     ObjCounts counts_;
 };
+
+// The scan of a large file in two halves at once, split at a line end, the second on a
+// thread of its own (about a tenth of the decoding time). The first problem in
+// the file is the one reported, with its line in the file, as a scan of the whole would.
+ObjCounts scanObj(std::string_view text, const fs::path& path)
+{
+    constexpr std::size_t kSplitAbove = std::size_t(1) << 20;
+    const std::size_t newline = text.size() > kSplitAbove ? text.find('\n', text.size() / 2) : std::string_view::npos;
+    const std::size_t split = newline == std::string_view::npos ? text.size() : newline + 1;
+    ObjCounts second;
+    std::optional<ScanProblem> secondProblem;
+    std::exception_ptr secondError;
+    auto scanSecond = [&] {
+        try {
+            second = ObjScan(text.substr(split)).run();
+        } catch (ScanProblem& problem) {
+            secondProblem = std::move(problem);
+        } catch (...) {
+            secondError = std::current_exception();
+        }
+    };
+    bool secondHere = split == text.size();
+    std::jthread other;
+    if (!secondHere) {
+        try {
+            other = std::jthread(scanSecond);
+        } catch (const std::system_error&) {  // no thread to be had: one after the other
+            secondHere = true;
+        }
+    }
+    ObjCounts first;
+    try {
+        first = ObjScan(text.substr(0, split)).run();
+    } catch (const ScanProblem& problem) {
+        fail(path, "line " + std::to_string(problem.line) + ": " + problem.what, kFix);
+    }
+    if (secondHere) scanSecond();
+    if (other.joinable()) other.join();
+    if (secondError) std::rethrow_exception(secondError);
+    if (secondProblem)
+        fail(path, "line " + std::to_string(first.lines + secondProblem->line) + ": " + secondProblem->what, kFix);
+    return {first.vertices + second.vertices, first.triangles + second.triangles, first.lines + second.lines};
+}
 
 // The library reads from a stream: this one reads the text in place, without a copy.
 struct TextBuffer : std::streambuf {
@@ -301,7 +371,7 @@ struct ObjBuilder {
 
 Mesh readObj(std::string_view text, const fs::path& path)
 {
-    const ObjCounts counts = ObjScan(text, path).run();
+    const ObjCounts counts = scanObj(text, path);
     checkBudget(path, counts.vertices, counts.triangles);
     ObjBuilder builder(path, counts.triangles);
     builder.positions.reserve(3 * counts.vertices);
