@@ -174,7 +174,10 @@ def check_ready(system):
 
 def check_picture(system, reference, what):
     shot = system.picture(what, reference.size())
-    check_image(shot, reference, f"{what} vs headless render")
+    try:
+        check_image(shot, reference, f"{what} vs headless render")
+    except Failure as e:  # the show's own lines say why (a decoder's limit, a fallback)
+        raise Failure(f"{e}\nspheremap's journal:\n{system.journal()[-3000:]}") from None
 
 
 def environment_lines(system):
@@ -382,7 +385,7 @@ def main():
     except (Failure, subprocess.CalledProcessError, OSError, ValueError) as e:
         if agent and agent.sock:
             try:
-                print("vm: guest journal tail:\n" + agent.sh("journalctl -b --no-pager -o short-monotonic | tail -60",
+                print("vm: guest journal tail:\n" + agent.sh("journalctl -b --no-pager -o short-monotonic | grep -v qemu-ga | tail -60",
                                                              timeout=30, check=False)[1])
             except (Failure, OSError):
                 pass
