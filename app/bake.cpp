@@ -1,18 +1,17 @@
-// Worlds (app/worlds.cpp) baked into sphere maps, the blur over directions and the
-// roughness mask. Everything is a pure function of its arguments: the same bytes on every run.
+// Worlds (app/worlds.cpp) baked into sphere maps, their rough layers (the reflection lobe
+// of app/convert.hpp) and the roughness mask. Everything is a pure function of its
+// arguments: the same bytes on every run and for every thread count.
 #include "bake.hpp"
 
 #include <algorithm>
 #include <array>
-#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <numbers>
 #include <stdexcept>
-#include <thread>
 #include <vector>
 
-#include "parallel_rows.hpp"
+#include "convert.hpp"
 #include "sphere_map.hpp"
 
 namespace spheremap {
@@ -34,13 +33,6 @@ float srgbDecode(float encoded)
     return encoded <= 0.04045f ? encoded / 12.92f : std::pow((encoded + 0.055f) / 1.055f, 2.4f);
 }
 
-std::array<float, 256> srgbDecodeTable()
-{
-    std::array<float, 256> table{};
-    for (int i = 0; i < 256; ++i) table[i] = srgbDecode(float(i) / 255.0f);
-    return table;
-}
-
 void storeLinear(Image& image, int x, int y, glm::vec3 linear)
 {
     std::uint8_t* p = image.pixel(x, y);
@@ -48,14 +40,75 @@ void storeLinear(Image& image, int x, int y, glm::vec3 linear)
     p[3] = 255;
 }
 
-int defaultThreads() { return std::clamp(int(std::thread::hardware_concurrency()), 2, 8); }
+// ---- environments for the rough layer -------------------------------------------------
 
-float angleBetween(glm::vec3 a, glm::vec3 b) { return std::acos(std::clamp(glm::dot(a, b), -1.0f, 1.0f)); }
+// A described world as an environment: the mean of kWorldTaps x kWorldTaps directions
+// across the footprint, so thin strip lights are not missed between the lobe's samples.
+class WorldEnvironment final : public Environment {
+public:
+    explicit WorldEnvironment(const World& world) : world_(world) {}
 
-// ---- blur ---------------------------------------------------------------------------
+    glm::vec3 radiance(glm::vec3 d, float angle) const override
+    {
+        constexpr int kWorldTaps = 4;
+        const glm::vec3 helper = std::abs(d.y) < 0.9f ? glm::vec3(0.0f, 1.0f, 0.0f) : glm::vec3(1.0f, 0.0f, 0.0f);
+        const glm::vec3 u = glm::normalize(glm::cross(d, helper)), v = glm::cross(d, u);
+        glm::vec3 sum(0.0f);
+        for (int j = 0; j < kWorldTaps; ++j)
+            for (int i = 0; i < kWorldTaps; ++i) {
+                const float a = angle * ((float(i) + 0.5f) / kWorldTaps - 0.5f);
+                const float b = angle * ((float(j) + 0.5f) / kWorldTaps - 0.5f);
+                sum += world_(glm::normalize(d + a * u + b * v));
+            }
+        return sum / float(kWorldTaps * kWorldTaps);
+    }
 
-constexpr int kBlurWorkingSize = 128;  // the input is box-averaged down to this first
-constexpr int kBlurTile = 8;           // working texels per tile side, for culling
+private:
+    const World& world_;
+};
+
+// A sphere map image (sRGB, rows bottom-up) as an environment, in linear light: a texel of
+// an N-texel map spans about 4 / N radians (16 sr per unit of st area), so a footprint
+// `angle` across is read from the mip level where a texel is that wide.
+class SphereMapEnvironment final : public Environment {
+public:
+    explicit SphereMapEnvironment(const Image& map) : pyramid_(linearImage(map)) {}
+
+    glm::vec3 radiance(glm::vec3 d, float angle) const override
+    {
+        const glm::vec2 st = sphereMapUV(d);
+        const float texels = float(std::min(pyramid_.width(), pyramid_.height())) / 4.0f;
+        return pyramid_.sample(st.x, st.y, std::log2(std::max(angle * texels, 1.0f)), false);
+    }
+
+private:
+    static FloatImage linearImage(const Image& map)
+    {
+        std::array<float, 256> decode{};
+        for (int i = 0; i < 256; ++i) decode[std::size_t(i)] = srgbDecode(float(i) / 255.0f);
+        FloatImage image;
+        image.width = map.width, image.height = map.height;
+        image.rgb.resize(std::size_t(map.width) * map.height * 3);
+        for (int y = 0; y < map.height; ++y)
+            for (int x = 0; x < map.width; ++x)
+                for (int c = 0; c < 3; ++c)
+                    image.rgb[(std::size_t(y) * map.width + x) * 3 + c] = decode[map.pixel(x, y)[c]];
+        return image;
+    }
+
+    Pyramid pyramid_;
+};
+
+Image roughLayer(const Environment& environment, float roughnessDegrees, int size, int threads)
+{
+    if (size <= 0 || !(roughnessDegrees > 0.0f))
+        throw std::invalid_argument("rough layer: needs a positive roughness and a positive size");
+    ConvertOptions options;
+    options.size = size;
+    options.roughnessDegrees = roughnessDegrees;
+    options.threads = threads;
+    return encodeMap(renderRoughMap(environment, options), false, 0.0f);
+}
 
 // The part of a texel inside the disc: its solid angle and the centroid (in st) of that part.
 struct DiscPart {
@@ -92,131 +145,6 @@ DiscPart texelDiscPart(int x, int y, int size)
     return {full * float(inside) / float(n * n), sum / float(inside)};
 }
 
-// The input as weighted directions, grouped in tiles of nearby texels. Each tile has a
-// bounding cone so a whole tile out of the kernel's reach is skipped with one test, and is
-// padded with weightless samples to a whole number of lanes so the inner loop has no tail.
-constexpr int kLanes = 8;
-
-struct BlurSamples {
-    std::vector<float> x, y, z, weight;  // direction and solid angle
-    std::vector<float> r, g, b;          // linear colour
-    struct Tile {
-        int begin, end;
-        glm::vec3 axis;
-        float angularRadius;
-    };
-    std::vector<Tile> tiles;
-
-    void add(glm::vec3 d, float w, glm::vec3 c)
-    {
-        x.push_back(d.x), y.push_back(d.y), z.push_back(d.z), weight.push_back(w);
-        r.push_back(c.r), g.push_back(c.g), b.push_back(c.b);
-    }
-};
-
-BlurSamples blurSamples(const Image& map)
-{
-    const int w = std::min({kBlurWorkingSize, map.width, map.height});
-    const auto decode = srgbDecodeTable();
-    // Box average in linear light of the input texels whose centres lie inside the disc.
-    std::vector<glm::vec3> sum(std::size_t(w) * w, glm::vec3(0.0f));
-    std::vector<int> count(std::size_t(w) * w, 0);
-    for (int iy = 0; iy < map.height; ++iy)
-        for (int ix = 0; ix < map.width; ++ix) {
-            const glm::vec2 st((float(ix) + 0.5f) / float(map.width), (float(iy) + 0.5f) / float(map.height));
-            if (!insideDisc(st)) continue;
-            const std::size_t k = std::size_t(iy * w / map.height) * w + ix * w / map.width;
-            const std::uint8_t* p = map.pixel(ix, iy);
-            sum[k] += glm::vec3(decode[p[0]], decode[p[1]], decode[p[2]]);
-            ++count[k];
-        }
-
-    BlurSamples s;
-    for (int ty = 0; ty < w; ty += kBlurTile)
-        for (int tx = 0; tx < w; tx += kBlurTile) {
-            const int begin = int(s.x.size());
-            glm::vec3 axis(0.0f);
-            for (int y = ty; y < std::min(ty + kBlurTile, w); ++y)
-                for (int x = tx; x < std::min(tx + kBlurTile, w); ++x) {
-                    const std::size_t k = std::size_t(y) * w + x;
-                    const DiscPart part = texelDiscPart(x, y, w);
-                    // A sliver of rim with no input texel centre in it: negligible, dropped.
-                    if (count[k] == 0 || part.solidAngle <= 0.0f) continue;
-                    const glm::vec3 d = sphereMapDirection(part.centroid);
-                    s.add(d, part.solidAngle, sum[k] / float(count[k]));
-                    axis += d;
-                }
-            const int real = int(s.x.size());
-            if (real == begin) continue;
-            // Rim tiles can span nearly opposite directions: then the cone is everything.
-            const float len = glm::length(axis);
-            BlurSamples::Tile tile{begin, 0, glm::vec3(0.0f, 0.0f, 1.0f), std::numbers::pi_v<float>};
-            if (len > 1e-3f) {
-                tile.axis = axis / len;
-                tile.angularRadius = 0.0f;
-                for (int i = begin; i < real; ++i) {
-                    const float a = angleBetween(tile.axis, {s.x[i], s.y[i], s.z[i]});
-                    tile.angularRadius = std::max(tile.angularRadius, a);
-                }
-            }
-            while ((s.x.size() - begin) % kLanes != 0) s.add(glm::vec3(0.0f), 0.0f, glm::vec3(0.0f));
-            tile.end = int(s.x.size());
-            s.tiles.push_back(tile);
-        }
-    return s;
-}
-
-// The blur kernel: ((cos t - c0) / (1 - c0))^8 inside the cone cos t > c0, 0 outside. It is
-// smooth (its first 7 derivatives vanish at the edge), needs no exp, and with 1 - c0 =
-// 4 radius^2 it follows exp(-(t / radius)^2) closely: (1 - x / 8)^8 ~ exp(-x).
-struct Kernel {
-    float cosEdge, invSpan;
-    std::vector<float> tileCosReach;  // per tile: below this cosine the tile is out of reach
-
-    Kernel(float radius, const BlurSamples& s)
-    {
-        cosEdge = std::max(-1.0f, 1.0f - 4.0f * radius * radius);
-        invSpan = 1.0f / (1.0f - cosEdge);
-        const float reach = std::acos(cosEdge);
-        for (const auto& t : s.tiles) {
-            const float a = reach + t.angularRadius;
-            tileCosReach.push_back(a >= std::numbers::pi_v<float> ? -2.0f : std::cos(a));
-        }
-    }
-};
-
-// The blurred colour in direction d: the kernel- and solid-angle-weighted mean. Lanes are
-// summed in a fixed order, so every thread count gives the same bits.
-glm::vec3 blurAt(glm::vec3 d, const BlurSamples& s, const Kernel& k)
-{
-    std::array<float, kLanes> r{}, g{}, b{}, total{};
-    for (std::size_t t = 0; t < s.tiles.size(); ++t) {
-        const auto& tile = s.tiles[t];
-        if (glm::dot(d, tile.axis) < k.tileCosReach[t]) continue;
-        for (int i = tile.begin; i < tile.end; i += kLanes)
-            for (int j = 0; j < kLanes; ++j) {
-                const int n = i + j;
-                const float c = d.x * s.x[n] + d.y * s.y[n] + d.z * s.z[n];
-                const float u = std::max(0.0f, c - k.cosEdge) * k.invSpan;
-                const float u2 = u * u, u4 = u2 * u2;
-                const float w = u4 * u4 * s.weight[n];
-                r[j] += w * s.r[n], g[j] += w * s.g[n], b[j] += w * s.b[n], total[j] += w;
-            }
-    }
-    glm::vec3 sum(0.0f);
-    float weight = 0.0f;
-    for (int j = 0; j < kLanes; ++j) sum += glm::vec3(r[j], g[j], b[j]), weight += total[j];
-    if (weight > 0.0f) return sum / weight;
-    // A radius smaller than a working texel: take the nearest sample instead.
-    std::size_t best = 0;
-    float bestCos = -2.0f;
-    for (std::size_t n = 0; n < s.x.size(); ++n) {
-        const float c = d.x * s.x[n] + d.y * s.y[n] + d.z * s.z[n];
-        if (s.weight[n] > 0.0f && c > bestCos) best = n, bestCos = c;
-    }
-    return {s.r[best], s.g[best], s.b[best]};
-}
-
 // ---- mask ---------------------------------------------------------------------------
 
 constexpr float kMaskBand = 0.12f;  // half-width of the soft edge, in pattern units
@@ -248,21 +176,15 @@ Image bakeSphereMap(const World& world, int size, int supersample)
 
 float sphereMapTexelSolidAngle(int x, int y, int size) { return texelDiscPart(x, y, size).solidAngle; }
 
-Image blurSphereMap(const Image& sphereMap, float radiusRadians, int outputSize, int threads)
+Image bakeRoughMap(const World& world, float roughnessDegrees, int size, int threads)
 {
-    if (sphereMap.empty() || outputSize <= 0 || !(radiusRadians > 0.0f))
-        throw std::invalid_argument("blurSphereMap: needs an image, a positive radius and a positive size");
-    const BlurSamples samples = blurSamples(sphereMap);
-    const Kernel kernel(radiusRadians, samples);
-    const glm::vec3 back = blurAt({0.0f, 0.0f, -1.0f}, samples, kernel);
-    Image out(outputSize, outputSize);
-    forEachRow(outputSize, threads > 0 ? threads : defaultThreads(), [&](int y) {
-        for (int x = 0; x < outputSize; ++x) {
-            const glm::vec2 st((float(x) + 0.5f) / float(outputSize), (float(y) + 0.5f) / float(outputSize));
-            storeLinear(out, x, y, insideDisc(st) ? blurAt(sphereMapDirection(st), samples, kernel) : back);
-        }
-    });
-    return out;
+    return roughLayer(WorldEnvironment(world), roughnessDegrees, size, threads);
+}
+
+Image roughFromSphereMap(const Image& sphereMap, float roughnessDegrees, int size, int threads)
+{
+    if (sphereMap.empty()) throw std::invalid_argument("roughFromSphereMap: needs an image");
+    return roughLayer(SphereMapEnvironment(sphereMap), roughnessDegrees, size, threads);
 }
 
 float maskPattern(glm::vec2 uv)
@@ -294,24 +216,23 @@ Image bakeMask(int size)
 
 std::vector<BakedAsset> bakeDefaultAssets()
 {
-    // Sharp maps at 512, their rough layers blurred over `radius` radians at 256.
+    // Sharp maps at 512; their rough layers at 256, the lobe's width in degrees (sigma).
     struct Spec {
         const char* name;
         World (*world)();
-        float radius;
+        float roughnessDegrees;
     };
     constexpr std::array<Spec, 4> kSpecs{{
-        {"lights", lightsWorld, 0.25f},
-        {"matte", matteWorld, 0.3f},
-        {"silver", silverWorld, 0.2f},
-        {"mountain", mountainWorld, 0.25f},
+        {"lights", lightsWorld, kDefaultRoughness.lights},
+        {"matte", matteWorld, kDefaultRoughness.matte},
+        {"silver", silverWorld, kDefaultRoughness.silver},
+        {"mountain", mountainWorld, kDefaultRoughness.mountain},
     }};
     std::vector<BakedAsset> assets;
     for (const Spec& spec : kSpecs) {
-        Image sharp = bakeSphereMap(spec.world(), 512);
-        Image blurred = blurSphereMap(sharp, spec.radius, 256);
-        assets.push_back({std::string(spec.name) + ".png", std::move(sharp)});
-        assets.push_back({std::string(spec.name) + "-blurred.png", std::move(blurred)});
+        const World world = spec.world();
+        assets.push_back({std::string(spec.name) + ".png", bakeSphereMap(world, 512)});
+        assets.push_back({std::string(spec.name) + "-blurred.png", bakeRoughMap(world, spec.roughnessDegrees, 256)});
     }
     assets.push_back({"mask.png", bakeMask(256)});
     return assets;

@@ -1,6 +1,6 @@
 // The default assets: procedural worlds rendered into true sphere maps (the picture a
-// mirror ball shows of the world, seen from the stationary camera), blurred layers made
-// by a blur over directions on the sphere, and the roughness mask. `spheremap bake`
+// mirror ball shows of the world, seen from the stationary camera), rough ("blurred")
+// layers made with the reflection lobe `spheremap convert` uses, and the roughness mask. `spheremap bake`
 // writes them to assets/; the same code makes the small built-in fallback environment.
 #pragma once
 
@@ -28,11 +28,22 @@ World fallbackWorld();  // the built-in environment: a plain sky-over-ground gra
 // Texels outside the disc get the colour of the -z direction (the rim's direction).
 Image bakeSphereMap(const World& world, int size, int supersample = 2);
 
-// Blur over directions: each output texel is the average of the input sphere map over a
-// cone-like lobe (angular radius ~ `radiusRadians`) around its direction, weighted by
-// solid angle. Works on any sphere map image, in linear light. `threads` = 0 picks 2..8
-// by the machine; the result is identical for every thread count.
-Image blurSphereMap(const Image& sphereMap, float radiusRadians, int outputSize, int threads = 0);
+// The rough layer: the world convolved, in linear light, with the normalised reflection
+// lobe exp((cos a - 1) / sigma^2), sigma = `roughnessDegrees` (renderRoughMap in
+// app/convert.hpp, the code `spheremap convert` uses), as a size x size sphere map.
+// `threads` = 0 picks by the machine; the result is identical for every thread count.
+Image bakeRoughMap(const World& world, float roughnessDegrees, int size, int threads = 0);
+
+// The same lobe over a sphere map image itself (sRGB, decoded to linear light first): the
+// rough layer of a map given without one.
+Image roughFromSphereMap(const Image& sphereMap, float roughnessDegrees, int size, int threads = 0);
+
+// The default assets' lobe widths, degrees: chosen so each rough layer keeps the look the
+// earlier fixed blur gave it (matte very rough, silver mild).
+struct DefaultRoughness {
+    float lights, matte, silver, mountain;
+};
+inline constexpr DefaultRoughness kDefaultRoughness{10.0f, 14.0f, 8.0f, 9.0f};
 
 // Solid angle (steradians) of the part of texel (x, y) of a size x size sphere map that lies
 // inside the disc: the blur's weights. The map spends solid angle uniformly, 16 sr per

@@ -22,9 +22,10 @@ bool hasDefaultMaps(const std::filesystem::path& folder)
     return !folder.empty() && std::filesystem::exists(folder / "lights.png", error);
 }
 
-// A map made on the spot from the sharp layer: a blur over directions, kept small so
-// it stays quick on a weak CPU (blurred maps carry little detail anyway).
-Image blurredFrom(const Image& sharp) { return blurSphereMap(sharp, 0.25f, 64); }
+// A rough layer made on the spot from the sharp one with the lobe the baked and converted
+// maps use (10 degrees, the default assets' usual width), kept at 64^2 so it stays quick
+// on a weak CPU (a rough layer carries little detail anyway).
+Image blurredFrom(const Image& sharp) { return roughFromSphereMap(sharp, 10.0f, 64); }
 
 // One line per bad file; a missing image module is said once, as every image falls back.
 void reportFallback(const Warn& warn, const InputError& error, const std::string& instead)

@@ -1,6 +1,6 @@
 // The baker: worlds land on the texels whose direction they describe, the rim and corners
-// carry the -z colour, the blur works over directions (not over the 2D image), the mask
-// tiles, and everything is deterministic.
+// carry the -z colour, the rough layer is a lobe over directions (not a blur of the 2D
+// image), the mask tiles, and everything is deterministic.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -155,69 +155,114 @@ TEST(SolidAngle, DensityMatchesTheMapping)
     EXPECT_FLOAT_EQ(sphereMapTexelSolidAngle(size / 2, size / 2, size) * size * size, 16.0f);
 }
 
-TEST(BlurSphereMap, ConstantStaysConstant)
+TEST(RoughLayer, ConstantStaysConstant)
 {
-    const Image map = bakeSphereMap([](glm::vec3) { return glm::vec3(0.3f, 0.5f, 0.7f); }, 64);
-    const Image blurred = blurSphereMap(map, 0.3f, 64);
-    ASSERT_EQ(blurred.width, 64);
-    for (int y = 0; y < 64; ++y)
-        for (int x = 0; x < 64; ++x)
-            for (int c = 0; c < 4; ++c)
-                ASSERT_NEAR(blurred.pixel(x, y)[c], map.pixel(x, y)[c], 1) << x << "," << y << " ch " << c;
+    const glm::vec3 colour(0.3f, 0.5f, 0.7f);
+    const Image map = bakeSphereMap([&](glm::vec3) { return colour; }, 64);
+    for (const Image& rough : {bakeRoughMap([&](glm::vec3) { return colour; }, 14.0f, 64), roughFromSphereMap(map, 14.0f, 64)}) {
+        ASSERT_EQ(rough.width, 64);
+        for (int y = 0; y < 64; ++y)
+            for (int x = 0; x < 64; ++x)
+                for (int c = 0; c < 4; ++c)
+                    ASSERT_NEAR(rough.pixel(x, y)[c], map.pixel(x, y)[c], 1) << x << "," << y << " ch " << c;
+    }
 }
 
-// A light at +x blurs into the same profile whichever way one leaves it: up, down, towards
-// the viewer (the map's centre) or away (its rim, where a 2D blur would be squeezed).
-TEST(BlurSphereMap, SpreadsOverTheRadiusAlikeInEveryDirection)
+// A light at +x spreads into the same profile whichever way one leaves it: up, down,
+// towards the viewer (the map's centre) or away (its rim, where a 2D blur would be
+// squeezed), and falls to exp(-1/2) of its peak at sigma, as the lobe exp((cos a - 1) /
+// sigma^2) does. From the world and from its baked sphere map alike.
+TEST(RoughLayer, SpreadsOverSigmaAlikeInEveryDirection)
 {
-    constexpr float radius = 0.25f;
+    constexpr float sigma = 0.25f;  // radians
     const glm::vec3 light(1, 0, 0);
-    const Image blurred = blurSphereMap(bakeSphereMap(spotWorld(light, 0.1f), 256), radius, 128);
-    const float peak = linearAt(blurred, light).x;
-    ASSERT_GT(peak, 0.05f);
-    for (float angle : {0.1f, 0.2f, 0.3f, 0.4f}) {
-        const float up = linearAt(blurred, rotated(light, {0, 1, 0}, angle)).x;
-        for (glm::vec3 towards : {glm::vec3(0, -1, 0), glm::vec3(0, 0, 1), glm::vec3(0, 0, -1)})
-            EXPECT_NEAR(linearAt(blurred, rotated(light, towards, angle)).x, up, 0.025f * peak + 0.001f)
-                << "angle " << angle << " towards " << towards.x << "," << towards.y << "," << towards.z;
+    const World world = spotWorld(light, 0.05f);
+    const Image fromWorld = bakeRoughMap(world, glm::degrees(sigma), 128);
+    const Image fromMap = roughFromSphereMap(bakeSphereMap(world, 256), glm::degrees(sigma), 128);
+    for (const Image* rough : {&fromWorld, &fromMap}) {
+        SCOPED_TRACE(rough == &fromWorld ? "from the world" : "from the sphere map");
+        const float peak = linearAt(*rough, light).x;
+        ASSERT_GT(peak, 0.01f);
+        for (float angle : {0.1f, 0.2f, 0.3f, 0.4f}) {
+            const float up = linearAt(*rough, rotated(light, {0, 1, 0}, angle)).x;
+            for (glm::vec3 towards : {glm::vec3(0, -1, 0), glm::vec3(0, 0, 1), glm::vec3(0, 0, -1)})
+                EXPECT_NEAR(linearAt(*rough, rotated(light, towards, angle)).x, up, 0.03f * peak + 0.001f)
+                    << "angle " << angle << " towards " << towards.x << "," << towards.y << "," << towards.z;
+        }
+        const float atSigma = linearAt(*rough, rotated(light, {0, 1, 0}, sigma)).x / peak;
+        EXPECT_GT(atSigma, 0.55f);  // exp(-1/2) = 0.61 for a point light, a little more for a disc
+        EXPECT_LT(atSigma, 0.70f);
+        EXPECT_LT(linearAt(*rough, rotated(light, {0, 0, -1}, 3 * sigma)).x, 0.02f * peak);
+        EXPECT_LT(linearAt(*rough, {0, 0, 1}).x, 0.005f * peak + 0.001f);
     }
-    const float atRadius = linearAt(blurred, rotated(light, {0, 1, 0}, radius)).x / peak;
-    EXPECT_GT(atRadius, 0.3f);  // exp(-1) for a point light, a little more for a disc
-    EXPECT_LT(atRadius, 0.55f);
-    EXPECT_LT(linearAt(blurred, rotated(light, {0, 0, -1}, 3 * radius)).x, 0.02f * peak);
-    EXPECT_LT(linearAt(blurred, {0, 0, 1}).x, 0.005f);
 }
 
 // A light just behind the object (near -z, off to the +x side) shows as a sliver at the
 // right rim. Over directions it is also close to the left rim, two map widths away in 2D.
-TEST(BlurSphereMap, WrapsAcrossTheBack)
+TEST(RoughLayer, WrapsAcrossTheBack)
 {
     constexpr int size = 128;
     const glm::vec3 light = rotated({0, 0, -1}, {1, 0, 0}, 0.35f);
-    const Image blurred = blurSphereMap(bakeSphereMap(spotWorld(light, 0.15f), 256), 0.4f, size);
+    const Image rough = roughFromSphereMap(bakeSphereMap(spotWorld(light, 0.15f), 256), glm::degrees(0.3f), size);
     const int mid = size / 2;
     ASSERT_TRUE(insideDisc(texelCentre(0, mid, size)));
     ASSERT_TRUE(insideDisc(texelCentre(mid, size - 1, size)));
-    const float right = linearAt(blurred, size - 1, mid).x;
-    const float left = linearAt(blurred, 0, mid).x;
-    const float top = linearAt(blurred, mid, size - 1).x;
-    const float bottom = linearAt(blurred, mid, 0).x;
-    const float plusX = linearAt(blurred, glm::vec3(1, 0, 0)).x;  // near the sliver in 2D, far in 3D
+    const float right = linearAt(rough, size - 1, mid).x;
+    const float left = linearAt(rough, 0, mid).x;
+    const float top = linearAt(rough, mid, size - 1).x;
+    const float bottom = linearAt(rough, mid, 0).x;
+    const float plusX = linearAt(rough, glm::vec3(1, 0, 0)).x;  // near the sliver in 2D, far in 3D
     EXPECT_GT(right, 0.02f);
     EXPECT_GT(left, 0.008f);
     EXPECT_GT(left, 10 * plusX + 0.002f);
     EXPECT_GT(top, left);
     EXPECT_NEAR(top, bottom, 0.02f * right + 0.001f);
-    EXPECT_GT(linearAt(blurred, 0, 0).x, left);  // corners: the blurred -z colour
+    EXPECT_GT(linearAt(rough, 0, 0).x, left);  // corners: the rough layer's -z colour
 }
 
-TEST(BlurSphereMap, SameBytesForAnyThreadCount)
+// The baked rough layer (from the world) and the one made at load time (from the baked
+// sharp map) are the same convolution: for worlds within 0..1, which the 8-bit sharp map
+// holds unclipped, they agree within a few levels away from the back direction (the sharp
+// map has only its thin rim for that; within ~37 degrees of -z they may differ more).
+// (The default worlds' lights and sun go above 1: baked from the world, their rough layers
+// keep that energy.)
+TEST(RoughLayer, FromTheMapMatchesFromTheWorld)
 {
+    const World directions = [](glm::vec3 d) { return d * 0.5f + 0.5f; };
+    for (const World& world : {directions, matteWorld()}) {
+        const Image fromWorld = bakeRoughMap(world, 10.0f, 64);
+        const Image fromMap = roughFromSphereMap(bakeSphereMap(world, 256), 10.0f, 64);
+        double sum = 0;
+        int worst = 0, count = 0;
+        for (int y = 0; y < 64; ++y)
+            for (int x = 0; x < 64; ++x)
+                for (int c = 0; c < 3; ++c) {
+                    if (glm::length(texelCentre(x, y, 64) * 2.0f - 1.0f) > 0.95f) continue;
+                    const int d = std::abs(int(fromWorld.pixel(x, y)[c]) - int(fromMap.pixel(x, y)[c]));
+                    sum += d, worst = std::max(worst, d), ++count;
+                }
+        ASSERT_GT(count, 64 * 64);
+        EXPECT_LT(sum / count, 0.3);
+        EXPECT_LE(worst, 2);
+    }
+}
+
+TEST(RoughLayer, SameBytesForAnyThreadCount)
+{
+    const Image one = bakeRoughMap(lightsWorld(), 10.0f, 64, 1);
+    EXPECT_EQ(one.rgba, bakeRoughMap(lightsWorld(), 10.0f, 64, 2).rgba);
+    EXPECT_EQ(one.rgba, bakeRoughMap(lightsWorld(), 10.0f, 64, 7).rgba);
+    EXPECT_EQ(one.rgba, bakeRoughMap(lightsWorld(), 10.0f, 64).rgba);
     const Image map = bakeSphereMap(lightsWorld(), 128);
-    const Image one = blurSphereMap(map, 0.3f, 64, 1);
-    EXPECT_EQ(one.rgba, blurSphereMap(map, 0.3f, 64, 2).rgba);
-    EXPECT_EQ(one.rgba, blurSphereMap(map, 0.3f, 64, 7).rgba);
-    EXPECT_EQ(one.rgba, blurSphereMap(map, 0.3f, 64).rgba);
+    const Image fromMap = roughFromSphereMap(map, 10.0f, 64, 1);
+    EXPECT_EQ(fromMap.rgba, roughFromSphereMap(map, 10.0f, 64, 3).rgba);
+}
+
+TEST(RoughLayer, RefusesNonsense)
+{
+    EXPECT_THROW(bakeRoughMap(lightsWorld(), 0.0f, 64), std::invalid_argument);
+    EXPECT_THROW(bakeRoughMap(lightsWorld(), 10.0f, 0), std::invalid_argument);
+    EXPECT_THROW(roughFromSphereMap(Image{}, 10.0f, 64), std::invalid_argument);
 }
 
 TEST(BakeMask, TilesAndHasDarkAndBrightRegions)
