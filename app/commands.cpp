@@ -269,6 +269,8 @@ int runCommandLine(int argc, char** argv, const Platform& platform)
     std::string bakeOutput = "assets";
     CLI::App* bakeCommand = app.add_subcommand("bake", "Regenerate the default assets (deterministic)");
     bakeCommand->add_option("-o,--output", bakeOutput, "Folder to write them to");
+    std::string testPanoramaPath;  // the generated HDR panorama instead (app/convert_bench.cpp)
+    bakeCommand->add_option("--test-panorama", testPanoramaPath, "Write the generated 2048x1024 HDR test panorama to this .hdr, .exr or .png (a tone-mapped 512x256 preview) instead");
 
     ConvertRequest convertRequest;  // app/convert_command.cpp
     CLI::App* convertCommand = app.add_subcommand("convert", "Panorama, HDR, cube faces or mirror-ball photo to a sphere map and its rough layer");
@@ -302,6 +304,7 @@ int runCommandLine(int argc, char** argv, const Platform& platform)
             throw InputError("--seconds " + std::string(argvValue(argc, argv, "--seconds")) +
                              ": expected a number of seconds above 0 and at most 86400");
         if (*renderCommand) return render(overrides, r, openDisplay);
+        if (*bakeCommand && !testPanoramaPath.empty()) return writeTestPanorama(testPanoramaPath, 2048, 1024), 0;
         if (*bakeCommand) return bake(bakeOutput);
         if (*checkCommand) return runCheck(checkConfig, platform.openInputs, std::cout);
         if (*convertCommand) return runConvert(convertRequest);

@@ -128,6 +128,8 @@ float autoExposureEV(const LinearMap& sharp);
 // The tone curve for HDR after exposure: Narkowicz's fit of the ACES filmic curve per
 // channel, f(x) = x(2.51x + 0.03) / (x(2.43x + 0.59) + 0.14), clamped to [0, 1]; then sRGB.
 float toneCurve(float x);
+// The sRGB encode (IEC 61966-2-1) of linear light, clamped to [0, 1].
+float encodeSrgb(float linear);
 // Linear map to 8-bit sRGB: HDR through exposure and the tone curve, LDR encoded unchanged.
 Image encodeMap(const LinearMap& map, bool hdr, float exposureEV);
 
@@ -168,6 +170,12 @@ struct ConvertRequest {
 };
 void addConvertOptions(CLI::App& command, ConvertRequest& request);
 int runConvert(const ConvertRequest& request);
+// The generated HDR test panorama (equirectangular): a sky, a sun 10^4 times as bright,
+// coloured blocks on the horizon and a fine checkered ground; the bench's and the README's.
+FloatImage testPanorama(int width, int height);
+// Writes testPanorama(width, height): HDR/EXR as is; PNG a preview, a quarter of the side,
+// through the tone curve.
+void writeTestPanorama(const std::filesystem::path& path, int width, int height);
 // The bench case: a generated 4096x2048 HDR panorama to 1024^2 sharp + rough PNGs; prints
 // "first-frame" and "median-ms" (the whole conversion, from reading to written files).
 int benchConvertCase();

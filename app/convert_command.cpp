@@ -189,7 +189,10 @@ void addConvertOptions(CLI::App& command, ConvertRequest& r)
         ->check(CLI::Range(0.5, 90.0));
     command.add_option("--exposure", r.exposure, "HDR: EV (stops) or auto (log-average luminance to 0.18)");
     command.add_option("--layout", r.layout, "auto, equirect, cross, strip, faces or ball");
-    command.add_option("--ball", r.ball, "Mirror ball: X,Y,R of its circle in photo pixels");
+    command.add_option("--ball", r.ball,
+                       "Mirror ball: X,Y,R of its circle in photo pixels. The photo is taken as orthographic: a camera "
+                       "at distance D from a ball of radius r bends directions by up to asin(r/D) at the rim (2.9 deg "
+                       "for a 10 cm ball from 1 m); use a long lens from afar");
 }
 
 int runConvert(const ConvertRequest& request)

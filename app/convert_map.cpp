@@ -158,12 +158,6 @@ private:
     std::vector<glm::vec3> texels_;
 };
 
-float srgbEncode(float linear)
-{
-    const float c = std::clamp(linear, 0.0f, 1.0f);
-    return c <= 0.0031308f ? 12.92f * c : 1.055f * std::pow(c, 1.0f / 2.4f) - 0.055f;
-}
-
 float luminance(glm::vec3 c) { return 0.2126f * c.r + 0.7152f * c.g + 0.0722f * c.b; }
 
 }  // namespace
@@ -242,6 +236,12 @@ float autoExposureEV(const LinearMap& sharp)
     return float(std::log2(0.18 / std::exp(sum / double(count))));
 }
 
+float encodeSrgb(float linear)
+{
+    const float c = std::clamp(linear, 0.0f, 1.0f);
+    return c <= 0.0031308f ? 12.92f * c : 1.055f * std::pow(c, 1.0f / 2.4f) - 0.055f;
+}
+
 float toneCurve(float x)
 {
     x = std::max(x, 0.0f);
@@ -252,14 +252,15 @@ Image encodeMap(const LinearMap& map, bool hdr, float exposureEV)
 {
     const float scale = std::exp2(exposureEV);
     Image image(map.size, map.size);
-    for (int y = 0; y < map.size; ++y)
+    forEachRow(map.size, 0, [&](int y) {  // ~75 ms of one core per 1024^2 map
         for (int x = 0; x < map.size; ++x) {
             const glm::vec3 c = map.at(x, y);
             std::uint8_t* p = image.pixel(x, y);
             for (int k = 0; k < 3; ++k)
-                p[k] = std::uint8_t(std::lround(255.0f * srgbEncode(hdr ? toneCurve(c[k] * scale) : c[k])));
+                p[k] = std::uint8_t(std::lround(255.0f * encodeSrgb(hdr ? toneCurve(c[k] * scale) : c[k])));
             p[3] = 255;
         }
+    });
     return image;
 }
 

@@ -7,6 +7,7 @@
 
 #include "convert.hpp"
 #include "errors.hpp"
+#include "parallel_rows.hpp"
 #include "sphere_map.hpp"
 
 namespace spheremap {
@@ -23,7 +24,8 @@ FloatImage halve(const FloatImage& image)
     out.height = std::max(1, (image.height + 1) / 2);
     out.hdr = image.hdr;
     out.rgb.resize(std::size_t(out.width) * out.height * 3);
-    for (int y = 0; y < out.height; ++y)
+    // Rows side by side: halving a 4096x2048 base is ~150 ms of one core.
+    forEachRow(out.height, 0, [&](int y) {
         for (int x = 0; x < out.width; ++x) {
             const int x0 = std::min(2 * x, image.width - 1), x1 = std::min(2 * x + 1, image.width - 1);
             const int y0 = std::min(2 * y, image.height - 1), y1 = std::min(2 * y + 1, image.height - 1);
@@ -31,6 +33,7 @@ FloatImage halve(const FloatImage& image)
             float* p = &out.rgb[(std::size_t(y) * out.width + x) * 3];
             p[0] = mean.r, p[1] = mean.g, p[2] = mean.b;
         }
+    });
     return out;
 }
 
