@@ -2,6 +2,7 @@
 // one clear line (exit status 2) for each bad input.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -161,3 +162,30 @@ TEST_F(ConvertCommand, NonFiniteAndNegativeValuesAreCounted)
 }
 
 }  // namespace
+
+// `spheremap bake --test-panorama`: the generated HDR panorama the bench and the README
+// pictures convert, as a 2:1 float image with its 10^4 sun, and a quarter-size preview.
+TEST_F(ConvertCommand, TestPanoramaForTheReadmePictures)
+{
+    const auto bake = [&](const std::string& file) {
+        const std::string command = std::string(SPHEREMAP_BINARY) + " bake --test-panorama " + at(file) + " >/dev/null";
+        const int status = std::system(command.c_str());
+        return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    };
+    ASSERT_EQ(bake("street.hdr"), 0);
+    const FloatImage panorama = loadFloatImage(at("street.hdr"));
+    ASSERT_EQ(panorama.width, 2048);
+    ASSERT_EQ(panorama.height, 1024);
+    EXPECT_TRUE(panorama.hdr);
+    float brightest = 0;
+    for (float v : panorama.rgb) brightest = std::max(brightest, v);
+    EXPECT_GT(brightest, 1000.0f);  // the sun, not clamped
+    ASSERT_EQ(bake("street.png"), 0);
+    const Image preview = decodeImageFile(at("street.png"));
+    EXPECT_EQ(preview.width, 512);
+    EXPECT_EQ(preview.height, 256);
+    EXPECT_GT(preview.pixel(256, 200)[2], preview.pixel(256, 200)[0]);  // sky above: blue
+    // The same panorama, converted, is what the README shows: converting it works.
+    const Result r = convert(at("street.hdr") + " --size 32 --output " + at("out"));
+    EXPECT_EQ(r.status, 0) << (r.err.empty() ? "" : r.err[0]);
+}
