@@ -12,7 +12,9 @@
 //     panorama's centre) and a cross is the usual unfolded cube seen from inside;
 //   mirror ball: the photo of a ball seen from the camera already is a sphere map of the
 //     camera's world (orthographic approximation), so a direction d is looked up at
-//     sphereMapUV(d) inside the ball's circle.
+//     sphereMapUV(d) inside the ball's circle; with a camera distance D (ball radii), the
+//     ball point that reflects the camera's ray into d is found instead and projected
+//     through the pinhole.
 // --yaw turns the observer to the right, --pitch up: the map centre shows the panorama's
 // direction at longitude yaw, latitude pitch.
 #pragma once
@@ -78,7 +80,9 @@ std::unique_ptr<Environment> equirectEnvironment(FloatImage image);
 std::unique_ptr<Environment> cubeEnvironment(std::array<FloatImage, 6> faces);
 // Cuts the six faces out of a cross or a strip (layout says which).
 std::array<FloatImage, 6> facesFromLayout(const FloatImage& image, PanoramaLayout layout);
-std::unique_ptr<Environment> mirrorBallEnvironment(const FloatImage& photo, BallCircle circle);
+// `distance`: the camera's distance from the ball's centre in ball radii (> 1), for a
+// perspective photo; 0 reads the photo as orthographic (a sphere map as it is).
+std::unique_ptr<Environment> mirrorBallEnvironment(const FloatImage& photo, BallCircle circle, float distance = 0.0f);
 
 // Direction <-> cube face texel, in the conventions above (for tests and the cube source):
 // face index, and (s, t) in [0,1] with t = 0 the top row of the face's file.
@@ -98,6 +102,7 @@ struct ConvertOptions {
     float pitchDegrees = 0.0f;   // ...and latitude
     float roughnessDegrees = 8.0f;  // the lobe's angular width (sigma)
     std::optional<float> exposureEV;  // HDR only; empty: auto
+    float ballDistance = 0.0f;   // mirror ball: camera distance in ball radii; 0: orthographic
     int threads = 0;             // 0: by the machine
     bool confinedDecode = false;  // decode in the confined child (app/decoder.hpp): the kiosk's settings
 };

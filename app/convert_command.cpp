@@ -112,7 +112,7 @@ FloatImage readInput(const fs::path& path, bool confined, long& replaced)
 }
 
 Loaded loadWorld(const std::vector<std::string>& inputs, PanoramaLayout layout, const std::optional<BallCircle>& ball,
-                 bool confined)
+                 float ballDistance, bool confined)
 {
     Loaded loaded;
     long replaced = 0;
@@ -151,7 +151,7 @@ Loaded loadWorld(const std::vector<std::string>& inputs, PanoramaLayout layout, 
             if (circle.centre.x - circle.radius < -0.5f || circle.centre.y - circle.radius < -0.5f ||
                 circle.centre.x + circle.radius > image.width + 0.5f || circle.centre.y + circle.radius > image.height + 0.5f)
                 throw InputError(name + ": the ball's circle (--ball) reaches outside the " + size + " photo; give a centre and radius inside it");
-            loaded.world = mirrorBallEnvironment(image, circle);
+            loaded.world = mirrorBallEnvironment(image, circle, ballDistance);
             break;
         }
         default: loaded.world = cubeEnvironment(facesFromLayout(image, loaded.layout)); break;
@@ -166,7 +166,7 @@ Loaded loadWorld(const std::vector<std::string>& inputs, PanoramaLayout layout, 
 ConvertedLayers convertInputs(const std::vector<std::string>& inputs, PanoramaLayout layout,
                               const std::optional<BallCircle>& ball, const ConvertOptions& options)
 {
-    const Loaded loaded = loadWorld(inputs, layout, ball, options.confinedDecode);
+    const Loaded loaded = loadWorld(inputs, layout, ball, options.ballDistance, options.confinedDecode);
     const LinearMap sharp = renderSharpMap(*loaded.world, options);
     const LinearMap rough = renderRoughMap(*loaded.world, options);
     ConvertedLayers out;
@@ -189,10 +189,11 @@ void addConvertOptions(CLI::App& command, ConvertRequest& r)
         ->check(CLI::Range(0.5, 90.0));
     command.add_option("--exposure", r.exposure, "HDR: EV (stops) or auto (log-average luminance to 0.18)");
     command.add_option("--layout", r.layout, "auto, equirect, cross, strip, faces or ball");
-    command.add_option("--ball", r.ball,
-                       "Mirror ball: X,Y,R of its circle in photo pixels. The photo is taken as orthographic: a camera "
-                       "at distance D from a ball of radius r bends directions by up to asin(r/D) at the rim (2.9 deg "
-                       "for a 10 cm ball from 1 m); use a long lens from afar");
+    command.add_option("--ball", r.ball, "Mirror ball: X,Y,R of its circle in photo pixels");
+    command.add_option("--ball-distance", r.options.ballDistance,
+                       "Mirror ball: camera distance from the ball's centre in ball radii (20 for a 10 cm ball from 1 m). "
+                       "Without it the photo is taken as orthographic, which bends directions by up to asin(r/D) at the "
+                       "rim (2.9 deg in that example)");
 }
 
 int runConvert(const ConvertRequest& request)
@@ -205,6 +206,9 @@ int runConvert(const ConvertRequest& request)
             throw InputError("--exposure " + r.exposure + ": expected auto or a number of stops between -30 and 30");
         r.options.exposureEV = ev;
     }
+    if (r.options.ballDistance != 0.0f && !(r.options.ballDistance > 1.01f && r.options.ballDistance < 1e6f))
+        throw InputError("--ball-distance " + std::to_string(r.options.ballDistance) +
+                         ": expected the camera's distance from the ball's centre in ball radii, above 1 (or 0: orthographic)");
     const PanoramaLayout layout = parseLayout(r.layout);
     const auto ball = parseBall(r.ball);
     // Six inputs are the six faces (+X -X +Y -Y +Z -Z) unless --layout names another

@@ -181,22 +181,51 @@ private:
 
 class MirrorBallEnvironment final : public Environment {
 public:
-    MirrorBallEnvironment(const FloatImage& photo, BallCircle circle) : pyramid_(photo), circle_(circle) {}
+    MirrorBallEnvironment(const FloatImage& photo, BallCircle circle, float distance)
+        : pyramid_(photo), circle_(circle), distance_(distance)
+    {
+    }
 
     // The ball is a sphere map of radius R pixels: 16 sr per unit of st area, so a pixel
     // spans about 2 / R radians (more along the rim, where the photo has little to give).
     glm::vec3 radiance(glm::vec3 d, float angle) const override
     {
-        const glm::vec2 st = sphereMapUV(d);
-        const float px = circle_.centre.x + (2.0f * st.x - 1.0f) * circle_.radius;
-        const float pyDown = circle_.centre.y - (2.0f * st.y - 1.0f) * circle_.radius;
+        const glm::vec2 p = ballPoint(d);  // in the circle, x right, y up, radius 1
+        const float px = circle_.centre.x + p.x * circle_.radius;
+        const float pyDown = circle_.centre.y - p.y * circle_.radius;
         const float lod = std::log2(std::max(angle * circle_.radius / 2.0f, 1.0f));
         return pyramid_.sample(px / float(pyramid_.width()), 1.0f - pyDown / float(pyramid_.height()), lod, false);
     }
 
 private:
+    // Where in the ball's circle direction d is seen. Orthographic: at the normal halfway
+    // between d and the view ray, sphereMapUV(d). Perspective (camera at (0, 0, D), unit
+    // ball): the normal n reflects the camera's ray v = normalize(n - camera) into d, so
+    // n = normalize(d - v); a few fixed-point steps from the orthographic normal find it
+    // (they converge fast for D of a few radii and more). Its picture is the pinhole
+    // projection, scaled so the silhouette (tan = 1 / sqrt(D^2 - 1)) is the circle.
+    glm::vec2 ballPoint(glm::vec3 d) const
+    {
+        if (distance_ <= 0.0f) return 2.0f * sphereMapUV(d) - 1.0f;
+        const glm::vec3 camera(0.0f, 0.0f, distance_);
+        const glm::vec3 halfway = d + glm::vec3(0.0f, 0.0f, 1.0f);
+        glm::vec3 n = glm::length(halfway) > 1e-6f ? glm::normalize(halfway) : glm::vec3(1.0f, 0.0f, 0.0f);
+        for (int i = 0; i < 12; ++i) {
+            const glm::vec3 towards = d - glm::normalize(n - camera);
+            const float len = glm::length(towards);
+            if (len < 1e-6f) break;  // d straight back along the ray: the rim, as it stands
+            n = towards / len;
+        }
+        const glm::vec3 q = n - camera;
+        const float tanSilhouette = 1.0f / std::sqrt(distance_ * distance_ - 1.0f);
+        glm::vec2 p = glm::vec2(q.x, q.y) / (-q.z * tanSilhouette);
+        // Directions in the cone hidden behind the ball land past the silhouette: its edge.
+        const float r = glm::length(p);
+        return r > 1.0f ? p / r : p;
+    }
     Pyramid pyramid_;
     BallCircle circle_;
+    float distance_;
 };
 
 // Copies the square cell (col, row) (row 0 at the top of the file) of side `side`, turned
@@ -230,9 +259,9 @@ std::unique_ptr<Environment> cubeEnvironment(std::array<FloatImage, 6> faces)
     return std::make_unique<CubeEnvironment>(std::move(faces));
 }
 
-std::unique_ptr<Environment> mirrorBallEnvironment(const FloatImage& photo, BallCircle circle)
+std::unique_ptr<Environment> mirrorBallEnvironment(const FloatImage& photo, BallCircle circle, float distance)
 {
-    return std::make_unique<MirrorBallEnvironment>(photo, circle);
+    return std::make_unique<MirrorBallEnvironment>(photo, circle, distance);
 }
 
 std::array<FloatImage, 6> facesFromLayout(const FloatImage& image, PanoramaLayout layout)

@@ -146,6 +146,36 @@ TEST(ConvertLayouts, MirrorBallLandsWhereTheFormulaSays)
     EXPECT_LT(worstTexelError(renderSharpMap(*world, small()), 0.9f), 1.0f);
 }
 
+// The same ball photographed through a pinhole 4 ball radii from its centre: with
+// --ball-distance the directions land where the formula says; read as orthographic they
+// are off by more (up to asin(1/4) = 14.5 degrees at the rim).
+TEST(ConvertLayouts, PerspectiveMirrorBallWithItsDistance)
+{
+    constexpr float distance = 4.0f;
+    FloatImage photo = blankImage(200, 150);
+    const BallCircle ball{{90.0f, 70.0f}, 60.0f};
+    const glm::vec3 camera(0.0f, 0.0f, distance);
+    const float tanSilhouette = 1.0f / std::sqrt(distance * distance - 1.0f);
+    for (int yDown = 0; yDown < photo.height; ++yDown)
+        for (int x = 0; x < photo.width; ++x) {
+            const float a = (float(x) + 0.5f - ball.centre.x) / ball.radius, b = -(float(yDown) + 0.5f - ball.centre.y) / ball.radius;
+            if (a * a + b * b > 1.0f) {
+                put(photo, x, yDown, glm::vec3(0.5f));
+                continue;
+            }
+            const glm::vec3 v = glm::normalize(glm::vec3(a * tanSilhouette, b * tanSilhouette, -1.0f));
+            const float cv = glm::dot(camera, v);
+            const float t = -cv - std::sqrt(std::max(0.0f, cv * cv - (distance * distance - 1.0f)));
+            const glm::vec3 n = glm::normalize(camera + t * v);
+            put(photo, x, yDown, directionColour(v - 2.0f * glm::dot(v, n) * n));
+        }
+    const float withDistance = worstTexelError(renderSharpMap(*mirrorBallEnvironment(photo, ball, distance), small()), 0.9f);
+    const float orthographic = worstTexelError(renderSharpMap(*mirrorBallEnvironment(photo, ball), small()), 0.9f);
+    EXPECT_LT(withDistance, 1.0f);
+    EXPECT_GT(orthographic, 1.5f);
+    EXPECT_GT(orthographic, 2.0f * withDistance) << withDistance;
+}
+
 TEST(ConvertLayouts, YawAndPitchChooseWhatTheCentreShows)
 {
     const auto world = equirectEnvironment(equirectOf(directionColour, 512));

@@ -148,6 +148,16 @@ TEST_F(ConvertCommand, BallCircleOutsideThePhoto)
     EXPECT_EQ(convert(at("ball.exr") + " --ball 50,40,39 --size 32 --output " + at("out")).status, 0);
 }
 
+TEST_F(ConvertCommand, BallDistanceInsideTheBallIsRefused)
+{
+    writeFloatImage(at("ball.exr"), blankImage(64, 64));
+    const Result r = convert(at("ball.exr") + " --ball-distance 0.5 --output " + at("out"));
+    EXPECT_EQ(r.status, 2);
+    ASSERT_EQ(r.err.size(), 1u);
+    EXPECT_NE(r.err[0].find("--ball-distance"), std::string::npos) << r.err[0];
+    EXPECT_EQ(convert(at("ball.exr") + " --ball-distance 20 --size 32 --output " + at("out")).status, 0);
+}
+
 TEST_F(ConvertCommand, NonFiniteAndNegativeValuesAreCounted)
 {
     FloatImage image = sunnyPanorama(64);
