@@ -316,6 +316,9 @@ long Loop::run()
         }
         for (int steps = attract_.advance(now, buttons_.lastPress().value_or(0.0)); steps > 0; --steps)
             apply(Action::NextEnvironment, frames_);
+        // STATUS= first, so what happened before a command (a cable pulled) is said before
+        // its reply goes out, and a client that acts on the reply finds it said.
+        if (meshAt > firstControl) publishStatus();
         for (std::size_t i = firstControl; i < meshAt; ++i)
             if (fds[i].revents) control_->handle(fds[i]);
         if (meshAt < fds.size() && (fds[meshAt].revents & POLLIN) && stage_.takePendingMesh()) changed_ = true;
