@@ -37,13 +37,14 @@ exec 4<> /tmp/idle
 # start PROGRAM ARGS...: runs it in the background; "@@ gone" says when it has ended.
 # Its stdin is the idle fifo, or $STDIN (start_on_tty1).
 start() {
-    "$@" < "${STDIN:-/tmp/idle}" 2>&1 &
+    "$@" < "${STDIN:-/tmp/idle}" 3<&- 4<&- 2>&1 &  # not the host's channel (3) nor the fifo (4)
     PID=$!
     echo "@@ started $PID"
     (
         while [ -e /proc/$PID ] && [ "$(cut -d' ' -f3 /proc/$PID/stat)" != Z ]; do sleep 0.2; done
         echo "@@ gone $PID"
     ) &
+    MONITOR=$!
 }
 
 # start_on_tty1 PROGRAM ARGS...: the same with tty1 as stdin, as systemd's TTYPath= gives
@@ -58,6 +59,9 @@ stop() {
     wait "$PID"
     status=$?
     kill "$watchdog" 2> /dev/null
+    # Reaped here, not while the loop below reads the host's next line: busybox's read
+    # loses what it had read of a line when a child's end interrupts it.
+    wait "$watchdog" "$MONITOR" 2> /dev/null
     return $status
 }
 
