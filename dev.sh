@@ -43,9 +43,12 @@ sanitize)
     # LeakSanitizer: OSMesa and OpenImageIO leak a little by themselves (tests/lsan.supp);
     # print_suppressions=0 keeps the tests' one-line stderr checks meaningful.
     # LP_NUM_THREADS=0: llvmpipe rasterises on the calling thread (images are bit-identical,
-    # docs/platform-notes.md, Headless Mesa); with its worker threads LeakSanitizer's stop-the-world tracer crashed
-    # at exit now and then.
-    LP_NUM_THREADS=0 ASAN_OPTIONS=detect_leaks=1 \
+    # docs/platform-notes.md, Headless Mesa), and the suite runs faster on few cores.
+    # intercept_tls_get_addr=0: up to GCC 13 and LLVM 16 the runtime's __tls_get_addr hook
+    # takes a dynamic TLS block that happens to start 16 bytes into a page for a glibc 2.19
+    # header and reads the words before it, and LeakSanitizer's tracer then dies at exit
+    # ("Tracer caught signal 11"): a rare, layout-dependent failure with no leak in it.
+    LP_NUM_THREADS=0 ASAN_OPTIONS=detect_leaks=1:intercept_tls_get_addr=0 \
     LSAN_OPTIONS=suppressions=$(pwd)/tests/lsan.supp:print_suppressions=0 \
     UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
         exec ctest --test-dir build-asan --output-on-failure -j "$jobs" -LE "vm|soak|corpus" "$@"  # VM tests, the soak and the corpus run in ./dev.sh test
