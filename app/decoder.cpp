@@ -8,6 +8,8 @@
 #include <csignal>
 #include <cstdlib>
 #include <cstring>
+#include <fstream>
+#include <sstream>
 #include <string_view>
 #include <thread>
 
@@ -41,6 +43,7 @@ const char* misbehaviourName(Misbehaviour m)
     case Misbehaviour::Sleep: return "sleep";
     case Misbehaviour::Flood: return "flood";
     case Misbehaviour::Escape: return "escape";
+    case Misbehaviour::Busy: return "busy";
     default: return "none";
     }
 }
@@ -71,6 +74,68 @@ std::vector<std::string> childEnvironment()
     environment.push_back(std::string(kTunables) + tunables);
     return environment;
 }
+
+// The CPU time a child has used, in clock ticks; -1 if it cannot be read.
+long cpuTicks(pid_t pid)
+{
+    std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
+    std::string line;
+    std::getline(in, line);
+    const std::size_t name = line.rfind(')');  // the command name may hold spaces
+    if (name == std::string::npos) return -1;
+    std::istringstream fields(line.substr(name + 1));
+    std::string field;
+    long utime = -1, stime = -1;
+    for (int number = 3; number <= 15 && fields >> field; ++number) {  // proc(5): utime 14, stime 15
+        if (number == 14) utime = std::atol(field.c_str());
+        if (number == 15) stime = std::atol(field.c_str());
+    }
+    return utime < 0 || stime < 0 ? -1 : utime + stime;
+}
+
+// How long the parent waits for a child. One that uses no CPU for a window (asleep, blocked:
+// hung) is stopped at the window's end; one that still works is starved on a busy machine,
+// not hung, and is given further windows, up to `windows` in all. Its CPU limit bounds its
+// work either way.
+class Patience {
+public:
+    using Clock = std::chrono::steady_clock;
+    Patience(pid_t pid, int windowSeconds, int windows)
+        : pid_(pid), window_(std::chrono::seconds(windowSeconds)), windowSeconds_(windowSeconds),
+          windows_(windows), end_(Clock::now() + window_), cap_(Clock::now() + window_ * windows),
+          ticksAtWindow_(cpuTicks(pid))
+    {
+    }
+    // Milliseconds left (0 or less: over); moves the end on while the child works.
+    long long leftMs()
+    {
+        const auto now = Clock::now();
+        if (now >= end_ && end_ < cap_) {
+            // At least 1 % of the window (and a tick): a woken sleeper uses next to none.
+            const long ticks = cpuTicks(pid_);
+            const long enough = std::max(1L, windowSeconds_ * sysconf(_SC_CLK_TCK) / 100);
+            if (ticks >= 0 && ticksAtWindow_ >= 0 && ticks - ticksAtWindow_ >= enough) {
+                end_ = std::min(cap_, now + window_);
+                ticksAtWindow_ = ticks;
+            }
+        }
+        return std::chrono::duration_cast<std::chrono::milliseconds>(end_ - now).count();
+    }
+    // Why the wait ended, for the one-line error.
+    std::string why() const
+    {
+        if (end_ < cap_) return "made no progress for " + std::to_string(windowSeconds_) + " s";
+        return "did not finish within " + std::to_string(windowSeconds_ * windows_) + " s";
+    }
+
+private:
+    pid_t pid_;
+    std::chrono::seconds window_;
+    long windowSeconds_;
+    int windows_;
+    Clock::time_point end_, cap_;
+    long ticksAtWindow_;
+};
 
 // The running child; killed and reaped on every way out.
 class Child {
@@ -125,16 +190,18 @@ public:
 
     int output() const { return output_; }
 
-    // Waits for the exit until `deadline`, then kills it. Returns the wait status, and
-    // whether it had to be killed.
-    int finish(std::chrono::steady_clock::time_point deadline, bool& killed)
+    pid_t pid() const { return pid_; }
+
+    // Waits for the exit while `patience` lasts (none: not at all), then kills it. Returns
+    // the wait status, and whether it had to be killed.
+    int finish(Patience* patience, bool& killed)
     {
         killed = false;
         int status = 0;
         for (;;) {
             const pid_t done = waitpid(pid_, &status, WNOHANG);
             if (done == pid_ || (done < 0 && errno != EINTR)) break;
-            if (std::chrono::steady_clock::now() >= deadline) {
+            if (!patience || patience->leftMs() <= 0) {
                 kill(pid_, SIGKILL);
                 waitpid(pid_, &status, 0);
                 killed = true;
@@ -153,15 +220,15 @@ private:
 
 enum class ReadResult { Done, Eof, TimedOut };
 
-// Reads exactly `size` bytes before `deadline`.
-ReadResult readUntil(int fd, void* data, std::size_t size, std::chrono::steady_clock::time_point deadline)
+// Reads exactly `size` bytes while `patience` lasts.
+ReadResult readUntil(int fd, void* data, std::size_t size, Patience& patience)
 {
     auto* at = static_cast<char*>(data);
     while (size > 0) {
-        const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
-        if (left.count() <= 0) return ReadResult::TimedOut;
+        const long long left = patience.leftMs();
+        if (left <= 0) return ReadResult::TimedOut;
         pollfd p{fd, POLLIN, 0};
-        const int ready = poll(&p, 1, int(std::min<long long>(left.count(), 1000)));
+        const int ready = poll(&p, 1, int(std::min<long long>(left, 1000)));
         if (ready < 0 && errno == EINTR) continue;
         if (ready <= 0) continue;
         const ssize_t n = read(fd, at, size);
@@ -173,9 +240,9 @@ ReadResult readUntil(int fd, void* data, std::size_t size, std::chrono::steady_c
     return ReadResult::Done;
 }
 
-std::string describeEnd(int status, bool killed, const DecoderLimits& limits)
+std::string describeEnd(int status, bool killed, const Patience& patience, const DecoderLimits& limits)
 {
-    if (killed) return "the decoder did not finish within " + std::to_string(limits.wallSeconds) + " s and was stopped";
+    if (killed) return "the decoder " + patience.why() + " and was stopped";
     if (WIFSIGNALED(status)) {
         const int signal = WTERMSIG(status);
         if (signal == SIGXCPU)
@@ -212,23 +279,22 @@ ReplyHeader runChild(const fs::path& executable, const std::string& kind, const 
                      const std::function<bool(const ReplyHeader&)>& consistent,
                      const std::function<Destination(const ReplyHeader&)>& receive)
 {
-    using Clock = std::chrono::steady_clock;
     const std::string name = file.string();
-    const auto deadline = Clock::now() + std::chrono::seconds(limits.wallSeconds);
     Child child(executable, {"spheremap", "decode-child", kind, name, misbehaviourName(misbehaviour),
                              std::to_string(limits.addressSpaceBytes), std::to_string(limits.cpuSeconds),
                              std::to_string(limits.maxOutputBytes)});
+    Patience patience(child.pid(), limits.wallSeconds, limits.wallWindows);
     auto failure = [&](const std::string& why) {
         return InputError(name + ": " + why + "; the file may be damaged or hostile (re-export it)");
     };
     // The pipe ended early or the time ran out: say how the child ended.
     auto ended = [&](ReadResult result) {
         bool killed = false;
-        const int status = child.finish(result == ReadResult::TimedOut ? Clock::now() : deadline, killed);
-        return failure(describeEnd(status, killed || result == ReadResult::TimedOut, limits));
+        const int status = child.finish(result == ReadResult::TimedOut ? nullptr : &patience, killed);
+        return failure(describeEnd(status, killed, patience, limits));
     };
     ReplyHeader header;
-    if (const auto got = readUntil(child.output(), &header, sizeof header, deadline); got != ReadResult::Done) throw ended(got);
+    if (const auto got = readUntil(child.output(), &header, sizeof header, patience); got != ReadResult::Done) throw ended(got);
     const bool isMessage = header.status != Status::Ok;
     if (std::memcmp(header.magic, "SMD1", 4) != 0) throw failure("the decoder's reply is garbled");
     if (header.payloadBytes > (isMessage ? kMaxMessage : limits.maxOutputBytes))
@@ -239,15 +305,15 @@ ReplyHeader runChild(const fs::path& executable, const std::string& kind, const 
     const Destination destination = isMessage ? Destination{{message.data(), message.size()}} : receive(header);
     std::uint64_t received = 0;
     for (const auto& [data, size] : destination) {
-        if (const auto got = readUntil(child.output(), data, size, deadline); got != ReadResult::Done) throw ended(got);
+        if (const auto got = readUntil(child.output(), data, size, patience); got != ReadResult::Done) throw ended(got);
         received += size;
     }
     if (received != header.payloadBytes) throw std::logic_error("decoder reply: destination of the wrong size");
     char extra;  // nothing may follow the reply; a child that lingers after it is stopped
-    const auto grace = std::min(deadline, Clock::now() + std::chrono::seconds(2));
+    Patience grace(child.pid(), 2, 1);
     if (readUntil(child.output(), &extra, 1, grace) == ReadResult::Done) throw failure("the decoder wrote more than its reply");
     bool killed = false;
-    child.finish(grace, killed);
+    child.finish(&grace, killed);
     if (header.status != Status::Ok) {
         // The child's words: one line, naming the file.
         std::string text = std::move(message);
@@ -320,7 +386,7 @@ static Misbehaviour misbehaviourFromEnvironment()
     const char* value = std::getenv("SPHEREMAP_DECODER_TEST");
     const std::string how = value ? value : "";
     for (const Misbehaviour m : {Misbehaviour::Crash, Misbehaviour::Spin, Misbehaviour::Sleep, Misbehaviour::Flood,
-                                 Misbehaviour::Escape})
+                                 Misbehaviour::Escape, Misbehaviour::Busy})
         if (how == misbehaviourName(m)) return m;
     return Misbehaviour::None;
 }

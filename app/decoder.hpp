@@ -17,13 +17,17 @@ namespace spheremap {
 struct DecoderLimits {
     std::uint64_t addressSpaceBytes = std::uint64_t(3) << 30;  // the image module maps ~270 libraries
     int cpuSeconds = 20;
+    // A child that uses no CPU for wallSeconds is hung and stopped; one still working (starved
+    // on a busy machine) is given up to wallWindows such windows in all.
     int wallSeconds = 30;
+    int wallWindows = 6;
     std::uint64_t maxOutputBytes = std::uint64_t(256) << 20;
 };
 
 // What a test asks the child to do instead of decoding (hidden: for tests of the parent).
-// Escape tries to create the file it was given and to open a socket, and reports how that went.
-enum class Misbehaviour { None, Crash, Spin, Sleep, Flood, Escape };
+// Escape tries to create the file it was given and to open a socket, and reports how that went;
+// Busy works for 2.5 s (as a starved decoder takes long) and then decodes.
+enum class Misbehaviour { None, Crash, Spin, Sleep, Flood, Escape, Busy };
 
 // The binary to run as the decoder (normally /proc/self/exe of spheremap itself); empty:
 // decode in this process (library users and unit tests that link the app directly).
@@ -31,7 +35,7 @@ void useChildDecoder(const std::filesystem::path& executable);
 bool childDecoderEnabled();
 
 // Decode in a child when enabled. Throw InputError naming the file on any failure.
-// $SPHEREMAP_DECODER_TEST (crash, spin, sleep or flood; for tests only) makes the child
+// $SPHEREMAP_DECODER_TEST (crash, spin, sleep, flood, escape or busy; for tests only) makes the child
 // misbehave instead of decoding, to show what the show does then.
 Image decodeImageAtArmsLength(const std::filesystem::path& file);
 // Float RGB (app/convert.hpp's panoramas), the same way: loadFloatImage in the child.

@@ -98,6 +98,11 @@ void misbehave(const std::string& how, const std::string& target, const DecoderL
         for (;;) counter = counter + 1;
     }
     if (how == "sleep") std::this_thread::sleep_for(std::chrono::hours(1));
+    if (how == "busy") {  // works, then decodes as asked
+        const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(2500);
+        volatile std::uint64_t counter = 0;
+        while (std::chrono::steady_clock::now() < until) counter = counter + 1;
+    }
     if (how == "escape") {
         errno = 0;
         const int file = open(target.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);

@@ -116,8 +116,34 @@ TEST_F(ChildDecoder, ASleepIsStoppedAtTheWallClockLimit)
     limits.wallSeconds = 1;
     double seconds = 0;
     const std::string what = failureOf(Misbehaviour::Sleep, limits, seconds);
-    EXPECT_NE(what.find("did not finish within 1 s"), std::string::npos) << what;
+    EXPECT_NE(what.find("made no progress for 1 s"), std::string::npos) << what;
     EXPECT_LT(seconds, 5);
+}
+
+// A child that keeps working past the window is starved, not hung (a busy machine): it is
+// waited for, and its pixels arrive.
+TEST_F(ChildDecoder, AWorkingChildIsGivenMoreTimeThanTheWindow)
+{
+    DecoderLimits limits;
+    limits.wallSeconds = 1;  // the child works for 2.5 s
+    const auto start = std::chrono::steady_clock::now();
+    const Image image = decodeImageInChild(SPHEREMAP_BINARY, picture, limits, Misbehaviour::Busy);
+    EXPECT_GE(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 2.5);
+    EXPECT_TRUE(image.rgba == decodeImageFile(picture).rgba);
+}
+
+// ... but not for ever: past its windows a child is stopped, however hard it works.
+TEST_F(ChildDecoder, AWorkingChildIsStoppedAfterItsLastWindow)
+{
+    DecoderLimits limits;
+    limits.cpuSeconds = 60;
+    limits.wallSeconds = 1;
+    limits.wallWindows = 3;
+    double seconds = 0;
+    const std::string what = failureOf(Misbehaviour::Spin, limits, seconds);
+    EXPECT_NE(what.find("did not finish within 3 s"), std::string::npos) << what;
+    EXPECT_GE(seconds, 2.9);
+    EXPECT_LT(seconds, 10);
 }
 
 TEST_F(ChildDecoder, AFloodOfOutputIsRefusedAtItsLimit)
