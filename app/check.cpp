@@ -12,8 +12,6 @@ namespace spheremap {
 
 namespace {
 
-bool isBuiltInMesh(const std::string& mesh) { return mesh == "sphere" || mesh == "torus" || mesh == "torus-knot"; }
-
 void checkImage(const std::filesystem::path& path, const std::string& what, std::vector<std::string>& problems)
 {
     try {
@@ -46,7 +44,7 @@ int runCheck(const std::filesystem::path& config, const OpenInputs& openInputs, 
         }
     if (!settings.mask.empty() || !assets.empty())
         checkImage(settings.mask.empty() ? assets / "mask.png" : settings.mask, "scene.mask", problems);
-    if (!isBuiltInMesh(settings.mesh)) {
+    if (!isProceduralMesh(settings.mesh)) {
         try {
             loadNamedMeshAtArmsLength(settings.mesh);
         } catch (const InputError& e) {

@@ -425,8 +425,7 @@ Mesh decodeMeshAtArmsLength(const fs::path& file)
 
 Mesh loadNamedMeshAtArmsLength(const std::string& nameOrPath)
 {
-    const bool builtIn = nameOrPath == "sphere" || nameOrPath == "torus" || nameOrPath == "torus-knot";
-    if (builtIn) return makeNamedMesh(nameOrPath);
+    if (isProceduralMesh(nameOrPath)) return makeNamedMesh(nameOrPath);
     return loadMeshThroughCache(textureCacheFolder(), nameOrPath, decodeMeshAtArmsLength);  // app/mesh_cache.hpp
 }
 

@@ -212,6 +212,11 @@ void fitToUnitSphere(Mesh& mesh)
     for (Vertex& v : mesh.vertices) v.position = glm::vec3((glm::dvec3(v.position) - centre) * scale);
 }
 
+bool isProceduralMesh(const std::string& nameOrPath)
+{
+    return nameOrPath == "sphere" || nameOrPath == "torus" || nameOrPath == "torus-knot";
+}
+
 Mesh makeNamedMesh(const std::string& nameOrPath)
 {
     // The procedural UVs run 0..1 once around each direction; repeating them along the

@@ -61,5 +61,6 @@ void fitToUnitSphere(Mesh& mesh);
 
 // "sphere", "torus", "torus-knot" make a procedural mesh; anything else is a file path.
 Mesh makeNamedMesh(const std::string& nameOrPath);
+bool isProceduralMesh(const std::string& nameOrPath);  // one of those three names
 
 }  // namespace spheremap

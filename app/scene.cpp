@@ -169,6 +169,7 @@ StageStart beginStage(const Settings& settings, int startEnvironment)
         const auto keep = [](std::vector<std::string>& lines) { return [&lines](const std::string& line) { lines.push_back(line); }; };
         images.files = environmentIdentity(source);
         images.environment = loadEnvironment(source, keep(images.environmentWarnings));
+        images.maskFiles = mask.string() + "|" + fileIdentity(mask);
         images.mask = loadMask(mask, keep(images.maskWarnings));
         return images;
     });
@@ -195,8 +196,7 @@ Stage::Stage(const GlApi& gl, const Settings& settings, const Warn& warn, StageS
     meshFiles_ = settings.mesh + "|" + fileIdentity(settings.mesh);
     pendingMesh_ = std::move(start.mesh);
     // mesh.hpp's procedural names are made in no time: only a file is worth not waiting for.
-    const bool procedural = settings.mesh == "sphere" || settings.mesh == "torus" || settings.mesh == "torus-knot";
-    if (arrival == MeshArrival::MayFollow && !procedural && !pendingMesh_->done()) {
+    if (arrival == MeshArrival::MayFollow && !isProceduralMesh(settings.mesh) && !pendingMesh_->done()) {
         logInfo("mesh " + settings.mesh + ": still being decoded; showing the built-in torus knot until it arrives");
         renderer_.setMesh(makeNamedMesh("torus-knot"));
         showingBuiltIn_ = true;
@@ -213,6 +213,7 @@ void Stage::takeStartImages()
     readAhead_ = startImages_->take();
     for (const auto& line : readAhead_->maskWarnings) warn_(line);
     renderer_.setMask(readAhead_->mask);
+    maskFiles_ = readAhead_->maskFiles;
 }
 
 bool Stage::takePendingMesh()
@@ -249,17 +250,24 @@ void Stage::reload(const Settings& settings)
                 break;
             }
     }
+    settings_ = settings;
     const std::string meshFiles = settings.mesh + "|" + fileIdentity(settings.mesh);
     if (meshFiles != meshFiles_) {
-        pendingMesh_.reset();  // a model no longer wanted: its decoder ends by itself
-        renderer_.setMesh(loadSceneMesh(settings.mesh, warn_));
+        // Decoded on a worker, as at start-up: the object on screen stays until the new one
+        // is in (the loop's takePendingMesh()), so a large model does not stop the show.
+        // One still pending from before is no longer wanted: its decoder ends by itself.
+        pendingMesh_ = beginMeshLoad(settings.mesh);
+        if (isProceduralMesh(settings.mesh)) takePendingMesh();  // made in no time
     }
     meshFiles_ = meshFiles;
-    renderer_.setMask(loadMask(settings.mask.empty() ? assets / "mask.png" : settings.mask, warn_));
-    settings_ = settings;
+    const std::filesystem::path mask = settings.mask.empty() ? assets / "mask.png" : settings.mask;
+    if (const std::string maskFiles = mask.string() + "|" + fileIdentity(mask); maskFiles != maskFiles_) {
+        renderer_.setMask(loadMask(mask, warn_));
+        maskFiles_ = maskFiles;
+    }
     sources_ = std::move(sources);
     loaded_ = std::move(kept);  // the rest are released here
-    startImages_.reset();  // read for the old settings (the mask was set again above)
+    startImages_.reset();  // read for the old settings (the mask was seen to above)
     readAhead_.reset();
 }
 

@@ -54,6 +54,7 @@ struct StageStart {
         std::string files;  // fileIdentity() of its maps before they were read
         std::vector<std::string> environmentWarnings;
         Image mask;
+        std::string maskFiles;  // the mask's fileIdentity() before it was read
         std::vector<std::string> maskWarnings;
     };
     struct MeshLoad {
@@ -99,7 +100,9 @@ public:
     void waitForMesh() { takePendingMesh(); }
     // New settings in place (a reload): the environments, mesh and mask again, keeping on
     // the GPU each environment whose files are the same (path, inode, size, mtime) and the
-    // mesh if its file is unchanged. Same GL context, so nothing on screen goes black.
+    // mesh if its file is unchanged. Same GL context, so nothing on screen goes black. A new
+    // model file is decoded on a worker and arrives as at start-up (pendingMeshFd()); the
+    // object shown before stays until then.
     void reload(const Settings& settings);
     int environmentCount() const { return int(sources_.size()); }
     const std::string& environmentName(int index) const { return sources_.at(std::size_t(index)).name; }
@@ -123,7 +126,7 @@ private:
     };
     std::vector<EnvironmentSource> sources_;
     std::map<int, Loaded> loaded_;
-    std::string meshFiles_;
+    std::string meshFiles_, maskFiles_;  // what is on the GPU: kept by a reload if unchanged
     std::unique_ptr<BackgroundJob<StageStart::MeshLoad>> pendingMesh_;
     void takeStartImages();
     std::unique_ptr<BackgroundJob<StageStart::Images>> startImages_;  // still being read

@@ -224,3 +224,33 @@ TEST_F(LoopStartupDecoder, ADecoderThatCrashesIsOneWarningAndTheBuiltInMeshStays
     for (const long cover : covers) EXPECT_EQ(cover, knot);
     EXPECT_EQ(stage->pendingMeshFd(), -1);
 }
+
+// A reload to a new model does not stop the show while it is decoded: the object shown
+// before stays, frame after frame, until the model arrives through the loop.
+TEST_F(LoopStartupDecoder, AReloadToANewModelKeepsTheShowGoingWhileItIsDecoded)
+{
+    setenv("SPHEREMAP_CACHE", "off", 1);  // decoded by the child every time, and stored nowhere
+    model = writeModel();
+    const long tetra = referenceCover(headless, model.string());
+    ASSERT_GT(std::abs(knot - tetra), knot / 10) << "the two meshes must look different for this test to mean anything";
+    Stage stage(*headless.gl, showSettings("torus-knot"), [this](const std::string& w) { warnings.push_back(w); });
+    stage.draw(ShowState{}, kSize);  // the show is on (its maps and mask read) before the reload
+
+    setenv("SPHEREMAP_DECODER_TEST", "busy", 1);  // the child works 2.5 s before it decodes
+    const auto began = std::chrono::steady_clock::now();
+    stage.reload(showSettings(model.string()));
+    EXPECT_LT(std::chrono::steady_clock::now() - began, std::chrono::seconds(1)) << "the reload waited for the decoder";
+    ASSERT_GE(stage.pendingMeshFd(), 0);
+
+    long swappedAt = -1;
+    const auto covers = runShow(headless, stage, [&](long frame, long cover) {
+        if (swappedAt < 0 && cover != knot) swappedAt = frame;
+        return swappedAt >= 0 && frame >= swappedAt + 2;
+    });
+    unsetenv("SPHEREMAP_CACHE");
+    ASSERT_GE(swappedAt, 2) << "frames were drawn while the model was decoded";
+    for (long frame = 0; frame < swappedAt; ++frame) EXPECT_EQ(covers[std::size_t(frame)], knot) << "frame " << frame;
+    EXPECT_EQ(covers.back(), tetra);
+    EXPECT_EQ(stage.pendingMeshFd(), -1);
+    EXPECT_TRUE(warnings.empty());
+}

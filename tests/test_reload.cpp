@@ -229,3 +229,38 @@ TEST(ReloadSignal, WithoutACallbackSighupStops)
     EXPECT_EQ(loop.run(), 3);
     EXPECT_TRUE(loop.stoppedBySignal());
 }
+
+// The mask is read again when its file changed, and kept on the GPU when it did not.
+TEST(ReloadMask, AChangedMaskIsReadAgain)
+{
+    Headless headless("surfaceless", {64, 48});
+    SPHEREMAP_REQUIRE(headless);
+    const fs::path dir = fs::temp_directory_path() / ("spheremap-reload-mask-" + std::to_string(getpid()));
+    fs::create_directories(dir);
+    auto writeMask = [&](std::uint8_t value) {
+        Image mask(8, 8);
+        for (std::uint8_t& byte : mask.rgba) byte = value;
+        writeImage(dir / "mask.png", mask);
+    };
+    Settings settings;
+    settings.assets = kAssets;
+    settings.mesh = "sphere";
+    settings.mask = dir / "mask.png";
+    ShowState rough;
+    rough.roughness = true;
+    std::vector<std::string> warnings;
+    writeMask(0);
+    Stage stage(*headless.gl, settings, [&](const std::string& w) { warnings.push_back(w); });
+    auto frame = [&] {
+        stage.draw(rough, {64, 48});
+        return headless.read().rgba;
+    };
+    const auto polished = frame();
+    stage.reload(settings);  // nothing changed
+    EXPECT_EQ(frame(), polished);
+    writeMask(255);
+    stage.reload(settings);
+    EXPECT_NE(frame(), polished) << "the new mask was not read";
+    EXPECT_TRUE(warnings.empty()) << warnings.front();
+    fs::remove_all(dir);
+}
