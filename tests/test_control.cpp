@@ -254,8 +254,7 @@ TEST(Control, BoundsKeepBadClientsFromTheShow)
     limits.idle = 300ms;
     limits.unreadReplyBytes = 4096;
     std::string oversized, busy, halfThenWhole, halfAtEnd, idle;
-    bool oversizedClosed = false, idleClosed = false, floodDropped = false, floodHungUp = false, othersServed = false;
-    long framesBefore = 0, framesAfter = 0;
+    bool oversizedClosed = false, idleClosed = false, othersServed = false;
     kiosk.run(20.0, {}, limits, [&] {
         {
             Client client(kiosk.socketPath);
@@ -289,24 +288,7 @@ TEST(Control, BoundsKeepBadClientsFromTheShow)
             idle = client.line();
             idleClosed = client.closedByServer();
         }
-        {
-            Client monitor(kiosk.socketPath);
-            framesBefore = statusFrames(monitor);
-            Client flood(kiosk.socketPath);
-            const std::string burst = [] {
-                std::string b;
-                for (int i = 0; i < 200; ++i) b += "status\n";
-                return b;
-            }();
-            for (int i = 0; i < 50; ++i) flood.send(burst);  // never reads a reply
-            floodHungUp = flood.hungUp(10s);
-            Client after(kiosk.socketPath);  // the monitor may have idled out (300 ms) meanwhile
-            framesAfter = statusFrames(after);
-        }
     });
-    floodDropped = std::find_if(kiosk.notes.begin(), kiosk.notes.end(), [](const std::string& note) {
-                       return note.find("dropped a client") != std::string::npos;
-                   }) != kiosk.notes.end();
     EXPECT_EQ(oversized, "error line too long (at most 64 bytes)");
     EXPECT_TRUE(oversizedClosed);
     EXPECT_EQ(busy, "error busy: 3 clients connected already; try again");
@@ -315,6 +297,37 @@ TEST(Control, BoundsKeepBadClientsFromTheShow)
     EXPECT_EQ(halfAtEnd, "error incomplete line (end each command with a newline)");
     EXPECT_EQ(idle, "error idle too long; closing");
     EXPECT_TRUE(idleClosed);
+}
+
+// A client that sends commands and never reads the replies is dropped once its unread
+// replies pass the bound, and the show goes on. (A long idle limit here: a client thread
+// held off the CPU between connecting and sending, on a loaded machine, would otherwise be
+// closed as idle first.)
+TEST(Control, AClientThatNeverReadsIsDropped)
+{
+    Kiosk kiosk;
+    REQUIRE_KIOSK(kiosk);
+    ControlSocket::Limits limits;
+    limits.idle = 30s;
+    limits.unreadReplyBytes = 4096;
+    bool floodHungUp = false;
+    long framesBefore = 0, framesAfter = 0;
+    kiosk.run(20.0, {}, limits, [&] {
+        Client monitor(kiosk.socketPath);
+        framesBefore = statusFrames(monitor);
+        Client flood(kiosk.socketPath);
+        const std::string burst = [] {
+            std::string b;
+            for (int i = 0; i < 200; ++i) b += "status\n";
+            return b;
+        }();
+        for (int i = 0; i < 50; ++i) flood.send(burst);  // never reads a reply
+        floodHungUp = flood.hungUp(10s);
+        framesAfter = statusFrames(monitor);
+    });
+    const bool floodDropped = std::find_if(kiosk.notes.begin(), kiosk.notes.end(), [](const std::string& note) {
+                                  return note.find("dropped a client") != std::string::npos;
+                              }) != kiosk.notes.end();
     EXPECT_TRUE(floodHungUp);
     EXPECT_TRUE(floodDropped);
     EXPECT_GT(framesAfter, framesBefore);  // the show went on meanwhile
