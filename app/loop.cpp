@@ -260,10 +260,12 @@ long Loop::run()
     std::vector<InputSource*> owners;  // the source of each input fd
     updatePower();  // the schedule may say off from the start
     while (options_.maxFrames < 0 || frames_ < options_.maxFrames) {
-        // Waiting for a flip, or idle: fetch one environment not yet loaded (a few ms
-        // from the texture cache), so a later switch shows at once.
+        // Waiting for a flip, or idle: the environments not yet loaded are read on a
+        // worker, one at a time, and each uploaded here when it is in (a few ms), so a
+        // later switch shows at once and no frame waits for a file.
         const bool idle = display_.readyForFrame() && !frameWanted();
-        if (preloading_ && (!display_.readyForFrame() || idle)) preloading_ = stage_.preloadOne();
+        const bool quiet = !display_.readyForFrame() || idle;
+        if (preloading_ && quiet) preloading_ = stage_.preloadStep();
         fds.assign(1, pollfd{signals.fd(), POLLIN, 0});
         for (const int fd : display_.pollFds()) fds.push_back({fd, POLLIN, 0});
         const std::size_t firstInput = fds.size();
@@ -278,8 +280,12 @@ long Loop::run()
             for (const pollfd& fd : control_->pollFds()) fds.push_back(fd);
         const std::size_t meshAt = fds.size();  // a model still being decoded: its worker's fd
         if (const int fd = stage_.pendingMeshFd(); fd >= 0) fds.push_back({fd, POLLIN, 0});
+        const std::size_t preloadAt = fds.size();
+        // The preload's worker wakes the loop when its read is in, for the step above
+        // (only when quiet: a frame comes first, and a done job's fd stays readable).
+        if (const int fd = stage_.preloadFd(); fd >= 0 && quiet) fds.push_back({fd, POLLIN, 0});
 
-        const int timeout = preloading_ && idle ? 0 : timeoutMs(clock(frames_), nextStats);
+        const int timeout = timeoutMs(clock(frames_), nextStats);
         const int ready = poll(fds.data(), nfds_t(fds.size()), timeout);
         if (ready < 0 && errno != EINTR) throw std::runtime_error(std::string("poll failed: ") + std::strerror(errno));
         if (fds[0].revents & POLLIN) {
@@ -321,7 +327,7 @@ long Loop::run()
         if (meshAt > firstControl) publishStatus();
         for (std::size_t i = firstControl; i < meshAt; ++i)
             if (fds[i].revents) control_->handle(fds[i]);
-        if (meshAt < fds.size() && (fds[meshAt].revents & POLLIN) && stage_.takePendingMesh()) changed_ = true;
+        if (meshAt < preloadAt && (fds[meshAt].revents & POLLIN) && stage_.takePendingMesh()) changed_ = true;
         if (const auto deadline = control_ ? control_->nextDeadline() : std::nullopt;
             deadline && std::chrono::steady_clock::now() >= *deadline)
             control_->handleDeadline(std::chrono::steady_clock::now());

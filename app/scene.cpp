@@ -269,6 +269,7 @@ void Stage::reload(const Settings& settings)
     loaded_ = std::move(kept);  // the rest are released here
     startImages_.reset();  // read for the old settings (the mask was seen to above)
     readAhead_.reset();
+    preload_.reset();  // the same: its worker ends by itself
 }
 
 const GpuEnvironment& Stage::environment(int index)
@@ -284,6 +285,12 @@ const GpuEnvironment& Stage::environment(int index)
         files = std::move(readAhead_->files);
         images = std::move(readAhead_->environment);
         startEnvironment_ = -1;
+    } else if (preload_ && index == preloadIndex_) {  // being read by preloadStep()'s worker
+        Read read = preload_->take();
+        preload_.reset();
+        for (const auto& line : read.warnings) warn_(line);
+        files = std::move(read.files);
+        images = std::move(read.images);
     } else {
         files = environmentIdentity(source);  // before reading: a later change is seen
         images = loadEnvironment(source, warn_);
@@ -292,6 +299,31 @@ const GpuEnvironment& Stage::environment(int index)
     GpuEnvironment gpu{uploadTexture(gl, images.sharp, TextureUse::SphereMap),
                        uploadTexture(gl, images.blurred, TextureUse::SphereMap)};
     return loaded_.emplace(index, Loaded{std::move(gpu), files}).first->second.gpu;
+}
+
+bool Stage::preloadStep()
+{
+    if (preload_) {
+        if (!preload_->done()) return true;
+        environment(preloadIndex_);  // takes what the worker read, and uploads it
+    }
+    for (int i = 0; i < environmentCount(); ++i) {
+        if (loaded_.contains(i)) continue;
+        if (i == startEnvironment_) {  // read at start-up already: the upload is all
+            environment(i);
+            return true;
+        }
+        const EnvironmentSource source = sources_.at(std::size_t(i));  // a copy: the job may outlive the stage
+        preload_ = std::make_unique<BackgroundJob<Read>>([source] {
+            Read read;
+            read.files = environmentIdentity(source);  // before reading: a later change is seen
+            read.images = loadEnvironment(source, [&read](const std::string& line) { read.warnings.push_back(line); });
+            return read;
+        });
+        preloadIndex_ = i;
+        return true;
+    }
+    return false;
 }
 
 bool Stage::preloadOne()

@@ -91,6 +91,13 @@ public:
     void showOn(const Display& display) { display_ = &display; }
     void draw(const ShowState& state, glm::ivec2 viewport);
     bool preloadOne();  // loads one environment not yet loaded; false when all are
+    // The loop's way of fetching the rest: the files are read and decoded on a worker (a
+    // decoder child or a panorama's conversion can take seconds, and the show must not
+    // stop for them), one environment at a time; only the upload is on this thread.
+    // preloadStep() uploads a finished one and begins the next; false when all are in.
+    // preloadFd() is readable once the one begun has been read (-1: none begun).
+    bool preloadStep();
+    int preloadFd() const { return preload_ ? preload_->fd() : -1; }
     // A model still being decoded (MeshArrival::MayFollow): its job's fd, readable when it
     // ends; -1 when none is pending. takePendingMesh() then puts the model in place of
     // the built-in mesh (or says the decoder's warning, and the built-in one stays);
@@ -131,6 +138,13 @@ private:
     void takeStartImages();
     std::unique_ptr<BackgroundJob<StageStart::Images>> startImages_;  // still being read
     std::optional<StageStart::Images> readAhead_;  // read, its environment not yet on the GPU
+    struct Read {  // an environment's maps, read off this thread
+        EnvironmentImages images;
+        std::string files;
+        std::vector<std::string> warnings;
+    };
+    std::unique_ptr<BackgroundJob<Read>> preload_;  // preloadStep()'s worker, reading preloadIndex_
+    int preloadIndex_ = -1;
     int startEnvironment_ = -1;  // the one read ahead; -1 once uploaded
     bool showingBuiltIn_ = false;  // in place of a model still being decoded
 };

@@ -9,13 +9,16 @@
 #include <fstream>
 #include <future>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <poll.h>
 #include <pthread.h>
+#include <sys/timerfd.h>
 #include <unistd.h>
 
 #include "decoder.hpp"
+#include "display.hpp"
 #include "headless.hpp"
 #include "loop.hpp"
 #include "scene.hpp"
@@ -253,4 +256,74 @@ TEST_F(LoopStartupDecoder, AReloadToANewModelKeepsTheShowGoingWhileItIsDecoded)
     EXPECT_EQ(covers.back(), tetra);
     EXPECT_EQ(stage.pendingMeshFd(), -1);
     EXPECT_TRUE(warnings.empty());
+}
+
+// A display that flips as KMS does: after present() it is busy until a timer, standing in
+// for the vblank 16 ms later, fires through its fd.
+class FlippingScreen final : public Display {
+public:
+    explicit FlippingScreen(const Headless& headless)
+        : headless_(headless), timer_(timerfd_create(CLOCK_MONOTONIC, TFD_CLOEXEC | TFD_NONBLOCK))
+    {
+    }
+    ~FlippingScreen() override { close(timer_); }
+    std::string name() const override { return "flipping"; }
+    glm::ivec2 size() const override { return headless_.display->size(); }
+    GetProcAddress procAddress() const override { return headless_.display->procAddress(); }
+    bool offscreen() const override { return false; }
+    void present() override
+    {
+        itimerspec vblank{};
+        vblank.it_value.tv_nsec = 16'000'000;
+        timerfd_settime(timer_, 0, &vblank, nullptr);
+        pending_ = true;
+    }
+    bool readyForFrame() const override { return !pending_; }
+    std::vector<int> pollFds() const override { return {timer_}; }
+    void handleReadable(int) override
+    {
+        std::uint64_t expirations = 0;
+        if (read(timer_, &expirations, sizeof expirations) == sizeof expirations) pending_ = false;
+    }
+
+private:
+    const Headless& headless_;
+    int timer_;
+    bool pending_ = false;
+};
+
+// The environments not yet loaded are read on a worker while the show turns: one whose
+// decoder takes seconds holds back no flip.
+TEST_F(LoopStartupDecoder, ASlowEnvironmentIsReadWhileTheShowTurns)
+{
+    setenv("SPHEREMAP_CACHE", "off", 1);  // every map decoded by the child
+    Settings settings = showSettings("sphere");
+    settings.rotationSpeed = 30;  // a frame wanted on every vblank
+    StageStart start = beginStage(settings, 0);
+    waitForJob(start.images->fd());  // the start environment read as usual
+    setenv("SPHEREMAP_DECODER_TEST", "busy", 1);  // each later map: 2.5 s of work, then decoded
+    Stage stage(*headless.gl, settings, [this](const std::string& w) { warnings.push_back(w); }, std::move(start));
+    ASSERT_GT(stage.environmentCount(), 1);
+    FlippingScreen screen(headless);
+    Show show(stage.environmentCount(), settings.rotationSpeed, ShowState{});
+    LoopOptions options;
+    options.fixedTimestep = false;
+    Loop loop(screen, stage, show, options);
+    std::vector<std::chrono::steady_clock::time_point> frames;
+    const pthread_t loopThread = pthread_self();
+    loop.onFrameDone([&](long, const ShowState&) { frames.push_back(std::chrono::steady_clock::now()); });
+    std::thread stopper([&] {
+        std::this_thread::sleep_for(std::chrono::seconds(4));  // past the first slow map's decode
+        pthread_kill(loopThread, SIGTERM);
+    });
+    loop.run();
+    stopper.join();
+    unsetenv("SPHEREMAP_CACHE");
+    ASSERT_GE(frames.size(), 2u);
+    std::chrono::steady_clock::duration longest{};
+    for (std::size_t i = 1; i < frames.size(); ++i) longest = std::max(longest, frames[i] - frames[i - 1]);
+    EXPECT_LT(longest, std::chrono::milliseconds(1000)) << "a frame waited for a map being read";
+    EXPECT_GT(frames.size(), 40u) << "the show did not keep turning";
+    EXPECT_TRUE(warnings.empty());
+    EXPECT_GE(stage.preloadFd(), 0) << "the slow maps cannot all be in yet";
 }
