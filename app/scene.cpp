@@ -269,6 +269,7 @@ void Stage::reload(const Settings& settings)
     loaded_ = std::move(kept);  // the rest are released here
     startImages_.reset();  // read for the old settings (the mask was seen to above)
     readAhead_.reset();
+    startEnvironment_ = -1;
     preload_.reset();  // the same: its worker ends by itself
 }
 
@@ -309,7 +310,7 @@ bool Stage::preloadStep()
     }
     for (int i = 0; i < environmentCount(); ++i) {
         if (loaded_.contains(i)) continue;
-        if (i == startEnvironment_) {  // read at start-up already: the upload is all
+        if (i == startEnvironment_ && (readAhead_ || startImages_)) {  // read at start-up: the upload is all
             environment(i);
             return true;
         }
