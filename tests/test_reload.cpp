@@ -185,7 +185,9 @@ TEST_F(Reload, EnvironmentsItAddsArePreloadedWhileIdle)
         pthread_kill(loopThread, SIGHUP);
     });
     std::thread stopper([&] {
-        std::this_thread::sleep_for(std::chrono::seconds(3));  // the reload, its frame and two decodes, idle
+        // The reload, its frame and two maps read on the preload's worker while idle: under
+        // the sanitizers on a busy machine that took more than 3 s.
+        std::this_thread::sleep_for(std::chrono::seconds(10));
         pthread_kill(loopThread, SIGTERM);
     });
     loop.run();
