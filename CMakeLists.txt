@@ -96,6 +96,7 @@ add_library(spheremap_app STATIC
   app/control_socket.cpp
   app/ctl.cpp
   app/commands.cpp
+  app/heap_warmup.cpp
   app/session.cpp
   app/gallery.cpp
   app/bench.cpp

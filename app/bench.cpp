@@ -34,6 +34,7 @@ struct CaseResult {
     double firstFrameCpuMs = 0;  // the process's CPU time (all threads) at its first frame
     std::string renderer;
     std::vector<std::pair<std::string, double>> steps;  // start-up steps, ms since main
+    long minorFaults = 0;  // page faults of the whole run (the first frame's are most of them)
     bool ok = false;
 };
 
@@ -82,6 +83,7 @@ CaseResult runCase(const char* self, const std::string& draws, const std::vector
     rusage usage{};
     wait4(child, &status, 0, &usage);
     result.peakRssMb = double(usage.ru_maxrss) / 1024.0;  // ru_maxrss is in KiB on Linux
+    result.minorFaults = usage.ru_minflt;
     result.ok = WIFEXITED(status) && WEXITSTATUS(status) == 0 && result.medianMs > 0;
     return result;
 }
@@ -289,7 +291,7 @@ int bench(const char* self, const BenchOptions& options)
         for (const char* name : {"clear", "scene"}) {
             std::printf("start-up steps of '%s', ms since main():", name);
             for (const auto& [step, ms] : find(results, name)->steps) std::printf(" %s %.1f", step.c_str(), ms);
-            std::printf("\n");
+            std::printf("; %ld page faults\n", find(results, name)->minorFaults);
         }
     // spheremap convert: a 4096x2048 HDR panorama to a 1024^2 pair (app/convert_bench.cpp).
     const CaseResult convert = runCase(self, "convert", forwarded);

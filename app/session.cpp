@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <charconv>
 
+#include "heap_warmup.hpp"
 #include "log.hpp"
-
 #include "render_scale.hpp"
 
 namespace spheremap {
@@ -126,8 +126,10 @@ Session::Session(const Settings& s, const OpenDisplay& openDisplay, const Warn& 
     // The files first, on worker threads, so they are read while the display and EGL come up.
     startEnvironment = pickStartEnvironment(settings, stageSources(settings), environment, warn);
     StageStart start = beginStage(settings, startEnvironment);
+    HeapWarmup warmup;  // this thread's first frame finds its pages faulted in
     mark("loads-begun");
     display = openDisplay(settings, warn);
+    warmup.release();
     mark("display");
     gl = std::make_unique<GlApi>(display->procAddress());
     if (display->offscreen()) {

@@ -17,6 +17,7 @@ endfunction()
 
 spheremap_test(test_sphere_map unit test_sphere_map.cpp)
 spheremap_test(test_mesh unit test_mesh.cpp)
+spheremap_test(test_heap_warmup unit test_heap_warmup.cpp)
 spheremap_test(test_mesh_hostile unit test_mesh_hostile.cpp)
 spheremap_test(test_mesh_formats unit test_mesh_formats.cpp)
 spheremap_test(test_mesh_render render test_mesh_render.cpp)

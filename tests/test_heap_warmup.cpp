@@ -1,0 +1,49 @@
+// HeapWarmup: after release(), this thread's next allocations land on pages that are
+// already resident (no page fault on first touch).
+#include <gtest/gtest.h>
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <cstdlib>
+
+#include "heap_warmup.hpp"
+
+namespace spheremap {
+namespace {
+
+long minorFaults()
+{
+    rusage usage{};
+    getrusage(RUSAGE_SELF, &usage);
+    return usage.ru_minflt;
+}
+
+// Allocates `bytes` on this thread, writes one byte per page, frees: the page faults it took.
+long faultsToTouch(std::size_t bytes)
+{
+    const std::size_t page = std::size_t(sysconf(_SC_PAGESIZE));
+    const long before = minorFaults();
+    volatile char* block = static_cast<volatile char*>(std::malloc(bytes));
+    for (std::size_t offset = 0; offset < bytes; offset += page) block[offset] = 1;
+    const long faults = minorFaults() - before;
+    std::free(const_cast<char*>(block));
+    return faults;
+}
+
+#ifndef SPHEREMAP_SANITIZE  // the sanitizers bring their own allocator, which HeapWarmup leaves alone
+TEST(HeapWarmup, AfterReleaseThisThreadsNextAllocationFindsItsPagesResident)
+{
+    constexpr std::size_t kBlock = std::size_t(8) << 20;  // 2048 pages of 4 KiB
+    const long pages = long(kBlock / std::size_t(sysconf(_SC_PAGESIZE)));
+    {
+        HeapWarmup warmup(HeapWarmup::kDefaultBytes);
+        warmup.release();
+        warmup.release();  // a second release is a no-op (glibc would abort on a double free)
+        // Without the warm-up nearly every page would fault (a fresh 8 MB block is mmapped).
+        EXPECT_LT(faultsToTouch(kBlock), pages / 10);
+    }
+}
+#endif
+
+}  // namespace
+}  // namespace spheremap
