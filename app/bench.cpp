@@ -219,7 +219,7 @@ void printAdvice(const std::vector<CaseResult>& results)
                     scaled->medianMs / native->medianMs, scaled->medianMs, quad->medianMs);
 }
 
-constexpr int kFirstFrameRuns = 7;
+constexpr int kFirstFrameRuns = 11;  // medians of fewer moved by 10 ms between runs on a shared machine
 
 }  // namespace
 
@@ -304,7 +304,7 @@ int benchOneCase(const Overrides& overrides, const BenchOptions& options, const 
 {
     if (options.caseName == "convert") return benchConvertCase();  // no display needed
     const double mainStart = nowMs();  // about main(): parsing the flags takes microseconds
-    auto step = [&](const char* name) { std::cout << "step " << name << " " << nowMs() - mainStart << std::endl; };
+    auto step = [&](const char* name) { std::printf("step %s %.3f %.3f\n", name, nowMs() - mainStart, nowMs()); std::fflush(stdout); };
     Overrides o = overrides;
     if (!o.size) o.size = "1920x1080";
     WarningLog log;

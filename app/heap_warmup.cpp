@@ -13,11 +13,10 @@ HeapWarmup::HeapWarmup(std::size_t bytes)
 #ifndef SPHEREMAP_SANITIZE  // the sanitizers' allocator is not glibc's: nothing to warm
     chunkBytes_ = bytes / kChunks;
     if (chunkBytes_ == 0) return;
-    // Fixed thresholds: big requests from the heap, and a free block is kept, not trimmed.
-    // (glibc raises its dynamic thresholds to about these values anyway once a process has
-    // freed a few large blocks.)
+    // Fixed thresholds (glibc's dynamic ones move within the same range, up to 32 and 64 MB,
+    // but only after the process has freed large mmapped blocks).
     mallopt(M_MMAP_THRESHOLD, int(kMmapThreshold));
-    mallopt(M_TRIM_THRESHOLD, int(bytes * 2));
+    mallopt(M_TRIM_THRESHOLD, int(kTrimThreshold));
     for (auto& chunk : chunks_) chunk = std::malloc(chunkBytes_);
     const std::size_t page = std::size_t(sysconf(_SC_PAGESIZE));
     try {
@@ -25,8 +24,12 @@ HeapWarmup::HeapWarmup(std::size_t bytes)
             for (void* chunk : chunks_) {
                 if (!chunk) continue;
                 volatile char* bytes = static_cast<volatile char*>(chunk);  // volatile: the stores must happen
-                for (std::size_t offset = 0; offset < chunkBytes_; offset += page) bytes[offset] = 0;
+                for (std::size_t offset = 0; offset < chunkBytes_; offset += page) {
+                    if (stop_.load(std::memory_order_relaxed)) return;
+                    bytes[offset] = 0;
+                }
             }
+            warm_.store(true, std::memory_order_release);
         });
     } catch (const std::system_error&) {  // no thread to spare (a TasksMax): start cold
         release();
@@ -38,6 +41,7 @@ HeapWarmup::HeapWarmup(std::size_t bytes)
 
 void HeapWarmup::release()
 {
+    stop_.store(true, std::memory_order_relaxed);
     if (toucher_.joinable()) toucher_.join();
     for (auto& chunk : chunks_) {
         std::free(chunk);

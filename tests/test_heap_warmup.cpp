@@ -4,7 +4,9 @@
 #include <sys/resource.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <cstdlib>
+#include <thread>
 
 #include "heap_warmup.hpp"
 
@@ -37,6 +39,10 @@ TEST(HeapWarmup, AfterReleaseThisThreadsNextAllocationFindsItsPagesResident)
     const long pages = long(kBlock / std::size_t(sysconf(_SC_PAGESIZE)));
     {
         HeapWarmup warmup(HeapWarmup::kDefaultBytes);
+        const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+        while (!warmup.warm() && std::chrono::steady_clock::now() < deadline)
+            std::this_thread::sleep_for(std::chrono::milliseconds(5));
+        ASSERT_TRUE(warmup.warm()) << "the worker did not touch 24 MB within 30 s";
         warmup.release();
         warmup.release();  // a second release is a no-op (glibc would abort on a double free)
         // Without the warm-up nearly every page would fault (a fresh 8 MB block is mmapped).
@@ -44,6 +50,16 @@ TEST(HeapWarmup, AfterReleaseThisThreadsNextAllocationFindsItsPagesResident)
     }
 }
 #endif
+
+// A release before the worker is done stops it at once: the display must not wait for it.
+TEST(HeapWarmup, AnEarlyReleaseStopsTheWorkerAtOnce)
+{
+    HeapWarmup warmup(std::size_t(3) << 30);  // 3 GiB asked (malloc may refuse some): far more than it can touch in time
+    const auto start = std::chrono::steady_clock::now();
+    warmup.release();
+    EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(1));
+    EXPECT_FALSE(warmup.warm());
+}
 
 }  // namespace
 }  // namespace spheremap
