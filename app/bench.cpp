@@ -304,7 +304,12 @@ int benchOneCase(const Overrides& overrides, const BenchOptions& options, const 
 {
     if (options.caseName == "convert") return benchConvertCase();  // no display needed
     const double mainStart = nowMs();  // about main(): parsing the flags takes microseconds
-    auto step = [&](const char* name) { std::printf("step %s %.3f %.3f\n", name, nowMs() - mainStart, nowMs()); std::fflush(stdout); };
+    // Each step: ms since main, then CLOCK_MONOTONIC in ms, to line it up with a profile
+    // taken with `perf record -k CLOCK_MONOTONIC`.
+    auto step = [&](const char* name) {
+        std::printf("step %s %.3f %.3f\n", name, nowMs() - mainStart, nowMs());
+        std::fflush(stdout);
+    };
     Overrides o = overrides;
     if (!o.size) o.size = "1920x1080";
     WarningLog log;
