@@ -13,6 +13,7 @@
 namespace spheremap {
 namespace {
 
+#ifndef SPHEREMAP_SANITIZE  // the sanitizers bring their own allocator, which HeapWarmup leaves alone
 long minorFaults()
 {
     rusage usage{};
@@ -32,7 +33,6 @@ long faultsToTouch(std::size_t bytes)
     return faults;
 }
 
-#ifndef SPHEREMAP_SANITIZE  // the sanitizers bring their own allocator, which HeapWarmup leaves alone
 TEST(HeapWarmup, AfterReleaseThisThreadsNextAllocationFindsItsPagesResident)
 {
     constexpr std::size_t kBlock = std::size_t(8) << 20;  // 2048 pages of 4 KiB
