@@ -140,16 +140,6 @@ Image loadMask(const std::filesystem::path& path, const Warn& warn)
     }
 }
 
-Mesh loadSceneMesh(const std::string& nameOrPath, const Warn& warn)
-{
-    try {
-        return loadNamedMeshAtArmsLength(nameOrPath);
-    } catch (const InputError& e) {
-        warn(std::string(e.what()) + "; showing the built-in torus knot");
-        return makeNamedMesh("torus-knot");
-    }
-}
-
 std::vector<EnvironmentSource> stageSources(const Settings& settings)
 {
     return environmentSources(settings, findAssets(settings.assets));
@@ -180,9 +170,11 @@ StageStart beginStage(const Settings& settings, int startEnvironment)
 std::unique_ptr<BackgroundJob<StageStart::MeshLoad>> beginMeshLoad(const std::string& nameOrPath)
 {
     return std::make_unique<BackgroundJob<StageStart::MeshLoad>>([nameOrPath] {
-        StageStart::MeshLoad load;
-        load.mesh = loadSceneMesh(nameOrPath, [&load](const std::string& line) { load.warnings.push_back(line); });
-        return load;
+        try {
+            return StageStart::MeshLoad{loadNamedMeshAtArmsLength(nameOrPath), {}};
+        } catch (const InputError& e) {
+            return StageStart::MeshLoad{makeNamedMesh("torus-knot"), e.what()};
+        }
     });
 }
 
@@ -223,14 +215,20 @@ bool Stage::takePendingMesh()
     try {
         load = pendingMesh_->take();
     } catch (const std::exception& e) {  // the decoder could not even be started
-        load = {makeNamedMesh("torus-knot"), {settings_.mesh + ": " + e.what() + "; showing the built-in torus knot"}};
+        load = {makeNamedMesh("torus-knot"), settings_.mesh + ": " + e.what()};
     }
     pendingMesh_.reset();
-    for (const auto& line : load.warnings) warn_(line);
-    // A failed decode hands back the built-in mesh: on screen already if it was shown meanwhile.
-    if (!load.warnings.empty() && showingBuiltIn_) return false;
+    if (!load.failure.empty()) {
+        // Nothing is lost: after a reload the object on screen stays; at start-up the
+        // built-in one stands in (on screen already if it was shown while decoding).
+        const bool keep = meshShown_ || showingBuiltIn_;
+        warn_(load.failure + (meshShown_ ? "; keeping the object on screen" : "; showing the built-in torus knot"));
+        meshShown_ = true;
+        if (keep) return false;
+    }
     renderer_.setMesh(load.mesh);
     showingBuiltIn_ = false;
+    meshShown_ = true;
     return true;
 }
 

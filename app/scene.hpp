@@ -39,7 +39,6 @@ struct EnvironmentImages {
 // Each loader reports a bad file in one line through `warn` and returns the fallback.
 EnvironmentImages loadEnvironment(const EnvironmentSource& source, const Warn& warn);
 Image loadMask(const std::filesystem::path& path, const Warn& warn);
-Mesh loadSceneMesh(const std::string& nameOrPath, const Warn& warn);
 
 // The built-in environment: a small baked sky-over-ground, never black.
 EnvironmentImages fallbackEnvironment();
@@ -58,8 +57,8 @@ struct StageStart {
         std::vector<std::string> maskWarnings;
     };
     struct MeshLoad {
-        Mesh mesh;
-        std::vector<std::string> warnings;
+        Mesh mesh;            // the built-in torus knot when the file was refused
+        std::string failure;  // why it was refused, "" if it loaded: the stage says it, knowing what stays
     };
     std::filesystem::path assets;
     std::vector<EnvironmentSource> sources;
@@ -68,7 +67,7 @@ struct StageStart {
     std::unique_ptr<BackgroundJob<MeshLoad>> mesh;
 };
 StageStart beginStage(const Settings& settings, int startEnvironment);
-// The mesh job alone: loadSceneMesh() on a thread of its own.
+// The mesh job alone: the model decoded on a thread of its own.
 std::unique_ptr<BackgroundJob<StageStart::MeshLoad>> beginMeshLoad(const std::string& nameOrPath);
 // The environments a stage of these settings will cycle (for picking the start one).
 std::vector<EnvironmentSource> stageSources(const Settings& settings);
@@ -147,6 +146,7 @@ private:
     int preloadIndex_ = -1;
     int startEnvironment_ = -1;  // the one read ahead; -1 once uploaded
     bool showingBuiltIn_ = false;  // in place of a model still being decoded
+    bool meshShown_ = false;       // a mesh (the settings' or the stand-in for a refused one) is on screen
 };
 
 }  // namespace spheremap

@@ -258,6 +258,35 @@ TEST_F(LoopStartupDecoder, AReloadToANewModelKeepsTheShowGoingWhileItIsDecoded)
     EXPECT_TRUE(warnings.empty());
 }
 
+// A reload to a model that is refused keeps the object on screen: one line says why, and
+// the built-in one does not stand in for the model that was there.
+TEST_F(LoopStartupDecoder, AReloadToARefusedModelKeepsTheObjectOnScreen)
+{
+    setenv("SPHEREMAP_CACHE", "off", 1);  // decoded by the child every time, and stored nowhere
+    model = writeModel();
+    const long tetra = referenceCover(headless, model.string());
+    ASSERT_GT(std::abs(knot - tetra), knot / 10) << "the two meshes must look different for this test to mean anything";
+    Stage stage(*headless.gl, showSettings(model.string()), [this](const std::string& w) { warnings.push_back(w); });
+    stage.draw(ShowState{}, kSize);
+    ASSERT_EQ(objectPixels(headless.read()), tetra);
+
+    const auto refused = model.parent_path() / "points.obj";  // vertices, no faces: nothing to draw
+    std::ofstream(refused) << "v 0 0 0\nv 1 0 0\nv 0 1 0\n";
+    stage.reload(showSettings(refused.string()));
+    long reportedAt = -1;
+    const auto covers = runShow(headless, stage, [&](long frame, long) {
+        if (reportedAt < 0 && !warnings.empty()) reportedAt = frame;
+        return reportedAt >= 0 && frame >= reportedAt + 2;
+    });
+    unsetenv("SPHEREMAP_CACHE");
+    ASSERT_EQ(warnings.size(), 1u);
+    EXPECT_NE(warnings[0].find(refused.string()), std::string::npos) << warnings[0];
+    EXPECT_NE(warnings[0].find("keeping the object on screen"), std::string::npos) << warnings[0];
+    for (long frame = 0; frame < long(covers.size()); ++frame)
+        EXPECT_EQ(covers[std::size_t(frame)], tetra) << "frame " << frame;
+    EXPECT_EQ(stage.pendingMeshFd(), -1);
+}
+
 // A display that flips as KMS does: after present() it is busy until a timer, standing in
 // for the vblank 16 ms later, fires through its fd.
 class FlippingScreen final : public Display {
