@@ -3,7 +3,8 @@
 installed in it with apt, booted with Debian's arm64 kernel and systemd as PID 1 in QEMU's
 virt board (TCG) with a virtio-gpu display and the pl061 GPIO. On that system it checks:
 
-- the unit reaches READY=1 on tty1 as user spheremap (journal, systemctl show);
+- the unit reaches READY=1 on tty1 as user spheremap (journal, systemctl show), with Mesa's
+  shader cache in the unit's cache directory;
 - a QMP screendump equals a headless render of the same state on the host (vm_kms's tolerance);
 - a GPIO press (QMP system_powerdown: pl061 line 3) switches the environment once per press;
 - kill -STOP of the main process: the watchdog restarts the service, the picture comes back;
@@ -169,6 +170,10 @@ def check_ready(system):
             print("vm: journal: " + line.strip())
     if "first frame shown" not in journal:
         raise Failure("no 'first frame shown' in the journal:\n" + journal[-2500:])
+    code, caches = system.agent.sh("ls -d /var/cache/spheremap/mesa_shader_cache*", check=False)
+    print(f"vm: Mesa's shader cache: {caches.strip() or 'none'}")
+    if code != 0:
+        raise Failure("no Mesa shader cache in /var/cache/spheremap (the unit's MESA_SHADER_CACHE_DIR)")
     return state
 
 
