@@ -37,6 +37,8 @@ find_package(tomlplusplus REQUIRED)
 find_package(tinyobjloader REQUIRED)
 find_package(TinyGLTF REQUIRED)
 find_package(Threads REQUIRED)
+# XXH3 for cache keys and checksums, inlined from the header (app/content_hash.hpp): nothing to link.
+find_path(XXHASH_INCLUDE_DIR xxhash.h REQUIRED)
 
 set(HAVE_OSMESA OFF)
 if(NOT SPHEREMAP_OSMESA STREQUAL "OFF")
@@ -110,6 +112,7 @@ add_library(spheremap_app STATIC
   app/convert_panorama.cpp
   ${CMAKE_BINARY_DIR}/generated/shaders.cpp)
 target_include_directories(spheremap_app PUBLIC app)
+target_include_directories(spheremap_app SYSTEM PRIVATE ${XXHASH_INCLUDE_DIR})
 # spheremap --version: the project's version and, built from a git checkout, `git describe`
 # (taken when CMake configures).
 set(SPHEREMAP_VERSION_TEXT "${PROJECT_VERSION}")

@@ -8,22 +8,17 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "content_hash.hpp"
 #include "fd_io.hpp"
 
 namespace spheremap {
 
 namespace fs = std::filesystem;
 
-std::uint64_t fnv1a64(const std::uint8_t* data, std::size_t size, std::uint64_t hash)
-{
-    for (std::size_t i = 0; i < size; ++i) hash = (hash ^ data[i]) * 0x100000001b3ull;
-    return hash;
-}
-
 fs::path cacheEntryPath(const fs::path& folder, const std::string& key, const std::string& extension)
 {
     char name[24];
-    const auto hash = fnv1a64(reinterpret_cast<const std::uint8_t*>(key.data()), key.size());
+    const auto hash = contentHash(key.data(), key.size());
     std::snprintf(name, sizeof name, "%016llx", static_cast<unsigned long long>(hash));
     return folder / (name + extension);
 }

@@ -16,10 +16,6 @@
 
 namespace spheremap {
 
-// 64-bit FNV-1a over the bytes, continuing from `hash`.
-constexpr std::uint64_t kFnvOffset = 0xcbf29ce484222325ull;
-std::uint64_t fnv1a64(const std::uint8_t* data, std::size_t size, std::uint64_t hash = kFnvOffset);
-
 // Keys longer than this are not stored (no real path is this long).
 constexpr std::uint32_t kMaxCacheKeyLength = 4096;
 

@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include "cache_entry.hpp"
+#include "content_hash.hpp"
 #include "decoder.hpp"
 #include "fd_io.hpp"
 #include "texture_cache.hpp"
@@ -16,7 +17,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr char kMagic[8] = {'S', 'M', 'M', 'E', 'S', 'H', '0', '1'};
+constexpr char kMagic[8] = {'S', 'M', 'M', 'E', 'S', 'H', '0', '2'};  // 02: XXH3 checksums
 static_assert(sizeof(Vertex) == 32, "the entry stores Vertex as 8 floats");
 
 // magic, key length, key, vertex count, index count, flags, checksum, then the vertices
@@ -32,8 +33,10 @@ std::uint64_t payloadBytes(std::uint64_t vertexCount, std::uint64_t indexCount)
 
 std::uint64_t arraysChecksum(const Mesh& mesh)
 {
-    const auto hash = fnv1a64(reinterpret_cast<const std::uint8_t*>(mesh.vertices.data()), mesh.vertices.size() * sizeof(Vertex));
-    return fnv1a64(reinterpret_cast<const std::uint8_t*>(mesh.indices.data()), mesh.indices.size() * sizeof(std::uint32_t), hash);
+    ContentHash hash;
+    hash.add(mesh.vertices.data(), mesh.vertices.size() * sizeof(Vertex));
+    hash.add(mesh.indices.data(), mesh.indices.size() * sizeof(std::uint32_t));
+    return hash.value();
 }
 
 CacheEntry readEntry(int fd, std::uint64_t fileSize, const std::string& key, Mesh& mesh)

@@ -43,7 +43,7 @@ struct MeshCacheHeader {
     std::string key;
     std::uint64_t vertexCount = 0, indexCount = 0;
     bool closed = false;
-    std::uint64_t checksum = 0;    // fnv1a64 of the vertex bytes, then the index bytes
+    std::uint64_t checksum = 0;    // contentHash of the vertex bytes, then the index bytes
     std::size_t payloadOffset = 0; // where the vertices start; the indices follow them
 };
 

@@ -8,6 +8,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "content_hash.hpp"
 #include "fd_io.hpp"
 #include "shaders.hpp"
 #include "texture_cache.hpp"
@@ -18,10 +19,10 @@ namespace {
 
 // An entry: this header, then `size` bytes of the driver's binary.
 struct EntryHeader {
-    char magic[8] = {'S', 'M', 'P', 'R', 'O', 'G', '1', '\n'};
+    char magic[8] = {'S', 'M', 'P', 'R', 'O', 'G', '2', '\n'};  // 2: XXH3 checksums
     std::uint32_t format = 0;
     std::uint32_t size = 0;
-    std::uint64_t checksum = 0;  // FNV-1a of the binary
+    std::uint64_t checksum = 0;  // contentHash of the binary
 };
 constexpr std::uint32_t kMaxBinaryBytes = 64u << 20;
 
@@ -44,7 +45,7 @@ bool loadBinary(const GlApi& gl, GLuint program, const std::filesystem::path& pa
         std::uint64_t(info.st_size) != sizeof header + header.size)
         return false;
     std::vector<std::uint8_t> binary(header.size);
-    if (!readAll(fd.get(), binary.data(), binary.size()) || fnv1a64(binary.data(), binary.size()) != header.checksum)
+    if (!readAll(fd.get(), binary.data(), binary.size()) || contentHash(binary.data(), binary.size()) != header.checksum)
         return false;
     gl.ProgramBinaryOES(program, header.format, binary.data(), GLint(binary.size()));
     GLint ok = GL_FALSE;
@@ -67,7 +68,7 @@ void saveBinary(const GlApi& gl, GLuint program, const std::filesystem::path& pa
     binary.resize(std::size_t(written));
     header.format = format;
     header.size = std::uint32_t(written);
-    header.checksum = fnv1a64(binary.data(), binary.size());
+    header.checksum = contentHash(binary.data(), binary.size());
     std::error_code error;
     std::filesystem::create_directories(path.parent_path(), error);
     const std::string partial = path.string() + ".partial." + std::to_string(getpid());
@@ -84,10 +85,10 @@ void saveBinary(const GlApi& gl, GLuint program, const std::filesystem::path& pa
 std::filesystem::path programCachePath(const GlApi& gl, const std::filesystem::path& folder, const char* vertexName,
                                        const char* fragmentName, const std::string& defines)
 {
-    std::uint64_t hash = kFnvOffset;
+    ContentHash hash;
     auto add = [&](std::string_view text) {
-        hash = fnv1a64(reinterpret_cast<const std::uint8_t*>(text.data()), text.size(), hash);
-        hash = fnv1a64(reinterpret_cast<const std::uint8_t*>("\0"), 1, hash);  // so "ab"+"c" != "a"+"bc"
+        hash.add(text);
+        hash.add("\0", 1);  // so "ab"+"c" != "a"+"bc"
     };
     for (const GLenum what : {GL_VENDOR, GL_RENDERER, GL_VERSION}) {
         const auto* text = reinterpret_cast<const char*>(gl.GetString(what));
@@ -97,7 +98,7 @@ std::filesystem::path programCachePath(const GlApi& gl, const std::filesystem::p
     add(shaderSource(fragmentName));
     add(defines);
     char name[40];
-    std::snprintf(name, sizeof name, "program-%016llx.bin", static_cast<unsigned long long>(hash));
+    std::snprintf(name, sizeof name, "program-%016llx.bin", static_cast<unsigned long long>(hash.value()));
     return folder / name;
 }
 

@@ -10,6 +10,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "content_hash.hpp"
 #include "fd_io.hpp"
 #include "image_codec.hpp"
 
@@ -19,7 +20,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr char kMagic[8] = {'S', 'M', 'R', 'G', 'B', 'A', '0', '2'};
+constexpr char kMagic[8] = {'S', 'M', 'R', 'G', 'B', 'A', '0', '3'};  // 03: XXH3 checksums
 constexpr std::uint32_t kMaxKeyLength = kMaxCacheKeyLength;
 // Larger sources are decoded every time rather than hashed (no real map is this big).
 constexpr off_t kMaxHashedBytes = off_t(1) << 30;
@@ -77,7 +78,7 @@ std::optional<TextureCacheHeader> parseTextureCacheHeader(std::span<const std::u
 bool textureCachePixelsMatch(const TextureCacheHeader& header, std::span<const std::uint8_t> pixels)
 {
     return pixels.size() == std::size_t(header.width) * std::size_t(header.height) * 4 &&
-           fnv1a64(pixels.data(), pixels.size()) == header.checksum;
+           contentHash(pixels.data(), pixels.size()) == header.checksum;
 }
 
 fs::path textureCacheFolder()
@@ -96,7 +97,7 @@ std::string textureCacheKey(const fs::path& file, const std::string& variant)
     const Fd fd(open(file.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK));
     struct stat info {};
     if (fd.get() < 0 || fstat(fd.get(), &info) != 0 || !S_ISREG(info.st_mode) || info.st_size > kMaxHashedBytes) return {};
-    std::uint64_t hash = kFnvOffset;
+    ContentHash hash;
     std::vector<std::uint8_t> chunk(std::size_t(1) << 20);
     std::uint64_t total = 0;
     for (;;) {
@@ -104,13 +105,13 @@ std::string textureCacheKey(const fs::path& file, const std::string& variant)
         if (n < 0 && errno == EINTR) continue;
         if (n < 0) return {};
         if (n == 0) break;
-        hash = fnv1a64(chunk.data(), std::size_t(n), hash);
+        hash.add(chunk.data(), std::size_t(n));
         total += std::uint64_t(n);
     }
     std::error_code error;
     const auto absolute = fs::absolute(file, error).lexically_normal().string();
     char digest[17];
-    std::snprintf(digest, sizeof digest, "%016llx", static_cast<unsigned long long>(hash));
+    std::snprintf(digest, sizeof digest, "%016llx", static_cast<unsigned long long>(hash.value()));
     return variant + "|" + absolute + "|" + std::to_string(total) + "|" + digest;
 }
 
@@ -132,7 +133,7 @@ void writeCachedTexture(const fs::path& folder, const std::string& key, const Im
         return;
     const auto keyLength = std::uint32_t(key.size());
     const auto width = std::uint32_t(image.width), height = std::uint32_t(image.height);
-    const std::uint64_t checksum = fnv1a64(image.rgba.data(), image.rgba.size());
+    const std::uint64_t checksum = contentHash(image.rgba.data(), image.rgba.size());
     writeCacheEntry(cachedTexturePath(folder, key), {{kMagic, 8},
                                                      {&keyLength, 4},
                                                      {key.data(), keyLength},

@@ -40,7 +40,7 @@ std::filesystem::path cachedTexturePath(const std::filesystem::path& folder, con
 struct TextureCacheHeader {
     std::string key;             // the key it was written for
     int width = 0, height = 0;   // at most kMaxDecodedSide each
-    std::uint64_t checksum = 0;  // fnv1a64 of the pixels
+    std::uint64_t checksum = 0;  // contentHash of the pixels
     std::size_t pixelOffset = 0; // where the width * height * 4 pixel bytes start
 };
 

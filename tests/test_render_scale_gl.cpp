@@ -97,7 +97,7 @@ TEST(ProgramCache, WritesLoadsAndReplacesADamagedEntry)
     EXPECT_TRUE(linked(buildCachedProgram(gl, folder, "quad.vert", "quad.frag")));  // from the binary
     EXPECT_NE(programCachePath(gl, folder, "quad.vert", "quad.frag", "#define X 1\n"), path);
     {
-        std::ofstream(path, std::ios::binary | std::ios::trunc) << "SMPROG1\nnot a binary";
+        std::ofstream(path, std::ios::binary | std::ios::trunc) << "SMPROG2\nnot a binary";
     }
     EXPECT_TRUE(linked(buildCachedProgram(gl, folder, "quad.vert", "quad.frag")));
     EXPECT_EQ(std::filesystem::file_size(path), size);  // rebuilt and written again

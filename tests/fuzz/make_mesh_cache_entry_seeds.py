@@ -1,29 +1,28 @@
 #!/usr/bin/env python3
 """Writes the seeds in corpus/fuzz_mesh_cache_entry/: mesh-cache entries laid out as
-app/mesh_cache.cpp writes them (magic "SMMESH01", key length, key, vertex count, index
-count, flags, FNV-1a checksum of the vertex then index bytes, then the vertices as 8 floats
+app/mesh_cache.cpp writes them (magic "SMMESH02", key length, key, vertex count, index
+count, flags, XXH3-64 checksum of the vertex then index bytes, then the vertices as 8 floats
 each and the indices as 32-bit words, little-endian): a good closed tetrahedron, an open
 triangle with an empty key, and damaged ones (counts claiming 2^40 vertices over a few
 bytes, a wrong checksum, a truncated entry, an index past the vertices with a matching
-checksum, a NaN position). Run from anywhere: python3 tests/fuzz/make_mesh_cache_entry_seeds.py"""
+checksum, a NaN position). Run from anywhere: python3 tests/fuzz/make_mesh_cache_entry_seeds.py (needs python3-xxhash)"""
 import os, struct
+
+import xxhash
 
 here = os.path.join(os.path.dirname(os.path.abspath(__file__)), "corpus", "fuzz_mesh_cache_entry")
 
 
-def fnv1a64(data):
-    h = 0xcbf29ce484222325
-    for byte in data:
-        h = ((h ^ byte) * 0x100000001b3) & 0xFFFFFFFFFFFFFFFF
-    return h
+def xxh3(data):  # app/content_hash.hpp's contentHash
+    return xxhash.xxh3_64_intdigest(data)
 
 
 def entry(key, vertices, indices, closed, checksum=None, counts=None):
     key = key.encode()
     arrays = b"".join(struct.pack("<8f", *v) for v in vertices) + struct.pack("<%dI" % len(indices), *indices)
-    checksum = fnv1a64(arrays) if checksum is None else checksum
+    checksum = xxh3(arrays) if checksum is None else checksum
     vertex_count, index_count = counts or (len(vertices), len(indices))
-    return (b"SMMESH01" + struct.pack("<I", len(key)) + key +
+    return (b"SMMESH02" + struct.pack("<I", len(key)) + key +
             struct.pack("<QQQQ", vertex_count, index_count, 1 if closed else 0, checksum) + arrays)
 
 
@@ -37,7 +36,7 @@ seeds = {
     "good-tetra.mesh": good,
     "empty-key-triangle.mesh": entry("", tetra[:3], [0, 1, 2], False),
     "claims-2-40-vertices.mesh": entry("k", tetra, faces, True, counts=(1 << 40, 12)),
-    "bad-checksum.mesh": entry(key, tetra, faces, True, checksum=fnv1a64(b"x")),
+    "bad-checksum.mesh": entry(key, tetra, faces, True, checksum=xxh3(b"x")),
     "truncated.mesh": good[:-5],
     "index-past-the-vertices.mesh": entry("k", tetra, faces[:-1] + [4], True),
     "nan-position.mesh": entry("k", [(float("nan"),) + tetra[0][1:]] + tetra[1:], faces, True),
