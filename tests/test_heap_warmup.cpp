@@ -1,6 +1,7 @@
 // HeapWarmup: after release(), this thread's next allocations land on pages that are
 // already resident (no page fault on first touch).
 #include <gtest/gtest.h>
+#include <sys/prctl.h>
 #include <sys/resource.h>
 #include <unistd.h>
 
@@ -35,6 +36,9 @@ long faultsToTouch(std::size_t bytes)
 
 TEST(HeapWarmup, AfterReleaseThisThreadsNextAllocationFindsItsPagesResident)
 {
+    // Transparent huge pages set to "always" would fault a fresh 8 MB block in a few faults
+    // with or without the warm-up: off for this process, whatever the system's setting.
+    ASSERT_EQ(prctl(PR_SET_THP_DISABLE, 1, 0, 0, 0), 0);
     constexpr std::size_t kBlock = std::size_t(8) << 20;  // 2048 pages of 4 KiB
     const long pages = long(kBlock / std::size_t(sysconf(_SC_PAGESIZE)));
     {
@@ -49,17 +53,17 @@ TEST(HeapWarmup, AfterReleaseThisThreadsNextAllocationFindsItsPagesResident)
         EXPECT_LT(faultsToTouch(kBlock), pages / 10);
     }
 }
-#endif
 
 // A release before the worker is done stops it at once: the display must not wait for it.
 TEST(HeapWarmup, AnEarlyReleaseStopsTheWorkerAtOnce)
 {
-    HeapWarmup warmup(std::size_t(3) << 30);  // 3 GiB asked (malloc may refuse some): far more than it can touch in time
+    HeapWarmup warmup(std::size_t(3) << 30);  // far more than it can touch in time (or, refused, nothing to touch)
     const auto start = std::chrono::steady_clock::now();
     warmup.release();
     EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(1));
     EXPECT_FALSE(warmup.warm());
 }
+#endif
 
 }  // namespace
 }  // namespace spheremap

@@ -185,6 +185,7 @@ protected:
     void TearDown() override
     {
         unsetenv("SPHEREMAP_DECODER_TEST");  // the jobs read it when they began
+        unsetenv("SPHEREMAP_CACHE");         // a test that stopped early leaves none set
         if (!model.empty()) std::filesystem::remove_all(model.parent_path());
     }
 
