@@ -15,6 +15,26 @@
 #include "image_codec.hpp"
 #include "image_oiio.hpp"
 
+namespace {
+
+// OpenImageIO 2.4's IOMemReader takes a seek to before its start and then copies from before
+// its buffer (a crafted OpenEXR offset table does it: regressions/fuzz_image_header/). The
+// product opens files by name, where the kernel refuses such a seek; this reader refuses it
+// the same way, so the target fuzzes the product's path and not the harness's.
+class BoundedMemReader final : public OIIO::Filesystem::IOMemReader {
+public:
+    using IOMemReader::IOMemReader;
+    bool seek(int64_t offset) override { return offset >= 0 && IOMemReader::seek(offset); }
+    size_t read(void* buf, size_t size) override { return tell() < 0 ? 0 : IOMemReader::read(buf, size); }
+    size_t pread(void* buf, size_t size, int64_t offset) override
+    {
+        if (offset < 0 || std::uint64_t(offset) > this->size()) return 0;
+        return IOMemReader::pread(buf, size, offset);
+    }
+};
+
+}  // namespace
+
 extern "C" int LLVMFuzzerInitialize(int*, char***)
 {
     OIIO::attribute("threads", 1);  // one thread: the same run for the same input
@@ -26,7 +46,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
 {
     using namespace spheremap;
     constexpr std::int64_t kMaxDecodedPixels = std::int64_t(1) << 20;
-    OIIO::Filesystem::IOMemReader memory(const_cast<std::uint8_t*>(data), size);  // only read
+    BoundedMemReader memory(const_cast<std::uint8_t*>(data), size);  // only read
     const char* name = "/nonexistent/fuzz-image";  // no extension: every format gets to look
     try {
         auto input = oiio::openChecked(name, &memory);
