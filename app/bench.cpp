@@ -307,7 +307,8 @@ int benchOneCase(const Overrides& overrides, const BenchOptions& options, const 
     // Each step: ms since main, then CLOCK_MONOTONIC in ms, to line it up with a profile
     // taken with `perf record -k CLOCK_MONOTONIC`.
     auto step = [&](const char* name) {
-        std::printf("step %s %.3f %.3f\n", name, nowMs() - mainStart, nowMs());
+        const double now = nowMs();
+        std::printf("step %s %.3f %.3f\n", name, now - mainStart, now);
         std::fflush(stdout);
     };
     Overrides o = overrides;
