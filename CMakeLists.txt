@@ -68,6 +68,7 @@ add_library(spheremap_app STATIC
   app/image.cpp
   app/texture_cache.cpp
   app/cache_entry.cpp
+  app/cache_sweep.cpp
   app/mesh_cache.cpp
   app/mesh_cache_bench.cpp
   app/decoder.cpp

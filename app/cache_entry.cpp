@@ -15,12 +15,11 @@ namespace spheremap {
 
 namespace fs = std::filesystem;
 
-fs::path cacheEntryPath(const fs::path& folder, const std::string& key, const std::string& extension)
+fs::path cacheEntryPath(const fs::path& folder, const CacheKind& kind, std::string_view key)
 {
-    char name[24];
-    const auto hash = contentHash(key.data(), key.size());
-    std::snprintf(name, sizeof name, "%016llx", static_cast<unsigned long long>(hash));
-    return folder / (name + extension);
+    char hash[24];
+    std::snprintf(hash, sizeof hash, "%016llx", static_cast<unsigned long long>(contentHash(key.data(), key.size())));
+    return folder / (std::string(kind.prefix) + hash + std::string(kind.extension));
 }
 
 CacheEntry readCacheEntry(const fs::path& file, const std::function<CacheEntry(int fd, std::uint64_t size)>& read)
@@ -33,6 +32,8 @@ CacheEntry readCacheEntry(const fs::path& file, const std::function<CacheEntry(i
         struct stat info {};
         if (fd.get() >= 0 && fstat(fd.get(), &info) == 0 && S_ISREG(info.st_mode))
             verdict = read(fd.get(), std::uint64_t(info.st_size));
+        if (verdict == CacheEntry::Good) futimens(fd.get(), nullptr);  // best effort: a read-only cache is never swept either
+
     }
     if (verdict == CacheEntry::Damaged) {
         std::error_code ignored;
@@ -62,11 +63,11 @@ void writeCacheEntry(const fs::path& file, std::initializer_list<std::pair<const
     if (!ok || error) fs::remove(temporary, error);
 }
 
-std::optional<std::string> CacheHeaderReader::magicAndKey(const char (&magic)[8])
+std::optional<std::string> CacheHeaderReader::magicAndKey(const std::array<char, 8>& magic)
 {
-    char found[8];
+    std::array<char, 8> found{};
     std::uint32_t keyLength = 0;
-    if (!take(found, 8) || std::memcmp(found, magic, 8) != 0) return std::nullopt;
+    if (!take(found.data(), 8) || found != magic) return std::nullopt;
     if (!take(&keyLength, 4) || keyLength > kMaxCacheKeyLength || bytes.size() - at < keyLength) return std::nullopt;
     std::string key(reinterpret_cast<const char*>(bytes.data() + at), keyLength);
     at += keyLength;

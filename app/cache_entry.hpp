@@ -1,9 +1,10 @@
-// What the on-disk caches of decoded things (texture_cache.hpp, mesh_cache.hpp) share:
-// where a key's entry lives, reading an entry as the untrusted input it is (a regular file
-// only: never a FIFO, a device or a link; a damaged one deleted so the caller rebuilds it),
-// writing one atomically, the header's key, and the checksum.
+// What the on-disk caches (texture_cache.hpp, mesh_cache.hpp, program_cache.hpp) share:
+// the kinds of entry and their names, reading an entry as the untrusted input it is (a
+// regular file only: never a FIFO, a device or a link; a damaged one deleted so the caller
+// rebuilds it), marking it used, writing one atomically, the header's key, and the checksum.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
@@ -12,6 +13,7 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <string_view>
 #include <utility>
 
 namespace spheremap {
@@ -19,15 +21,27 @@ namespace spheremap {
 // Keys longer than this are not stored (no real path is this long).
 constexpr std::uint32_t kMaxCacheKeyLength = 4096;
 
-// `folder`/<64-bit hash of the key><extension> (extension with its dot: ".rgba").
-std::filesystem::path cacheEntryPath(const std::filesystem::path& folder, const std::string& key,
-                                     const std::string& extension);
+// Each kind of entry the caches write: its file name (prefix, 16 hex digits, extension)
+// and the 8 bytes it begins with. Bump a magic's digit when its format changes: the sweep
+// (cache_sweep.hpp) then removes the old entries, which nothing would read again.
+struct CacheKind {
+    std::string_view prefix, extension;
+    std::array<char, 8> magic;
+};
+inline constexpr CacheKind kTextureEntries{"", ".rgba", {'S', 'M', 'R', 'G', 'B', 'A', '0', '3'}};  // 03: XXH3
+inline constexpr CacheKind kMeshEntries{"", ".mesh", {'S', 'M', 'M', 'E', 'S', 'H', '0', '2'}};     // 02: XXH3
+inline constexpr CacheKind kProgramEntries{"program-", ".bin", {'S', 'M', 'P', 'R', 'O', 'G', '2', '\n'}};  // 2: XXH3
+inline constexpr std::array kCacheKinds{kTextureEntries, kMeshEntries, kProgramEntries};
+
+// `folder`/<prefix><64-bit hash of the key><extension>.
+std::filesystem::path cacheEntryPath(const std::filesystem::path& folder, const CacheKind& kind, std::string_view key);
 
 enum class CacheEntry { Good, Missing, OtherKey, Damaged };
 
 // Opens `file` without following a link or blocking on a FIFO and, if it is a regular
-// file, hands its descriptor and size to `read`, whose verdict is returned. Damaged (a
-// FIFO, device, directory or link, or `read`'s verdict) deletes the entry.
+// file, hands its descriptor and size to `read`, whose verdict is returned. Good marks the
+// entry used (its mtime set to now: the sweep removes the least recently used first).
+// Damaged (a FIFO, device, directory or link, or `read`'s verdict) deletes the entry.
 CacheEntry readCacheEntry(const std::filesystem::path& file,
                           const std::function<CacheEntry(int fd, std::uint64_t size)>& read);
 
@@ -48,7 +62,7 @@ struct CacheHeaderReader {
         return true;
     }
     // The 8-byte magic, then a 32-bit key length (at most kMaxCacheKeyLength) and the key.
-    std::optional<std::string> magicAndKey(const char (&magic)[8]);
+    std::optional<std::string> magicAndKey(const std::array<char, 8>& magic);
 };
 
 }  // namespace spheremap

@@ -17,7 +17,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr char kMagic[8] = {'S', 'M', 'M', 'E', 'S', 'H', '0', '2'};  // 02: XXH3 checksums
 static_assert(sizeof(Vertex) == 32, "the entry stores Vertex as 8 floats");
 
 // magic, key length, key, vertex count, index count, flags, checksum, then the vertices
@@ -69,7 +68,7 @@ std::optional<MeshCacheHeader> parseMeshCacheHeader(std::span<const std::uint8_t
     // Sizes are checked before anything the header asks for is allocated.
     if (entrySize > meshCacheHeaderBytes() + kMaxPayloadBytes) return std::nullopt;
     CacheHeaderReader in{start};
-    auto key = in.magicAndKey(kMagic);
+    auto key = in.magicAndKey(kMeshEntries.magic);
     if (!key) return std::nullopt;
     MeshCacheHeader header;
     header.key = std::move(*key);
@@ -108,7 +107,7 @@ std::string meshCacheKey(const fs::path& file)
     return textureCacheKey(file, "mesh-loader-" + std::to_string(kMeshLoaderVersion));
 }
 
-fs::path cachedMeshPath(const fs::path& folder, const std::string& key) { return cacheEntryPath(folder, key, ".mesh"); }
+fs::path cachedMeshPath(const fs::path& folder, const std::string& key) { return cacheEntryPath(folder, kMeshEntries, key); }
 
 std::optional<Mesh> readCachedMesh(const fs::path& folder, const std::string& key)
 {
@@ -128,7 +127,7 @@ void writeCachedMesh(const fs::path& folder, const std::string& key, const Mesh&
     const auto keyLength = std::uint32_t(key.size());
     const std::uint64_t vertexCount = mesh.vertices.size(), indexCount = mesh.indices.size();
     const std::uint64_t flags = mesh.closed ? 1 : 0, checksum = arraysChecksum(mesh);
-    writeCacheEntry(cachedMeshPath(folder, key), {{kMagic, 8},
+    writeCacheEntry(cachedMeshPath(folder, key), {{kMeshEntries.magic.data(), 8},
                                                   {&keyLength, 4},
                                                   {key.data(), keyLength},
                                                   {&vertexCount, 8},

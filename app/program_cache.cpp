@@ -1,17 +1,13 @@
 #include "program_cache.hpp"
 
-#include <cstdio>
-#include <cstring>
+#include <array>
+#include <string_view>
 #include <vector>
 
-#include <fcntl.h>
-#include <sys/stat.h>
-#include <unistd.h>
-
+#include "cache_entry.hpp"
 #include "content_hash.hpp"
 #include "fd_io.hpp"
 #include "shaders.hpp"
-#include "texture_cache.hpp"
 
 namespace spheremap {
 
@@ -19,7 +15,7 @@ namespace {
 
 // An entry: this header, then `size` bytes of the driver's binary.
 struct EntryHeader {
-    char magic[8] = {'S', 'M', 'P', 'R', 'O', 'G', '2', '\n'};  // 2: XXH3 checksums
+    std::array<char, 8> magic = kProgramEntries.magic;
     std::uint32_t format = 0;
     std::uint32_t size = 0;
     std::uint64_t checksum = 0;  // contentHash of the binary
@@ -34,23 +30,20 @@ bool binariesOffered(const GlApi& gl)
     return formats > 0;
 }
 
-bool loadBinary(const GlApi& gl, GLuint program, const std::filesystem::path& path)
+// The driver's verdict decides: a binary it refuses (another driver build) is Damaged too.
+CacheEntry loadBinary(const GlApi& gl, GLuint program, int fd, std::uint64_t entrySize)
 {
-    const Fd fd(open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NOFOLLOW | O_NONBLOCK));
-    struct stat info {};
-    EntryHeader header, expected;
-    if (fd.get() < 0 || fstat(fd.get(), &info) != 0 || !S_ISREG(info.st_mode) || !readAll(fd.get(), &header, sizeof header))
-        return false;
-    if (std::memcmp(header.magic, expected.magic, sizeof header.magic) != 0 || header.size > kMaxBinaryBytes ||
-        std::uint64_t(info.st_size) != sizeof header + header.size)
-        return false;
+    EntryHeader header;
+    if (!readAll(fd, &header, sizeof header) || header.magic != kProgramEntries.magic || header.size > kMaxBinaryBytes ||
+        entrySize != sizeof header + header.size)
+        return CacheEntry::Damaged;
     std::vector<std::uint8_t> binary(header.size);
-    if (!readAll(fd.get(), binary.data(), binary.size()) || contentHash(binary.data(), binary.size()) != header.checksum)
-        return false;
+    if (!readAll(fd, binary.data(), binary.size()) || contentHash(binary.data(), binary.size()) != header.checksum)
+        return CacheEntry::Damaged;
     gl.ProgramBinaryOES(program, header.format, binary.data(), GLint(binary.size()));
     GLint ok = GL_FALSE;
     gl.GetProgramiv(program, GL_LINK_STATUS, &ok);
-    return ok == GL_TRUE;
+    return ok == GL_TRUE ? CacheEntry::Good : CacheEntry::Damaged;
 }
 
 // Best effort: a cache that cannot be written only costs start-up time.
@@ -69,15 +62,7 @@ void saveBinary(const GlApi& gl, GLuint program, const std::filesystem::path& pa
     header.format = format;
     header.size = std::uint32_t(written);
     header.checksum = contentHash(binary.data(), binary.size());
-    std::error_code error;
-    std::filesystem::create_directories(path.parent_path(), error);
-    const std::string partial = path.string() + ".partial." + std::to_string(getpid());
-    bool ok = false;
-    {
-        const Fd fd(open(partial.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644));
-        ok = fd.get() >= 0 && writeAll(fd.get(), &header, sizeof header) && writeAll(fd.get(), binary.data(), binary.size());
-    }
-    if (!ok || std::rename(partial.c_str(), path.c_str()) != 0) std::remove(partial.c_str());
+    writeCacheEntry(path, {{&header, sizeof header}, {binary.data(), binary.size()}});
 }
 
 }  // namespace
@@ -85,10 +70,10 @@ void saveBinary(const GlApi& gl, GLuint program, const std::filesystem::path& pa
 std::filesystem::path programCachePath(const GlApi& gl, const std::filesystem::path& folder, const char* vertexName,
                                        const char* fragmentName, const std::string& defines)
 {
-    ContentHash hash;
+    std::string key;
     auto add = [&](std::string_view text) {
-        hash.add(text);
-        hash.add("\0", 1);  // so "ab"+"c" != "a"+"bc"
+        key += text;
+        key += '\0';  // so "ab"+"c" != "a"+"bc"
     };
     for (const GLenum what : {GL_VENDOR, GL_RENDERER, GL_VERSION}) {
         const auto* text = reinterpret_cast<const char*>(gl.GetString(what));
@@ -97,9 +82,7 @@ std::filesystem::path programCachePath(const GlApi& gl, const std::filesystem::p
     add(shaderSource(vertexName));
     add(shaderSource(fragmentName));
     add(defines);
-    char name[40];
-    std::snprintf(name, sizeof name, "program-%016llx.bin", static_cast<unsigned long long>(hash.value()));
-    return folder / name;
+    return cacheEntryPath(folder, kProgramEntries, key);
 }
 
 Program buildCachedProgram(const GlApi& gl, const std::filesystem::path& folder, const char* vertexName,
@@ -108,9 +91,8 @@ Program buildCachedProgram(const GlApi& gl, const std::filesystem::path& folder,
     if (folder.empty() || !binariesOffered(gl)) return buildProgram(gl, vertexName, fragmentName, defines);
     const std::filesystem::path path = programCachePath(gl, folder, vertexName, fragmentName, defines);
     Program cached(gl, gl.CreateProgram());
-    if (loadBinary(gl, cached.get(), path)) return cached;
-    std::error_code error;
-    std::filesystem::remove(path, error);  // stale or damaged: rebuilt below
+    const auto read = [&](int fd, std::uint64_t size) { return loadBinary(gl, cached.get(), fd, size); };
+    if (readCacheEntry(path, read) == CacheEntry::Good) return cached;  // a stale or damaged one is gone: rebuilt below
     Program program = buildProgram(gl, vertexName, fragmentName, defines);
     saveBinary(gl, program.get(), path);
     return program;

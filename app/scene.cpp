@@ -12,6 +12,7 @@
 #include "convert.hpp"
 #include "decoder.hpp"
 #include "install_paths.hpp"
+#include "texture_cache.hpp"
 
 namespace spheremap {
 
@@ -27,6 +28,13 @@ bool hasDefaultMaps(const std::filesystem::path& folder)
 // maps use (10 degrees, the default assets' usual width), kept at 64^2 so it stays quick
 // on a weak CPU (a rough layer carries little detail anyway).
 Image blurredFrom(const Image& sharp) { return roughFromSphereMap(sharp, 10.0f, 64); }
+
+// When the loads that the sweep must not undo begin. A little early: a file's timestamp
+// is the kernel's coarse clock, which can lag the clock read here by a tick.
+std::filesystem::file_time_type loadsBeginNow()
+{
+    return std::filesystem::file_time_type::clock::now() - std::chrono::seconds(2);
+}
 
 // One line per bad file; a missing image module is said once, as every image falls back.
 void reportFallback(const Warn& warn, const InputError& error, const std::string& instead)
@@ -179,7 +187,7 @@ std::unique_ptr<BackgroundJob<StageStart::MeshLoad>> beginMeshLoad(const std::st
 }
 
 Stage::Stage(const GlApi& gl, const Settings& settings, const Warn& warn, StageStart start, MeshArrival arrival)
-    : renderer_(gl), settings_(settings), warn_(warn)
+    : renderer_(gl), settings_(settings), warn_(warn), loadsBegan_(loadsBeginNow())
 {
     if (!start.images || !start.mesh) start = beginStage(settings, 0);
     if (start.assets.empty() && settings.environments.empty())
@@ -269,6 +277,8 @@ void Stage::reload(const Settings& settings)
     readAhead_.reset();
     startEnvironment_ = -1;
     preload_.reset();  // the same: its worker ends by itself
+    swept_ = false;    // the new content's entries are the ones to keep
+    loadsBegan_ = loadsBeginNow();
 }
 
 const GpuEnvironment& Stage::environment(int index)
@@ -322,6 +332,29 @@ bool Stage::preloadStep()
         preloadIndex_ = i;
         return true;
     }
+    return sweepStep();
+}
+
+bool Stage::sweepStep()
+{
+    if (swept_) return false;
+    if (pendingMesh_) return true;  // its entry is read or written first (its fd wakes the loop)
+    if (!sweep_) {
+        const std::filesystem::path folder = textureCacheFolder();
+        if (folder.empty()) {  // no cache ("off"): nothing to keep small
+            swept_ = true;
+            return false;
+        }
+        const std::uintmax_t limit = std::uintmax_t(settings_.cacheLimitMb) << 20;
+        sweep_ = std::make_unique<BackgroundJob<std::string>>([folder, limit, since = loadsBegan_] {
+            return describeSweep(sweepCache(folder, limit, since), folder, limit);
+        });
+        return true;
+    }
+    if (!sweep_->done()) return true;
+    if (const std::string line = sweep_->take(); !line.empty()) logInfo(line);  // the said line, on this thread
+    sweep_.reset();
+    swept_ = true;
     return false;
 }
 

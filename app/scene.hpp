@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "background_job.hpp"
+#include "cache_sweep.hpp"
 #include "display.hpp"
 #include "gl_api.hpp"
 #include "gl_objects.hpp"
@@ -93,10 +94,12 @@ public:
     // The loop's way of fetching the rest: the files are read and decoded on a worker (a
     // decoder child or a panorama's conversion can take seconds, and the show must not
     // stop for them), one environment at a time; only the upload is on this thread.
-    // preloadStep() uploads a finished one and begins the next; false when all are in.
-    // preloadFd() is readable once the one begun has been read (-1: none begun).
+    // preloadStep() uploads a finished one and begins the next. Its last step, once all
+    // are in and no model is still being decoded, sweeps the cache (cache_sweep.hpp) on a
+    // worker; false when that is done. preloadFd() is readable once the work begun has
+    // ended (-1: none begun).
     bool preloadStep();
-    int preloadFd() const { return preload_ ? preload_->fd() : -1; }
+    int preloadFd() const { return preload_ ? preload_->fd() : sweep_ ? sweep_->fd() : -1; }
     // A model still being decoded (MeshArrival::MayFollow): its job's fd, readable when it
     // ends; -1 when none is pending. takePendingMesh() then puts the model in place of
     // the built-in mesh (or says the decoder's warning, and the built-in one stays);
@@ -144,6 +147,10 @@ private:
     };
     std::unique_ptr<BackgroundJob<Read>> preload_;  // preloadStep()'s worker, reading preloadIndex_
     int preloadIndex_ = -1;
+    bool sweepStep();
+    std::unique_ptr<BackgroundJob<std::string>> sweep_;  // its log line
+    bool swept_ = false;  // since the start or the last reload
+    std::filesystem::file_time_type loadsBegan_;  // entries used since then are the show's: the sweep keeps them
     int startEnvironment_ = -1;  // the one read ahead; -1 once uploaded
     bool showingBuiltIn_ = false;  // in place of a model still being decoded
     bool meshShown_ = false;       // a mesh (the settings' or the stand-in for a refused one) is on screen

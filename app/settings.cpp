@@ -431,6 +431,11 @@ std::vector<SettingsMistake> loadSettingsText(const std::string& text, const std
         reader.string("socket", settings.controlSocket);
         reader.rejectUnknown();
     }
+    if (const toml::table* cache = subTable(top, "cache")) {
+        Reader reader(*cache, "cache.", origin, mistakes);
+        reader.integer("limit_mb", settings.cacheLimitMb, 0, 1 << 20);
+        reader.rejectUnknown();
+    }
     top.rejectUnknown();
     std::stable_sort(mistakes.begin(), mistakes.end(),
                      [](const SettingsMistake& a, const SettingsMistake& b) { return a.fileLine < b.fileLine; });

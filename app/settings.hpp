@@ -96,6 +96,9 @@ struct Settings {
     // [control] socket: the control socket's path; "" = $RUNTIME_DIRECTORY/control when
     // systemd gives the service a runtime directory, else none; "none" = none.
     std::string controlSocket;
+    // [cache] limit_mb: the decoded-content cache kept within this many MiB (least recently
+    // used entries removed first, app/cache_sweep.hpp); 0 = no limit.
+    int cacheLimitMb = 256;
 };
 
 // One mistake in a settings file. `what` is "FILE:LINE: KEY: expected ..., got ..."; the

@@ -20,7 +20,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr char kMagic[8] = {'S', 'M', 'R', 'G', 'B', 'A', '0', '3'};  // 03: XXH3 checksums
 constexpr std::uint32_t kMaxKeyLength = kMaxCacheKeyLength;
 // Larger sources are decoded every time rather than hashed (no real map is this big).
 constexpr off_t kMaxHashedBytes = off_t(1) << 30;
@@ -59,7 +58,7 @@ std::optional<TextureCacheHeader> parseTextureCacheHeader(std::span<const std::u
     // Sizes are checked before anything the header asks for is allocated.
     if (entrySizeBytes > entrySize(kMaxKeyLength, kMaxDecodedSide, kMaxDecodedSide)) return std::nullopt;
     CacheHeaderReader in{start};
-    auto key = in.magicAndKey(kMagic);
+    auto key = in.magicAndKey(kTextureEntries.magic);
     if (!key) return std::nullopt;
     const auto keyLength = std::uint32_t(key->size());
     TextureCacheHeader header;
@@ -115,7 +114,7 @@ std::string textureCacheKey(const fs::path& file, const std::string& variant)
     return variant + "|" + absolute + "|" + std::to_string(total) + "|" + digest;
 }
 
-fs::path cachedTexturePath(const fs::path& folder, const std::string& key) { return cacheEntryPath(folder, key, ".rgba"); }
+fs::path cachedTexturePath(const fs::path& folder, const std::string& key) { return cacheEntryPath(folder, kTextureEntries, key); }
 
 std::optional<Image> readCachedTexture(const fs::path& folder, const std::string& key)
 {
@@ -134,7 +133,7 @@ void writeCachedTexture(const fs::path& folder, const std::string& key, const Im
     const auto keyLength = std::uint32_t(key.size());
     const auto width = std::uint32_t(image.width), height = std::uint32_t(image.height);
     const std::uint64_t checksum = contentHash(image.rgba.data(), image.rgba.size());
-    writeCacheEntry(cachedTexturePath(folder, key), {{kMagic, 8},
+    writeCacheEntry(cachedTexturePath(folder, key), {{kTextureEntries.magic.data(), 8},
                                                      {&keyLength, 4},
                                                      {key.data(), keyLength},
                                                      {&width, 4},

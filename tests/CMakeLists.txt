@@ -101,6 +101,9 @@ add_dependencies(test_decoder spheremap)
 spheremap_test(test_mesh_cache unit test_mesh_cache.cpp)
 add_dependencies(test_mesh_cache spheremap)
 
+# The cache kept within its limit, alone and as the show sweeps it.
+spheremap_test(test_cache_sweep unit test_cache_sweep.cpp)
+
 # What a package ships (the binary without its debug info) names no path of this build.
 if(NOT SPHEREMAP_DEV_PATHS)
   add_test(NAME release_binary_has_no_build_paths COMMAND sh -c

@@ -4,8 +4,10 @@
 
 #include <cstdlib>
 #include <fstream>
+#include <map>
 #include <sstream>
 
+#include <sys/stat.h>
 #include <sys/wait.h>
 
 #include "convert_inputs.hpp"
@@ -43,11 +45,16 @@ protected:
         return r.status;
     }
 
-    std::map<std::string, fs::file_time_type> cacheEntries() const
+    // Each entry's inode: an entry written again is a new file renamed into place (a read
+    // only touches its mtime).
+    std::map<std::string, ino_t> cacheEntries() const
     {
-        std::map<std::string, fs::file_time_type> entries;
+        std::map<std::string, ino_t> entries;
         std::error_code error;
-        for (const auto& entry : fs::directory_iterator(dir / "cache", error)) entries[entry.path().string()] = entry.last_write_time();
+        for (const auto& entry : fs::directory_iterator(dir / "cache", error)) {
+            struct stat info {};
+            if (stat(entry.path().c_str(), &info) == 0) entries[entry.path().string()] = info.st_ino;
+        }
         return entries;
     }
 

@@ -121,6 +121,9 @@ mask = "/abs/mask.png"
 environment = 2
 roughness = true
 
+[cache]
+limit_mb = 64
+
 [[environments]]
 name = "studio"
 image = "maps/studio.png"
@@ -147,6 +150,7 @@ image = "/srv/maps/beach.png"
     EXPECT_EQ(s.mask, fs::path("/abs/mask.png"));  // absolute stays absolute
     EXPECT_EQ(s.startEnvironment, 2);
     EXPECT_TRUE(s.startRoughness);
+    EXPECT_EQ(s.cacheLimitMb, 64);
 
     ASSERT_EQ(s.environments.size(), 2u);
     EXPECT_EQ(s.environments[0].name, "studio");
@@ -268,6 +272,8 @@ TEST(LoadSettingsErrors, OutOfRange)
     EXPECT_EQ(errorFor("[scene]\nenvironment = -1\n"),
               "/cfg/kiosk.toml:2: scene.environment: expected an integer from 0 to 1000, got -1");
     EXPECT_TRUE(StartsWith(errorFor("[scene]\nrotation_speed = -3601\n"), "/cfg/kiosk.toml:2: scene.rotation_speed: expected a number from"));
+    EXPECT_EQ(errorFor("[cache]\nlimit_mb = -1\n"),
+              "/cfg/kiosk.toml:2: cache.limit_mb: expected an integer from 0 to 1048576, got -1");
     // A number far past int's range is still reported as itself, not wrapped.
     EXPECT_EQ(errorFor("width = 4294967297\n"),
               "/cfg/kiosk.toml:1: width: expected an integer from 1 to 8192, got 4294967297");
