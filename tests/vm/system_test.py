@@ -9,6 +9,7 @@ virt board (TCG) with a virtio-gpu display and the pl061 GPIO. On that system it
 - a GPIO press (QMP system_powerdown: pl061 line 3) switches the environment once per press;
 - kill -STOP of the main process: the watchdog restarts the service, the picture comes back;
 - systemctl reload keeps the process; systemctl restart (a package upgrade) brings the show back;
+- the restarted show sweeps its cache: an entry of an older format planted before goes;
 - systemctl stop gives tty1 back to the getty; apt remove leaves no process, the getty returns.
 
 Packages: --deb PATH... or, by default, `<source>/dev.sh package arm64` and dist/*_arm64.deb.
@@ -267,6 +268,7 @@ def check_reload_and_restart(system, refs):
     if state["MainPID"] != pid:
         raise Failure(f"systemctl reload: pid {pid} -> {state['MainPID']}: restarted, not reloaded")
     print(f"vm: systemctl reload: same pid {pid}, {state['ActiveState']}/{state['SubState']}")
+    system.agent.out(f"printf SMRGBA01 > {STALE_ENTRY}")  # for check_cache_sweep: the restart's sweep removes it
     system.agent.out("systemctl restart spheremap", 300)
     new = system.wait_unit("spheremap", 300, other_pid=pid)
     time.sleep(5)  # a getty started by the stop would take tty1 (Conflicts=) a moment later
@@ -276,6 +278,25 @@ def check_reload_and_restart(system, refs):
         raise Failure(f"systemctl restart: spheremap {after}, getty@tty1 {getty}: the show did not come back")
     print(f"vm: systemctl restart: pid {pid} -> {new['MainPID']}, getty@tty1 {getty}")
     check_picture(system, refs[None], "after-restart")
+
+
+# An entry of a format older than any the binary reads, planted before the restart.
+STALE_ENTRY = "/var/cache/spheremap/0123456789abcdef.rgba"
+
+
+def check_cache_sweep(system, timeout=240):
+    """Once the restarted show has everything loaded, its sweep removes the stale entry and
+    says so in the journal; its own entries and Mesa's folder stay."""
+    deadline = time.monotonic() + timeout
+    while system.agent.sh(f"test -e {STALE_ENTRY}", check=False)[0] == 0:
+        if time.monotonic() > deadline:
+            raise Failure(f"{STALE_ENTRY} still there {timeout} s after the restart\n{system.journal()[-2500:]}")
+        time.sleep(2)
+    line = next((l for l in system.journal().splitlines() if "cache /var/cache/spheremap: removed" in l), None)
+    if not line:
+        raise Failure("the stale entry went, but no 'cache /var/cache/spheremap: removed' line in the journal")
+    kept = system.agent.out("ls /var/cache/spheremap | grep -c '[.]rgba$'; ls -d /var/cache/spheremap/mesa_shader_cache*")
+    print("vm: cache sweep: " + line.split("spheremap: ", 1)[-1].strip() + "; left: " + kept.strip().replace("\n", ", "))
 
 
 def main():
@@ -365,8 +386,9 @@ def main():
                 failures.append("watchdog")
             try:
                 check_reload_and_restart(system, refs)
+                check_cache_sweep(system)
             except Failure as e:
-                print(f"vm: FAILED CHECK reload and restart: {e}")
+                print(f"vm: FAILED CHECK reload, restart and cache sweep: {e}")
                 failures.append("reload and restart")
         agent.out("systemctl stop spheremap", 120)
         system.getty_back(console, "systemctl stop")
