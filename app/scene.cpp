@@ -277,7 +277,8 @@ void Stage::reload(const Settings& settings)
     readAhead_.reset();
     startEnvironment_ = -1;
     preload_.reset();  // the same: its worker ends by itself
-    swept_ = false;    // the new content's entries are the ones to keep
+    sweep_.reset();    // one still running ends by itself; the new content's sweep follows its loads
+    swept_ = false;
     loadsBegan_ = loadsBeginNow();
 }
 

@@ -166,6 +166,27 @@ TEST_F(CacheSweepTest, ReadingAnEntryMarksItUsed)
     EXPECT_EQ(sweepCache(folder, 1, showBegan).removedUnused, 0);
 }
 
+// Runs the stage's preload steps as the loop does, until the last one (the sweep) is done.
+void preloadAll(Stage& stage)
+{
+    const auto deadline = std::chrono::steady_clock::now() + 30s;
+    while (stage.preloadStep() && std::chrono::steady_clock::now() < deadline) {
+        pollfd wait{stage.preloadFd(), POLLIN, 0};
+        poll(&wait, wait.fd >= 0 ? 1 : 0, 100);
+    }
+    EXPECT_LT(std::chrono::steady_clock::now(), deadline) << "the preload never ended";
+    EXPECT_EQ(stage.preloadFd(), -1);
+}
+
+Settings defaultShow(int cacheLimitMb)
+{
+    Settings settings;
+    settings.assets = SPHEREMAP_SOURCE_ASSETS;
+    settings.mesh = "sphere";
+    settings.cacheLimitMb = cacheLimitMb;
+    return settings;
+}
+
 // The show: once its environments are in, the last preload step sweeps its cache folder.
 TEST_F(CacheSweepTest, TheShowSweepsOnceEverythingIsLoaded)
 {
@@ -176,21 +197,12 @@ TEST_F(CacheSweepTest, TheShowSweepsOnceEverythingIsLoaded)
     const auto stale = plant(entryName(kMeshEntries, "a model shown last year"), 1000, 24h * 365, older);
     const auto unused = plant(entryName(kTextureEntries, "a map shown last week"), 8 * kMiB, 24h * 7);
     setenv("SPHEREMAP_CACHE", folder.c_str(), 1);
-    Settings settings;
-    settings.assets = SPHEREMAP_SOURCE_ASSETS;
-    settings.mesh = "sphere";
-    settings.cacheLimitMb = 8;  // the default maps' entries fit (about 6 MB), the old map does not
     ::testing::internal::CaptureStderr();
     {
-        Stage stage(*headless.gl, settings, [](const std::string& w) { ADD_FAILURE() << w; });
+        // The default maps' entries fit (about 6 MB), the old map does not.
+        Stage stage(*headless.gl, defaultShow(8), [](const std::string& w) { ADD_FAILURE() << w; });
         stage.draw(ShowState{}, {64, 48});
-        const auto deadline = std::chrono::steady_clock::now() + 30s;
-        while (stage.preloadStep() && std::chrono::steady_clock::now() < deadline) {
-            pollfd wait{stage.preloadFd(), POLLIN, 0};
-            poll(&wait, wait.fd >= 0 ? 1 : 0, 100);
-        }
-        EXPECT_LT(std::chrono::steady_clock::now(), deadline) << "the preload never ended";
-        EXPECT_EQ(stage.preloadFd(), -1);
+        preloadAll(stage);
     }
     const std::string said = ::testing::internal::GetCapturedStderr();
     unsetenv("SPHEREMAP_CACHE");
@@ -202,6 +214,25 @@ TEST_F(CacheSweepTest, TheShowSweepsOnceEverythingIsLoaded)
     EXPECT_NE(said.find("cache " + folder.string() + ": removed 2 entries (1 least recently used, 1 of an older format"),
               std::string::npos)
         << said;
+}
+
+// A reload is new content: its loads end with a sweep of their own.
+TEST_F(CacheSweepTest, AReloadSweepsAgainOnceItsContentIsLoaded)
+{
+    Headless headless("surfaceless", {64, 48});
+    SPHEREMAP_REQUIRE(headless);
+    setenv("SPHEREMAP_CACHE", folder.c_str(), 1);
+    Stage stage(*headless.gl, defaultShow(0), [](const std::string& w) { ADD_FAILURE() << w; });
+    preloadAll(stage);
+    std::array<char, 8> older = kTextureEntries.magic;
+    older[6] = '0', older[7] = '1';
+    const auto stale = plant(entryName(kTextureEntries, "left by an older version"), 1000, 10s, older);
+    Settings reloaded = defaultShow(0);
+    reloaded.startRoughness = true;
+    stage.reload(reloaded);
+    preloadAll(stage);
+    unsetenv("SPHEREMAP_CACHE");
+    EXPECT_FALSE(fs::exists(stale));
 }
 
 }  // namespace
