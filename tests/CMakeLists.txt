@@ -7,6 +7,10 @@ function(spheremap_test name label)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE spheremap_platform GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  # The tests' own code (not the app's, which they link) is built for compile time: -O1
+  # with line tables compiles about a third faster than -O2 -g, and that is most of a
+  # build. A Debug (sanitizer) build keeps its flags.
+  target_compile_options(${name} PRIVATE $<$<CONFIG:RelWithDebInfo,Release,None>:-O1 -g1>)
   target_compile_definitions(${name} PRIVATE
     SPHEREMAP_TESTS="${CMAKE_CURRENT_SOURCE_DIR}"
     SPHEREMAP_SOURCE_ASSETS="${CMAKE_SOURCE_DIR}/assets"
