@@ -11,6 +11,15 @@ function(spheremap_test name label)
   # with line tables compiles about a third faster than -O2 -g, and that is most of a
   # build. A Debug (sanitizer) build keeps its flags.
   target_compile_options(${name} PRIVATE $<$<CONFIG:RelWithDebInfo,Release,None>:-O1 -g1>)
+  # GoogleTest's and the standard library's headers, parsed once for all the tests (the
+  # first test made owns the precompiled header; they share their flags).
+  get_property(pch_owner GLOBAL PROPERTY SPHEREMAP_TEST_PCH_OWNER)
+  if(pch_owner)
+    target_precompile_headers(${name} REUSE_FROM ${pch_owner})
+  else()
+    target_precompile_headers(${name} PRIVATE <gtest/gtest.h> <filesystem> <functional> <map> <string> <vector>)
+    set_property(GLOBAL PROPERTY SPHEREMAP_TEST_PCH_OWNER ${name})
+  endif()
   target_compile_definitions(${name} PRIVATE
     SPHEREMAP_TESTS="${CMAKE_CURRENT_SOURCE_DIR}"
     SPHEREMAP_SOURCE_ASSETS="${CMAKE_SOURCE_DIR}/assets"
