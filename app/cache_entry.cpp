@@ -33,7 +33,6 @@ CacheEntry readCacheEntry(const fs::path& file, const std::function<CacheEntry(i
         if (fd.get() >= 0 && fstat(fd.get(), &info) == 0 && S_ISREG(info.st_mode))
             verdict = read(fd.get(), std::uint64_t(info.st_size));
         if (verdict == CacheEntry::Good) futimens(fd.get(), nullptr);  // best effort: a read-only cache is never swept either
-
     }
     if (verdict == CacheEntry::Damaged) {
         std::error_code ignored;
