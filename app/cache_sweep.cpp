@@ -57,8 +57,13 @@ bool hasMagic(const fs::path& file, const CacheKind& kind)
 
 std::string megabytes(std::uintmax_t bytes)
 {
-    const double mb = double(bytes) / (1024.0 * 1024.0);
+    if (bytes < 1024) return std::to_string(bytes) + " bytes";
     char text[32];
+    if (bytes < 1024 * 1024) {
+        std::snprintf(text, sizeof text, "%.0f KB", double(bytes) / 1024.0);
+        return text;
+    }
+    const double mb = double(bytes) / (1024.0 * 1024.0);
     std::snprintf(text, sizeof text, mb < 10 ? "%.1f MB" : "%.0f MB", mb);
     return text;
 }

@@ -41,6 +41,7 @@ protected:
         const fs::path path = folder / name;
         std::string content(bytes, '\0');
         content.replace(0, 8, magic.data(), 8);
+        content.resize(bytes);  // shorter than a magic: cut off inside it
         std::ofstream(path, std::ios::binary) << content;
         fs::last_write_time(path, now - age);
         return path;
@@ -95,7 +96,7 @@ TEST_F(CacheSweepTest, EntriesOfAnOlderFormatGoWhateverTheLimit)
     older[7] = '2';  // SMRGBA02: the format before XXH3
     const auto stale = plant(entryName(kTextureEntries, "old"), 100, 10s, older);
     const auto current = plant(entryName(kTextureEntries, "new"), 100, 72h);
-    const auto truncated = plant(entryName(kMeshEntries, "short"), 0, 72h);
+    const auto truncated = plant(entryName(kMeshEntries, "short"), 4, 72h, kMeshEntries.magic);
 
     const CacheSweep sweep = sweepCache(folder, 0, showBegan);  // no limit
     EXPECT_FALSE(fs::exists(stale));
@@ -103,6 +104,8 @@ TEST_F(CacheSweepTest, EntriesOfAnOlderFormatGoWhateverTheLimit)
     EXPECT_TRUE(fs::exists(current));
     EXPECT_EQ(sweep.removedOldFormat, 2);
     EXPECT_EQ(sweep.removedUnused, 0);
+    const std::string line = describeSweep(sweep, folder, 0);
+    EXPECT_NE(line.find("removed 2 entries (2 of an older format; 104 bytes), 100 bytes kept"), std::string::npos) << line;
 }
 
 TEST_F(CacheSweepTest, AbandonedTemporariesGoAndOnesBeingWrittenStay)
