@@ -4,7 +4,6 @@
 #include <array>
 #include <chrono>
 #include <cstdio>
-#include <optional>
 #include <string_view>
 #include <vector>
 
@@ -55,7 +54,7 @@ bool hasMagic(const fs::path& file, const CacheKind& kind)
     return fd.get() >= 0 && readAll(fd.get(), magic.data(), magic.size()) && magic == kind.magic;
 }
 
-std::string megabytes(std::uintmax_t bytes)
+std::string sizeText(std::uintmax_t bytes)
 {
     if (bytes < 1024) return std::to_string(bytes) + " bytes";
     char text[32];
@@ -131,12 +130,12 @@ std::string describeSweep(const CacheSweep& sweep, const fs::path& folder, std::
         add(sweep.removedOldFormat, "of an older format");
         add(sweep.removedTemporaries, "left unfinished");
         line += "removed " + std::to_string(removed) + (removed == 1 ? " entry" : " entries") + " (" + why + "; " +
-                megabytes(sweep.removedBytes) + "), ";
+                sizeText(sweep.removedBytes) + "), ";
     }
-    line += megabytes(sweep.keptBytes) + " kept";
-    if (limitBytes > 0) line += " of " + megabytes(limitBytes) + " allowed";
+    line += sizeText(sweep.keptBytes) + " kept";
+    if (limitBytes > 0) line += " of " + sizeText(limitBytes) + " allowed";
     if (over)
-        line += "; the show's own entries alone take " + megabytes(sweep.inUseBytes) +
+        line += "; the show's own entries alone take " + sizeText(sweep.inUseBytes) +
                 ", so nothing older is kept: raise [cache] limit_mb to keep more";
     return line;
 }
