@@ -8,6 +8,7 @@
 #   ./dev.sh bake     regenerate assets/ (deterministic)
 #   ./dev.sh goldens  regenerate tests/golden/ (say why in the commit)
 #   ./dev.sh trixie   build and run the unit and render tests in a Debian 13 root (as root)
+#   ./dev.sh roots    make the cached build roots and VM image now, all at once (as root)
 #   ./dev.sh package [amd64|arm64|all]  the Debian packages, into dist/ (scripts/build-package)
 set -eu
 cd "$(dirname "$0")"
@@ -73,11 +74,15 @@ goldens)
 trixie)
     exec scripts/trixie-root "$@"
     ;;
+roots)
+    setup
+    exec scripts/make-roots
+    ;;
 package)
     exec scripts/build-package "$@"
     ;;
 *)
-    echo "usage: ./dev.sh run|test|sanitize|bench|fuzz|bake|goldens|trixie|package" >&2
+    echo "usage: ./dev.sh run|test|sanitize|bench|fuzz|bake|goldens|trixie|roots|package" >&2
     exit 2
     ;;
 esac

@@ -3,6 +3,7 @@ with mmdebstrap (its maintainer scripts run under qemu-user through binfmt_misc)
 arm64 kernel unpacked beside it with a small initrd of our own, and a second disk that
 carries the packages to install. The root image is cached under
 $HOME/.cache/spheremap-vm-system-<key>, the key made of the package list and IMAGE_VERSION."""
+import fcntl
 import glob
 import hashlib
 import json
@@ -97,6 +98,17 @@ class BaseImage:
     def ready(self):
         return os.path.exists(os.path.join(self.folder, "ok"))
 
+    def ensure(self):
+        """Finds the image, or makes it; under a lock, so a second caller (`./dev.sh roots`
+        making it in the background) waits for the first instead of making it again."""
+        os.makedirs(os.path.dirname(self.folder), exist_ok=True)
+        with open(self.folder + ".lock", "w") as lock:
+            fcntl.flock(lock, fcntl.LOCK_EX)
+            if self.ready():
+                print(f"vm: base image {self.folder} (cached)")
+            else:
+                self.build()
+
     def held(self):
         """The packages installed in the root (listed in its ok file)."""
         with open(os.path.join(self.folder, "ok")) as f:
@@ -144,6 +156,8 @@ class BaseImage:
         for old in glob.glob(os.path.join(os.path.dirname(self.folder), "spheremap-vm-system-*")):
             if re.fullmatch(r"[0-9a-f]{12}(\.tmp)?", old.rsplit("-", 1)[1]) and old != self.folder:
                 shutil.rmtree(old, ignore_errors=True)
+                if os.path.exists(old + ".lock"):
+                    os.remove(old + ".lock")
         print(f"vm: base image {self.folder} ({size} MB, kernel {release}) built in {time.monotonic() - t:.0f} s")
 
     @staticmethod

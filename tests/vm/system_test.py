@@ -305,8 +305,16 @@ def main():
     p.add_argument("--source", default=os.path.normpath(os.path.join(HERE, "../..")), help="source tree")
     p.add_argument("--deb", nargs="+", help="arm64 package(s) to install (default: dev.sh package arm64)")
     p.add_argument("--standin", action="store_true", help="a kmscube package instead of spheremap (the harness alone)")
+    p.add_argument("--prepare", action="store_true", help="only make (or find) the cached base image, then exit")
     args = p.parse_args()
     args.source = os.path.abspath(args.source)
+    if args.prepare:
+        try:
+            system_image.ensure_tools()
+            system_image.BaseImage().ensure()
+            return 0
+        except guest.Skip as e:
+            return guest.skipped(e)
     began = time.monotonic()
     vm = agent = None
     failures = []
@@ -320,10 +328,7 @@ def main():
             raise guest.Skip(f"no host spheremap binary at {args.binary} for the references (give --binary)")
         debs = packages(args) or [system_image.standin_deb(folder)]
         base = system_image.BaseImage()
-        if base.ready():
-            print(f"vm: base image {base.folder} (cached)")
-        else:
-            base.build()
+        base.ensure()
         depends = system_image.fetch_missing(base.held(), debs, folder)
         settings = os.path.join(folder, "spheremap.toml")
         with open(settings, "w") as f:
