@@ -7,7 +7,8 @@
 #   ./dev.sh fuzz [S] each fuzz target for S seconds (default 60), clang + ASan + UBSan
 #   ./dev.sh bake     regenerate assets/ (deterministic)
 #   ./dev.sh goldens  regenerate tests/golden/ (say why in the commit)
-#   ./dev.sh trixie   build and run the unit and render tests in a Debian 13 root (as root)
+#   ./dev.sh trixie [--sanitize]  build and run the unit and render tests in a Debian 13
+#                     root (as root); --sanitize: built and run as ./dev.sh sanitize does
 #   ./dev.sh roots    make the cached build roots and VM image now, all at once (as root)
 #   ./dev.sh package [amd64|arm64|all]  the Debian packages, into dist/ (scripts/build-package)
 set -eu
@@ -41,18 +42,10 @@ test)
 sanitize)
     setup
     build build-asan -DSPHEREMAP_SANITIZE=ON -DCMAKE_BUILD_TYPE=Debug
-    # LeakSanitizer: OSMesa and OpenImageIO leak a little by themselves (tests/lsan.supp);
-    # print_suppressions=0 keeps the tests' one-line stderr checks meaningful.
-    # LP_NUM_THREADS=0: llvmpipe rasterises on the calling thread (images are bit-identical,
-    # docs/platform-notes.md, Headless Mesa), and the suite runs faster on few cores.
-    # intercept_tls_get_addr=0: up to GCC 13 and LLVM 16 the runtime's __tls_get_addr hook
-    # takes a dynamic TLS block that happens to start 16 bytes into a page for a glibc 2.19
-    # header and reads the words before it, and LeakSanitizer's tracer then dies at exit
-    # ("Tracer caught signal 11"): a rare, layout-dependent failure with no leak in it.
-    LP_NUM_THREADS=0 ASAN_OPTIONS=detect_leaks=1:intercept_tls_get_addr=0 \
-    LSAN_OPTIONS=suppressions=$(pwd)/tests/lsan.supp:print_suppressions=0 \
-    UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-        exec ctest --test-dir build-asan --output-on-failure -j "$jobs" -LE "vm|soak|corpus" "$@"  # VM tests, the soak and the corpus run in ./dev.sh test
+    top=$(pwd)
+    . scripts/sanitizer-env
+    # The VM tests, the soak and the corpus run in ./dev.sh test.
+    exec ctest --test-dir build-asan --output-on-failure -j "$jobs" -LE "vm|soak|corpus" "$@"
     ;;
 bench)
     setup

@@ -102,6 +102,8 @@ std::string statusJson(const KioskStatus& s)
         {"late_frames", s.lateFrames},
         {"uptime_seconds", std::round(s.uptimeSeconds * 10.0) / 10.0},
         {"last_warning", s.lastWarning.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.lastWarning)},
+        {"cache_bytes", s.cacheBytes ? nlohmann::json(*s.cacheBytes) : nlohmann::json(nullptr)},
+        {"cache_limit_bytes", s.cacheBytes && s.cacheLimitBytes > 0 ? nlohmann::json(s.cacheLimitBytes) : nlohmann::json(nullptr)},
     };
     // Invalid UTF-8 (a file name in a warning) is replaced, not thrown.
     return json.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);

@@ -3,6 +3,7 @@
 // the loop carries the commands out.
 #pragma once
 
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -39,6 +40,10 @@ struct KioskStatus {
     long lateFrames = 0;       // flips more than one refresh after the one before
     double uptimeSeconds = 0.0;
     std::string lastWarning;   // empty: none
+    // The on-disk cache as its last sweep (at start-up, after a reload) left it; unknown
+    // before the first sweep ends, or with no cache. Limit 0: none.
+    std::optional<std::uintmax_t> cacheBytes;
+    std::uintmax_t cacheLimitBytes = 0;
 };
 // One line of JSON (no newline); strings escaped by the JSON library.
 std::string statusJson(const KioskStatus& status);

@@ -244,6 +244,10 @@ KioskStatus Loop::status() const
     s.lateFrames = display.lateFrames;
     s.uptimeSeconds = started_ > 0.0 ? steadySeconds() - started_ : 0.0;
     if (lastWarning_) s.lastWarning = lastWarning_();
+    if (const auto cache = stage_.cacheSize()) {
+        s.cacheBytes = cache->bytes;
+        s.cacheLimitBytes = cache->limitBytes;
+    }
     return s;
 }
 

@@ -340,21 +340,22 @@ bool Stage::sweepStep()
 {
     if (swept_) return false;
     if (pendingMesh_) return true;  // its entry is read or written first (its fd wakes the loop)
+    const std::filesystem::path folder = textureCacheFolder();
+    const std::uintmax_t limit = std::uintmax_t(settings_.cacheLimitMb) << 20;
     if (!sweep_) {
-        const std::filesystem::path folder = textureCacheFolder();
         if (folder.empty()) {  // no cache ("off"): nothing to keep small
             swept_ = true;
             return false;
         }
-        const std::uintmax_t limit = std::uintmax_t(settings_.cacheLimitMb) << 20;
-        sweep_ = std::make_unique<BackgroundJob<std::string>>([folder, limit, since = loadsBegan_] {
-            return describeSweep(sweepCache(folder, limit, since), folder, limit);
-        });
+        sweep_ = std::make_unique<BackgroundJob<CacheSweep>>(
+            [folder, limit, since = loadsBegan_] { return sweepCache(folder, limit, since); });
         return true;
     }
     if (!sweep_->done()) return true;
-    if (const std::string line = sweep_->take(); !line.empty()) logInfo(line);  // the said line, on this thread
+    const CacheSweep sweep = sweep_->take();
     sweep_.reset();
+    if (const std::string line = describeSweep(sweep, folder, limit); !line.empty()) logInfo(line);  // on this thread
+    cacheSize_ = CacheSize{sweep.keptBytes, limit};
     swept_ = true;
     return false;
 }

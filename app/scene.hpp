@@ -113,6 +113,12 @@ public:
     // model file is decoded on a worker and arrives as at start-up (pendingMeshFd()); the
     // object shown before stays until then.
     void reload(const Settings& settings);
+    // The cache's size and limit as the last sweep left them (for `ctl status`); empty
+    // before the first sweep ends, or with no cache.
+    struct CacheSize {
+        std::uintmax_t bytes = 0, limitBytes = 0;  // limit 0: none
+    };
+    std::optional<CacheSize> cacheSize() const { return cacheSize_; }
     int environmentCount() const { return int(sources_.size()); }
     const std::string& environmentName(int index) const { return sources_.at(std::size_t(index)).name; }
     Renderer& renderer() { return renderer_; }
@@ -148,8 +154,9 @@ private:
     std::unique_ptr<BackgroundJob<Read>> preload_;  // preloadStep()'s worker, reading preloadIndex_
     int preloadIndex_ = -1;
     bool sweepStep();
-    std::unique_ptr<BackgroundJob<std::string>> sweep_;  // its log line
+    std::unique_ptr<BackgroundJob<CacheSweep>> sweep_;
     bool swept_ = false;  // since the start or the last reload
+    std::optional<CacheSize> cacheSize_;  // after the last sweep
     std::filesystem::file_time_type loadsBegan_;  // entries used since then are the show's: the sweep keeps them
     int startEnvironment_ = -1;  // the one read ahead; -1 once uploaded
     bool showingBuiltIn_ = false;  // in place of a model still being decoded

@@ -201,19 +201,30 @@ TEST_F(CacheSweepTest, TheShowSweepsOnceEverythingIsLoaded)
     const auto unused = plant(entryName(kTextureEntries, "a map shown last week"), 8 * kMiB, 24h * 7);
     setenv("SPHEREMAP_CACHE", folder.c_str(), 1);
     ::testing::internal::CaptureStderr();
+    std::optional<Stage::CacheSize> before, after;
     {
         // The default maps' entries fit (about 6 MB), the old map does not.
         Stage stage(*headless.gl, defaultShow(8), [](const std::string& w) { ADD_FAILURE() << w; });
         stage.draw(ShowState{}, {64, 48});
+        before = stage.cacheSize();
         preloadAll(stage);
+        after = stage.cacheSize();  // what `ctl status` reports
     }
     const std::string said = ::testing::internal::GetCapturedStderr();
     unsetenv("SPHEREMAP_CACHE");
     EXPECT_FALSE(fs::exists(stale));
     EXPECT_FALSE(fs::exists(unused));
     int kept = 0;
-    for (const auto& file : fs::directory_iterator(folder)) kept += file.path().extension() == ".rgba";
+    std::uintmax_t keptBytes = 0;
+    for (const auto& file : fs::directory_iterator(folder)) {
+        kept += file.path().extension() == ".rgba";
+        if (file.is_regular_file()) keptBytes += file.file_size();
+    }
     EXPECT_EQ(kept, 9) << "the default maps' eight layers and the mask";
+    EXPECT_FALSE(before) << "no size is known before the first sweep";
+    ASSERT_TRUE(after);
+    EXPECT_EQ(after->bytes, keptBytes);
+    EXPECT_EQ(after->limitBytes, 8 * kMiB);
     EXPECT_NE(said.find("cache " + folder.string() + ": removed 2 entries (1 least recently used, 1 of an older format"),
               std::string::npos)
         << said;

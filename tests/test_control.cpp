@@ -244,6 +244,22 @@ TEST(Control, EveryCommandThroughTheLoop)
     EXPECT_GT(framesAfterOn, 0);
 }
 
+// The cache's size is null until the first sweep has measured it; a limit of 0 is none.
+TEST(Control, StatusCarriesTheCacheSizeOnceASweepHasMeasuredIt)
+{
+    KioskStatus status;
+    nlohmann::json json = nlohmann::json::parse(statusJson(status));
+    EXPECT_TRUE(json.at("cache_bytes").is_null());
+    EXPECT_TRUE(json.at("cache_limit_bytes").is_null());
+    status.cacheBytes = 5'300'000;
+    status.cacheLimitBytes = 256u << 20;
+    json = nlohmann::json::parse(statusJson(status));
+    EXPECT_EQ(json.at("cache_bytes"), 5'300'000);
+    EXPECT_EQ(json.at("cache_limit_bytes"), 256u << 20);
+    status.cacheLimitBytes = 0;
+    EXPECT_TRUE(nlohmann::json::parse(statusJson(status)).at("cache_limit_bytes").is_null());
+}
+
 TEST(Control, BoundsKeepBadClientsFromTheShow)
 {
     Kiosk kiosk;
