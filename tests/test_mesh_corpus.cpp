@@ -1,17 +1,21 @@
 // Models no one here wrote: every OBJ, glTF, GLB, FBX, DAE, STL, PLY and 3DS file of
 // Debian's assimp-testmodels (assimp's own test data, Khronos samples, the glTF Asset
-// Generator) through `render --strict`, plus a meshopt-compressed and a quantised glTF made
-// from one of them by gltfpack. Each either shows (exit 0, the object covers pixels) or is
-// refused with the reason this table gives for it; any other refusal fails, and so does a
-// listed file that no longer is refused (the table must stay true).
+// Generator), plus a meshopt-compressed and a quantised glTF made from one of them by
+// gltfpack. Each is shown the way `render --strict` shows it (a session on the headless
+// display, the model decoded in the confined child, one frame), in this process: 149
+// processes would each load OpenImageIO (~0.5 s) to write a PNG. Each either shows (no
+// warning, the object covers pixels) or is refused with the reason this table gives for it;
+// any other refusal fails, and so does a listed file that no longer is refused (the table
+// must stay true). MeshRender runs the binary itself (exit status 3, one line).
 #include <algorithm>
 #include <cstdlib>
 #include <fstream>
 #include <map>
 #include <random>
 
+#include "displays.hpp"
 #include "headless.hpp"
-#include "run_binary.hpp"
+#include "session.hpp"
 #include "skip.hpp"
 
 using namespace spheremap;
@@ -73,7 +77,7 @@ const std::map<std::string, std::string> kRefused = {
     {"Collada/cube_UTF16LE.dae", "malformed XML"},
 };
 
-// Shown (exit 0) but covering under 0.2% of the frame at the first frame's angle: flat
+// Shown (no warning) but covering under 0.2% of the frame at the first frame's angle: flat
 // models seen edge-on (concave_polygon.obj and regr_3429812.obj were looked at: a polygon and
 // a thin strip in one plane); the others are not yet looked at.
 const std::vector<std::string> kFaint = {
@@ -108,28 +112,28 @@ protected:
         if (!dir.empty()) fs::remove_all(dir);
     }
 
-    // One frame of `mesh` with --strict: the exit status and stderr in one line.
-    std::pair<int, std::string> render(const fs::path& mesh)
+    // One frame of `mesh` as `render --strict --size 96x72 --speed 0` draws it: the warnings
+    // (each a refusal under --strict) in one line, and the share of the frame the object covers.
+    std::pair<std::string, double> render(const fs::path& mesh)
     {
-        const BinaryRun r = runBinary("render --strict --display surfaceless --size 96x72 --speed 0 --assets " +
-                                          std::string(SPHEREMAP_SOURCE_ASSETS) + " --output " + (dir / "frame.png").string() +
-                                          " --mesh '" + mesh.string() + "'",
-                                      dir);
-        std::string text;
-        for (const std::string& line : r.errLines())
-            if (line.rfind("renderer:", 0) != 0) text += line + " ";
-        return {r.status, text};
+        Settings settings;
+        settings.display = "surfaceless";
+        settings.width = 96;
+        settings.height = 72;
+        settings.rotationSpeed = 0;
+        settings.assets = SPHEREMAP_SOURCE_ASSETS;
+        settings.mesh = mesh.string();
+        std::string warnings;
+        Session session(settings, openDisplay, [&](const std::string& line) { warnings += line + " "; }, std::nullopt);
+        session.stage->draw(ShowState{session.startEnvironment, false, false, 0.0}, session.size());
+        return {warnings, litShare(readPixels(*session.gl, session.size()))};
     }
-
-    double objectShare() const { return spheremap::testing::litShare(loadImage(dir / "frame.png")); }
 
     void expectShows(const fs::path& file, const std::string& name)
     {
-        const auto [status, text] = render(file);
-        EXPECT_EQ(status, 0) << name << ": " << text;
-        if (status == 0) {
-            EXPECT_GT(objectShare(), 0.002) << name << " shows no object";
-        }
+        const auto [warnings, share] = render(file);
+        EXPECT_EQ(warnings, "") << name;
+        EXPECT_GT(share, 0.002) << name << " shows no object";
     }
 
     fs::path dir;
@@ -146,16 +150,16 @@ TEST_F(MeshCorpus, EveryModelShowsOrIsRefusedForItsReason)
     for (const fs::path& file : files) {
         const std::string name = file.lexically_relative(kCorpus).string();
         const auto expected = kRefused.find(name);
-        const auto [status, text] = render(file);
+        const auto [text, share] = render(file);
         if (expected == kRefused.end()) {
-            EXPECT_EQ(status, 0) << name << " is refused, not in the table: " << text;
-            if (status == 0) {
+            EXPECT_EQ(text, "") << name << " is refused, not in the table";
+            if (text.empty()) {
                 const bool faint = std::find(kFaint.begin(), kFaint.end(), name) != kFaint.end();
-                EXPECT_EQ(objectShare() > 0.002, !faint) << name << (faint ? " is no longer faint" : " shows no object");
+                EXPECT_EQ(share > 0.002, !faint) << name << (faint ? " is no longer faint" : " shows no object");
                 ++shown;
             }
         } else {
-            EXPECT_EQ(status, 3) << name << " should be refused: " << expected->second;
+            EXPECT_NE(text, "") << name << " should be refused: " << expected->second;
             EXPECT_NE(text.find(file.string() + ": "), std::string::npos) << name << ": " << text;
             EXPECT_NE(text.find(expected->second), std::string::npos) << name << ": " << text;
             ++refused;
