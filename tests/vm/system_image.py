@@ -21,11 +21,15 @@ SUITE, MIRROR = "bookworm", "http://deb.debian.org/debian"
 # What a kiosk board runs, minus the package under test: systemd + udev as PID 1 and device
 # manager, Mesa for llvmpipe on the virtio-gpu card, gpiod (gpioinfo) and the guest agent
 # through which the host runs commands; kmscube for the stand-in package (--standin); the
-# libraries the spheremap packages link (OpenImageIO for spheremap-images is most of it);
-# what else a package depends on comes with it on the second disk (fetch_missing).
+# libraries the spheremap packages link (OpenImageIO for spheremap-images is most of it),
+# installed here (qemu-user, in CI in the background) so the test's dpkg, under TCG, has
+# only the packages themselves to install. What else a package depends on comes with it
+# on the second disk (fetch_missing).
 PACKAGES = ["systemd", "systemd-sysv", "udev", "kmod", "libgl1-mesa-dri", "libegl1", "libgbm1", "libgles2",
             "gpiod", "qemu-guest-agent", "busybox-static", "procps", "kmscube",
-            "libdrm2", "libudev1", "libevdev2", "libgpiod2", "libopenimageio2.4"]
+            "libdrm2", "libudev1", "libevdev2", "libgpiod2", "libopenimageio2.4",
+            "libassimp5", "libdraco7", "libmeshoptimizer2d", "libstb0", "libtinygltf2d", "libtinyobjloader2rc10",
+            "libtomlplusplus3"]
 # The initrd's modules: the root disk (virtio-blk on PCI) and ext4 with its checksum.
 INITRD_MODULES = ["virtio_pci", "virtio_blk", "crc32c_generic", "ext4"]
 TOOLS = {"qemu-system-aarch64": "qemu-system-arm", "mmdebstrap": "mmdebstrap", "mkfs.ext4": "e2fsprogs",

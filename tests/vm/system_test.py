@@ -354,10 +354,11 @@ def main():
 
         t = time.monotonic()
         # Under TCG, llvmpipe frames and the decoder's children (cold texture cache) run tens
-        # of times slower than on a board: the watchdog gets a minute here, not 10 s, and the
-        # first frame (READY=1) five minutes, not systemd's default 90 s.
+        # of times slower than on a board: the watchdog gets 30 s here, not 10 s (the loop
+        # pings every half of it; the check below waits it out once), and the first frame
+        # (READY=1) five minutes, not systemd's default 90 s.
         agent.out("mkdir -p /etc/systemd/system/spheremap.service.d && "
-                  "printf '[Service]\\nWatchdogSec=60\\nTimeoutStartSec=300\\n' > /etc/systemd/system/spheremap.service.d/tcg.conf")
+                  "printf '[Service]\\nWatchdogSec=30\\nTimeoutStartSec=300\\n' > /etc/systemd/system/spheremap.service.d/tcg.conf")
         agent.out("mount -o ro /dev/vdb /mnt && cp /mnt/spheremap.toml /etc/spheremap.toml && "
                   "DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends "
                   "-o Dpkg::Options::=--force-confold " + " ".join(f"/mnt/{os.path.basename(d)}" for d in debs + depends), 600)
