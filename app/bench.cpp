@@ -88,6 +88,14 @@ CaseResult runCase(const char* self, const std::string& draws, const std::vector
     return result;
 }
 
+// A start-up step's ms since main (0 if the run did not print it).
+double stepMs(const CaseResult& result, const std::string& name)
+{
+    for (const auto& [step, ms] : result.steps)
+        if (step == name) return ms;
+    return 0;
+}
+
 double median(std::vector<double> values)
 {
     std::sort(values.begin(), values.end());
@@ -219,7 +227,7 @@ void printAdvice(const std::vector<CaseResult>& results)
                     scaled->medianMs / native->medianMs, scaled->medianMs, quad->medianMs);
 }
 
-constexpr int kFirstFrameRuns = 11;  // medians of fewer moved by 10 ms between runs on a shared machine
+constexpr int kFirstFrameRuns = 21;  // medians of 11 still moved by up to 14 ms between runs on a shared machine
 
 }  // namespace
 
@@ -262,7 +270,7 @@ int bench(const char* self, const BenchOptions& options)
     // The first frame, clear against scene: more runs, taken in turns so a busy moment of
     // the machine hits both; medians. Both open the same session (display, GL, the stage's
     // mesh and mask), so the difference is the first frame's own work.
-    std::vector<double> clearFirst, sceneFirst, clearCpu, sceneCpu;
+    std::vector<double> clearFirst, sceneFirst, clearCpu, sceneCpu, clearAfterGl, sceneAfterGl;
     for (int run = 0; run < kFirstFrameRuns; ++run)
         for (const char* name : {"clear", "scene"}) {
             std::vector<std::string> flags = forwarded;
@@ -272,12 +280,18 @@ int bench(const char* self, const BenchOptions& options)
             const CaseResult r = runCase(self, name, withFlag(flags, "--frames", "3"));
             (name == std::string("clear") ? clearFirst : sceneFirst).push_back(r.firstFrameMs);
             (name == std::string("clear") ? clearCpu : sceneCpu).push_back(r.firstFrameCpuMs);
+            (name == std::string("clear") ? clearAfterGl : sceneAfterGl).push_back(stepMs(r, "first-frame") - stepMs(r, "gl"));
         }
     const double clearMs = median(clearFirst), sceneMs = median(sceneFirst);
     const CaseResult *clear = find(results, "clear"), *scene = find(results, "scene");
     std::printf("first frame (medians of %d runs each): clear %.0f ms, scene %.0f ms, scene - clear = %.0f ms "
                 "(target <= 25); RSS scene - clear = %.1f MB (target <= 25)\n",
                 kFirstFrameRuns, clearMs, sceneMs, sceneMs - clearMs, scene->peakRssMb - clear->peakRssMb);
+    // Up to "gl" both run the same code (loading the driver, EGL, the stage's files); from
+    // there on each run times only its first frame's own work, without the ±15 ms by which
+    // loading alone moves from run to run on a shared machine.
+    std::printf("first frame after GL is up (medians): clear %.1f ms, scene %.1f ms, scene - clear = %.1f ms\n",
+                median(clearAfterGl), median(sceneAfterGl), median(sceneAfterGl) - median(clearAfterGl));
     // CPU time is steadier than wall time on a busy machine, but work moved to a worker
     // thread (the maps, the mesh) still counts in it: it shows what was avoided, not overlapped.
     std::printf("first frame CPU time (all threads, medians): clear %.0f ms, scene %.0f ms, scene - clear = %.0f ms\n",
