@@ -32,7 +32,9 @@ PACKAGES = ["systemd", "systemd-sysv", "udev", "kmod", "libgl1-mesa-dri", "libeg
             "libtomlplusplus3"]
 # The initrd's modules: the root disk (virtio-blk on PCI) and ext4 with its checksum.
 INITRD_MODULES = ["virtio_pci", "virtio_blk", "crc32c_generic", "ext4"]
-TOOLS = {"qemu-system-aarch64": "qemu-system-arm", "mmdebstrap": "mmdebstrap", "mkfs.ext4": "e2fsprogs",
+# arch-test: mmdebstrap needs it to make a root of a foreign architecture (only a Recommends).
+TOOLS = {"qemu-system-aarch64": "qemu-system-arm", "mmdebstrap": "mmdebstrap", "arch-test": "arch-test",
+         "mkfs.ext4": "e2fsprogs",
          "update-binfmts": "binfmt-support", "qemu-aarch64-static": "qemu-user-static", "depmod": "kmod",
          "dpkg-deb": "dpkg"}
 BINFMT = "/proc/sys/fs/binfmt_misc"
