@@ -119,7 +119,9 @@ public:
                 ticksAtWindow_ = ticks;
             }
         }
-        return std::chrono::duration_cast<std::chrono::milliseconds>(end_ - now).count();
+        // Rounded up: 0.3 ms left is not over (truncated, it was, and a working child was
+        // stopped for "no progress" without its CPU time being looked at).
+        return std::chrono::ceil<std::chrono::milliseconds>(end_ - now).count();
     }
     // Why the wait ended, for the one-line error.
     std::string why() const
