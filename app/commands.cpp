@@ -95,7 +95,7 @@ int run(const Overrides& overrides, const std::string& outputFolder, const Platf
     WarningLog log;
     Settings settings = resolveSettings(overrides, log.warn());
     // The first frame does not wait for a model's decoder: the loop swaps it in.
-    Session session(settings, platform.openDisplay, log.warn(), overrides.environment, {}, MeshArrival::MayFollow);
+    Session session(settings, platform.openDisplay, log.warn(), overrides.environment, {}, Arrival::MayFollow);
     if (session.offscreen) {
         std::cout << "No display to show on (display '" << session.display->name()
                   << "' is offscreen): rendering every environment headless.\n";

@@ -266,10 +266,12 @@ long Loop::run()
     while (options_.maxFrames < 0 || frames_ < options_.maxFrames) {
         // Waiting for a flip, or idle: the environments not yet loaded are read on a
         // worker, one at a time, and each uploaded here when it is in (a few ms), so a
-        // later switch shows at once and no frame waits for a file.
+        // later switch shows at once and no frame waits for a file (a switch to one not yet
+        // in keeps the picture on screen until it is).
         const bool idle = display_.readyForFrame() && !frameWanted();
         const bool quiet = !display_.readyForFrame() || idle;
         if (preloading_ && quiet) preloading_ = stage_.preloadStep();
+        if (stage_.takeArrival()) changed_ = true;  // what a frame stood in for is in
         fds.assign(1, pollfd{signals.fd(), POLLIN, 0});
         for (const int fd : display_.pollFds()) fds.push_back({fd, POLLIN, 0});
         const std::size_t firstInput = fds.size();

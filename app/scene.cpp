@@ -186,8 +186,8 @@ std::unique_ptr<BackgroundJob<StageStart::MeshLoad>> beginMeshLoad(const std::st
     });
 }
 
-Stage::Stage(const GlApi& gl, const Settings& settings, const Warn& warn, StageStart start, MeshArrival arrival)
-    : renderer_(gl), settings_(settings), warn_(warn), loadsBegan_(loadsBeginNow())
+Stage::Stage(const GlApi& gl, const Settings& settings, const Warn& warn, StageStart start, Arrival arrival)
+    : renderer_(gl), settings_(settings), warn_(warn), loadsBegan_(loadsBeginNow()), arrival_(arrival)
 {
     if (!start.images || !start.mesh) start = beginStage(settings, 0);
     if (start.assets.empty() && settings.environments.empty())
@@ -196,7 +196,7 @@ Stage::Stage(const GlApi& gl, const Settings& settings, const Warn& warn, StageS
     meshFiles_ = settings.mesh + "|" + fileIdentity(settings.mesh);
     pendingMesh_ = std::move(start.mesh);
     // mesh.hpp's procedural names are made in no time: only a file is worth not waiting for.
-    if (arrival == MeshArrival::MayFollow && !isProceduralMesh(settings.mesh) && !pendingMesh_->done()) {
+    if (arrival == Arrival::MayFollow && !isProceduralMesh(settings.mesh) && !pendingMesh_->done()) {
         logInfo("mesh " + settings.mesh + ": still being decoded; showing the built-in torus knot until it arrives");
         renderer_.setMesh(makeNamedMesh("torus-knot"));
         showingBuiltIn_ = true;
@@ -247,15 +247,21 @@ void Stage::reload(const Settings& settings)
         warn_("no default assets found (set SPHEREMAP_ASSETS or scene.assets); showing built-in ones");
     std::vector<EnvironmentSource> sources = environmentSources(settings, assets);
     std::map<int, Loaded> kept;
+    int shownNow = -1;
     for (std::size_t i = 0; i < sources.size(); ++i) {
         const std::string files = environmentIdentity(sources[i]);
         for (auto it = loaded_.begin(); it != loaded_.end(); ++it)
             if (it->second.files == files) {
+                if (it->first == shown_) shownNow = int(i);
                 kept.emplace(int(i), std::move(it->second));
                 loaded_.erase(it);
                 break;
             }
     }
+    // Not kept: it stays on screen until the environment the reload shows is in.
+    if (auto it = loaded_.find(shown_); it != loaded_.end()) outgoing_ = std::move(it->second.gpu);
+    shown_ = shownNow;
+    wanted_ = -1;
     settings_ = settings;
     const std::string meshFiles = settings.mesh + "|" + fileIdentity(settings.mesh);
     if (meshFiles != meshFiles_) {
@@ -268,7 +274,16 @@ void Stage::reload(const Settings& settings)
     meshFiles_ = meshFiles;
     const std::filesystem::path mask = settings.mask.empty() ? assets / "mask.png" : settings.mask;
     if (const std::string maskFiles = mask.string() + "|" + fileIdentity(mask); maskFiles != maskFiles_) {
-        renderer_.setMask(loadMask(mask, warn_));
+        if (arrival_ == Arrival::MayFollow) {  // read on a worker; the old mask is used until then
+            pendingMask_ = std::make_unique<BackgroundJob<MaskRead>>([mask] {
+                MaskRead read;
+                read.mask = loadMask(mask, [&read](const std::string& line) { read.warnings.push_back(line); });
+                return read;
+            });
+        } else {
+            pendingMask_.reset();
+            renderer_.setMask(loadMask(mask, warn_));
+        }
         maskFiles_ = maskFiles;
     }
     sources_ = std::move(sources);
@@ -313,27 +328,45 @@ const GpuEnvironment& Stage::environment(int index)
 
 bool Stage::preloadStep()
 {
+    if (pendingMask_) {
+        if (!pendingMask_->done()) return true;
+        MaskRead read = pendingMask_->take();
+        pendingMask_.reset();
+        for (const auto& line : read.warnings) warn_(line);
+        renderer_.setMask(read.mask);
+        arrived_ = true;
+    }
     if (preload_) {
         if (!preload_->done()) return true;
-        environment(preloadIndex_);  // takes what the worker read, and uploads it
+        const int index = preloadIndex_;
+        environment(index);  // takes what the worker read, and uploads it
+        if (index == wanted_) arrived_ = true;
     }
-    for (int i = 0; i < environmentCount(); ++i) {
-        if (loaded_.contains(i)) continue;
-        if (i == startEnvironment_ && (readAhead_ || startImages_)) {  // read at start-up: the upload is all
-            environment(i);
-            return true;
-        }
-        const EnvironmentSource source = sources_.at(std::size_t(i));  // a copy: the job may outlive the stage
-        preload_ = std::make_unique<BackgroundJob<Read>>([source] {
-            Read read;
-            read.files = environmentIdentity(source);  // before reading: a later change is seen
-            read.images = loadEnvironment(source, [&read](const std::string& line) { read.warnings.push_back(line); });
-            return read;
-        });
-        preloadIndex_ = i;
+    const int i = nextToLoad();
+    if (i < 0) return sweepStep();
+    if (i == startEnvironment_ && (readAhead_ || startImages_)) {  // read at start-up: the upload is all
+        environment(i);
+        if (i == wanted_) arrived_ = true;
         return true;
     }
-    return sweepStep();
+    const EnvironmentSource source = sources_.at(std::size_t(i));  // a copy: the job may outlive the stage
+    preload_ = std::make_unique<BackgroundJob<Read>>([source] {
+        Read read;
+        read.files = environmentIdentity(source);  // before reading: a later change is seen
+        read.images = loadEnvironment(source, [&read](const std::string& line) { read.warnings.push_back(line); });
+        return read;
+    });
+    preloadIndex_ = i;
+    return true;
+}
+
+// The one a switch asked for first, then the rest in order.
+int Stage::nextToLoad() const
+{
+    if (wanted_ >= 0 && !loaded_.contains(wanted_)) return wanted_;
+    for (int i = 0; i < environmentCount(); ++i)
+        if (!loaded_.contains(i)) return i;
+    return -1;
 }
 
 bool Stage::sweepStep()
@@ -387,7 +420,27 @@ glm::ivec2 Stage::renderSize(glm::ivec2 viewport)
 void Stage::drawScene(const ShowState& state, glm::ivec2 size)
 {
     const View view = makeTurnedView(settings_.camera, size, float(state.angleDegrees), settings_.rotation);
-    renderer_.draw(view, environment(state.environment), state.roughness, size, settings_.background);
+    renderer_.draw(view, environmentToDraw(state.environment), state.roughness, size, settings_.background);
+}
+
+// What a frame shows for environment `wanted`. A one-shot render and the first frame wait
+// for it; the show draws the environment on screen until the one asked for is read.
+const GpuEnvironment& Stage::environmentToDraw(int wanted)
+{
+    const bool ready = loaded_.contains(wanted) || wanted == startEnvironment_ ||
+                       (preload_ && preloadIndex_ == wanted && preload_->done());
+    const bool onScreen = loaded_.contains(shown_) || outgoing_;
+    if (arrival_ == Arrival::Waited || ready || !onScreen) {
+        const GpuEnvironment& gpu = environment(wanted);
+        shown_ = wanted;
+        wanted_ = -1;
+        outgoing_.reset();
+        return gpu;
+    }
+    if (wanted_ != wanted)
+        logInfo("environment " + environmentName(wanted) + ": still being read; the picture on screen stays until it is in");
+    wanted_ = wanted;
+    return loaded_.contains(shown_) ? loaded_.at(shown_).gpu : *outgoing_;
 }
 
 void Stage::draw(const ShowState& state, glm::ivec2 viewport)

@@ -8,6 +8,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "background_job.hpp"
@@ -73,17 +74,19 @@ std::unique_ptr<BackgroundJob<StageStart::MeshLoad>> beginMeshLoad(const std::st
 // The environments a stage of these settings will cycle (for picking the start one).
 std::vector<EnvironmentSource> stageSources(const Settings& settings);
 
-// Whether the first frame may show the built-in mesh while a model's decoder still runs
-// (the kiosk: its worker's fd wakes the loop, which swaps the model in), or waits for it
-// (a one-shot render must show the object it was asked for).
-enum class MeshArrival { Waited, MayFollow };
+// Whether the show may go on with what stands in for a file still being read, or waits
+// for it (a one-shot render must show what it was asked for). MayFollow (the kiosk):
+// the first frame shows the built-in mesh while a model's decoder runs; a switch to an
+// environment not yet read, or a reload's new environment or mask, keeps what is on
+// screen. Each arrives through a worker's fd that wakes the loop, so no frame waits.
+enum class Arrival { Waited, MayFollow };
 
 // The scene on the GPU. Environments are read and uploaded on first use, so the first
 // frame waits for one map only; preloadOne() fetches the rest while the show runs.
 class Stage {
 public:
     Stage(const GlApi& gl, const Settings& settings, const Warn& warn, StageStart start = {},
-          MeshArrival arrival = MeshArrival::Waited);
+          Arrival arrival = Arrival::Waited);
 
     // The display drawn on: with a render scale it does not apply itself, the scene is
     // drawn into a framebuffer of the scaled size and a GL pass upscales it to the
@@ -98,9 +101,16 @@ public:
     // are in and no model is still being decoded, sweeps the cache (cache_sweep.hpp) on a
     // worker; false when that is done. preloadFd() is readable once the work begun has
     // ended (-1: none begun).
+    // A switch to an environment not yet read is fetched first; with Arrival::MayFollow
+    // the one on screen is drawn until it is in.
     bool preloadStep();
-    int preloadFd() const { return preload_ ? preload_->fd() : sweep_ ? sweep_->fd() : -1; }
-    // A model still being decoded (MeshArrival::MayFollow): its job's fd, readable when it
+    int preloadFd() const
+    {
+        return pendingMask_ ? pendingMask_->fd() : preload_ ? preload_->fd() : sweep_ ? sweep_->fd() : -1;
+    }
+    // True once after preloadStep() put in what a frame stood in for: draw again.
+    bool takeArrival() { return std::exchange(arrived_, false); }
+    // A model still being decoded (Arrival::MayFollow): its job's fd, readable when it
     // ends; -1 when none is pending. takePendingMesh() then puts the model in place of
     // the built-in mesh (or says the decoder's warning, and the built-in one stays);
     // true if the picture changed. waitForMesh() blocks until it is in.
@@ -125,6 +135,8 @@ public:
 
 private:
     const GpuEnvironment& environment(int index);
+    const GpuEnvironment& environmentToDraw(int wanted);
+    int nextToLoad() const;
     glm::ivec2 renderSize(glm::ivec2 viewport);
     void drawScene(const ShowState& state, glm::ivec2 size);
 
@@ -159,6 +171,16 @@ private:
     std::optional<CacheSize> cacheSize_;  // after the last sweep
     std::filesystem::file_time_type loadsBegan_;  // entries used since then are the show's: the sweep keeps them
     int startEnvironment_ = -1;  // the one read ahead; -1 once uploaded
+    Arrival arrival_;
+    int shown_ = -1;                         // the environment the last frame drew
+    int wanted_ = -1;                        // one asked for and not yet read: fetched first
+    std::optional<GpuEnvironment> outgoing_;  // on screen when a reload let it go, until its successor is in
+    struct MaskRead {
+        Image mask;
+        std::vector<std::string> warnings;
+    };
+    std::unique_ptr<BackgroundJob<MaskRead>> pendingMask_;  // a reload's new mask, being read
+    bool arrived_ = false;
     bool showingBuiltIn_ = false;  // in place of a model still being decoded
     bool meshShown_ = false;       // a mesh (the settings' or the stand-in for a refused one) is on screen
 };

@@ -117,7 +117,7 @@ int pickStartEnvironment(const Settings& settings, const std::vector<Environment
 
 Session::Session(const Settings& s, const OpenDisplay& openDisplay, const Warn& warn,
                  const std::optional<std::string>& environment, const std::function<void(const char*)>& step,
-                 MeshArrival arrival)
+                 Arrival arrival)
     : settings(s)
 {
     const auto mark = [&](const char* name) {
@@ -139,7 +139,7 @@ Session::Session(const Settings& s, const OpenDisplay& openDisplay, const Warn& 
     mark("gl");
     // An offscreen display is a one-shot picture (render, the gallery): it shows the model.
     stage = std::make_unique<Stage>(*gl, settings, warn, std::move(start),
-                                    display->offscreen() ? MeshArrival::Waited : arrival);
+                                    display->offscreen() ? Arrival::Waited : arrival);
     stage->showOn(*display);
     mark("stage");
 }

@@ -58,7 +58,7 @@ struct Session {
     // decoded (the kiosk's show); an offscreen display always waits for the model.
     Session(const Settings& settings, const OpenDisplay& openDisplay, const Warn& warn,
             const std::optional<std::string>& environment, const std::function<void(const char*)>& step = {},
-            MeshArrival arrival = MeshArrival::Waited);
+            Arrival arrival = Arrival::Waited);
     glm::ivec2 size() const { return display->size(); }
 };
 

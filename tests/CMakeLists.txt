@@ -61,6 +61,9 @@ spheremap_test(test_loop_watchdog render test_loop_watchdog.cpp)
 # The show's first frame with a model still being decoded (the child decoder: the binary).
 spheremap_test(test_loop_startup render test_loop_startup.cpp)
 add_dependencies(test_loop_startup spheremap)
+# A switch or a reload to maps still being decoded keeps the picture (the child decoder).
+spheremap_test(test_environment_arrival render test_environment_arrival.cpp)
+add_dependencies(test_environment_arrival spheremap)
 spheremap_test(test_egl_context unit test_egl_context.cpp)
 spheremap_test(test_attract unit test_attract.cpp)
 spheremap_test(test_buttons unit test_buttons.cpp)

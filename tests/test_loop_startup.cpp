@@ -138,7 +138,7 @@ TEST(LoopStartup, TheFirstFrameShowsTheBuiltInMeshAndTheModelFollowsWithoutAnEmp
     std::vector<std::string> warnings;
     ::testing::internal::CaptureStderr();
     Stage stage(*headless.gl, settings, [&](const std::string& w) { warnings.push_back(w); }, std::move(start),
-                MeshArrival::MayFollow);
+                Arrival::MayFollow);
     const std::string said = ::testing::internal::GetCapturedStderr();
     EXPECT_NE(said.find("still being decoded; showing the built-in torus knot"), std::string::npos) << said;
     ASSERT_GE(stage.pendingMeshFd(), 0);
@@ -179,7 +179,7 @@ protected:
         start.mesh = beginMeshLoad(model.string());
         auto stage = std::make_unique<Stage>(*headless.gl, showSettings(model.string()),
                                              [this](const std::string& w) { warnings.push_back(w); }, std::move(start),
-                                             MeshArrival::MayFollow);
+                                             Arrival::MayFollow);
         return stage;
     }
     void TearDown() override

@@ -191,9 +191,9 @@ def environment_lines(system):
 
 
 # The first presses come while the show still fetches its other environments: under TCG a
-# cold decode holds the loop up to the decoder's 30 s limit, and the press is read (at the
-# kernel's timestamp, so it still counts) once that decode ends; the environment it shows
-# may need a decode of its own.
+# cold decode takes tens of seconds, and the screen shows the pressed environment once its
+# maps are in (the loop, its flips and the watchdog's pings go on meanwhile; before they
+# did, a press during a decode held the loop and a 30 s watchdog could stop the show).
 PRESS_WAIT = 120
 # Checks that fail today for a reason not yet found: kept running and printed, and the test
 # fails once one of them passes, so the list cannot go stale. None now. ("gpio press" was
