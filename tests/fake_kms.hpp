@@ -38,6 +38,7 @@ struct Kms {
     // --- What the fake is ---
     bool atomic = true;          // the driver takes DRM_CLIENT_CAP_ATOMIC
     bool virtualConsole = true;  // stdin is a VT (else it is no terminal, and there is no /dev/tty)
+    bool planeScales = false;    // the primary plane takes SRC_* != CRTC_* (else EINVAL, as bochs and virtio-gpu)
 
     // --- Failure injection ---
     bool injecting = true;  // off for the teardown: releases are never made to fail
@@ -54,6 +55,13 @@ struct Kms {
     std::map<int, std::string> fds;           // fake file descriptors open (real ones, of /dev/null)
     std::map<std::uint32_t, std::uint32_t> framebuffers;  // fb -> bo handle
     std::vector<std::uint32_t> blobs;
+    std::vector<std::uint32_t> dumbBuffers;  // GEM handles of the dumb buffers held
+    struct PlaneSizes {
+        std::uint32_t sourceWidth = 0, sourceHeight = 0, crtcWidth = 0, crtcHeight = 0;
+    };
+    PlaneSizes primaryShown;  // the primary plane's source and CRTC sizes, as last committed (not TEST_ONLY)
+    int testCommits = 0;      // TEST_ONLY commits asked for
+    std::uint32_t surfaceWidth = 0, surfaceHeight = 0;  // the last GBM surface's size
     int eglInitialized = 0;  // eglInitialize minus eglTerminate
     char eglDisplay = 0;     // its address is the one EGLDisplay
     void* currentContext = nullptr;

@@ -303,6 +303,31 @@ int __wrap_drmModeAddFB2(int fd, std::uint32_t width, std::uint32_t height, std:
     kms.event("add fb");
     return 0;
 }
+// A dumb buffer: display_kms.cpp's TEST_ONLY check of a scaling plane shows one.
+int __wrap_drmModeCreateDumbBuffer(int fd, std::uint32_t width, std::uint32_t height, std::uint32_t bpp, std::uint32_t,
+                                   std::uint32_t* handle, std::uint32_t* pitch, std::uint64_t* size)
+{
+    Kms& kms = onCard(fd, "drmModeCreateDumbBuffer");
+    if (kms.fails("drmModeCreateDumbBuffer")) return errno = ENOMEM, -ENOMEM;
+    *handle = kms.nextHandle++;
+    *pitch = width * ((bpp + 7) / 8);
+    *size = std::uint64_t(*pitch) * height;
+    kms.dumbBuffers.push_back(*handle);
+    kms.event("create dumb buffer");
+    return 0;
+}
+int __wrap_drmModeDestroyDumbBuffer(int fd, std::uint32_t handle)
+{
+    Kms& kms = onCard(fd, "drmModeDestroyDumbBuffer");
+    const auto found = std::find(kms.dumbBuffers.begin(), kms.dumbBuffers.end(), handle);
+    if (found == kms.dumbBuffers.end()) {
+        kms.misuse("destroyed dumb buffer " + std::to_string(handle) + " that does not exist");
+        return -ENOENT;
+    }
+    kms.dumbBuffers.erase(found);
+    kms.event("destroy dumb buffer");
+    return 0;
+}
 int __wrap_drmModeRmFB(int fd, std::uint32_t id)
 {
     Kms& kms = onCard(fd, "drmModeRmFB");
@@ -372,6 +397,7 @@ int __wrap_drmModeAtomicCommit(int fd, drmModeAtomicReqPtr request, std::uint32_
     if (kms.fails("drmModeAtomicCommit")) return errno = EINVAL, -EINVAL;
     if (!kms.atomic) kms.misuse("an atomic commit on a card that refused atomic");
     std::optional<std::uint32_t> fb, modeBlob;
+    Kms::PlaneSizes plane;
     for (const auto& entry : reinterpret_cast<AtomicRequest*>(request)->entries) {
         const Property* property = findProperty(entry.property);
         if (!property || property->objectType != objectType(entry.object)) {
@@ -380,6 +406,13 @@ int __wrap_drmModeAtomicCommit(int fd, drmModeAtomicReqPtr request, std::uint32_
         }
         if (std::strcmp(property->name, "FB_ID") == 0 && entry.object == kPrimaryPlane) fb = std::uint32_t(entry.value);
         if (std::strcmp(property->name, "MODE_ID") == 0) modeBlob = std::uint32_t(entry.value);
+        if (entry.object == kPrimaryPlane) {
+            const std::string name = property->name;
+            if (name == "SRC_W") plane.sourceWidth = std::uint32_t(entry.value >> 16);  // 16.16 fixed point
+            if (name == "SRC_H") plane.sourceHeight = std::uint32_t(entry.value >> 16);
+            if (name == "CRTC_W") plane.crtcWidth = std::uint32_t(entry.value);
+            if (name == "CRTC_H") plane.crtcHeight = std::uint32_t(entry.value);
+        }
     }
     const bool full = flags & DRM_MODE_ATOMIC_ALLOW_MODESET;
     if (!fb || !framebufferUsable(kms, *fb, "drmModeAtomicCommit")) return errno = EINVAL, -EINVAL;
@@ -387,7 +420,14 @@ int __wrap_drmModeAtomicCommit(int fd, drmModeAtomicReqPtr request, std::uint32_
         kms.misuse("a modeset without a mode blob that exists");
         return errno = EINVAL, -EINVAL;
     }
+    const bool scaled = plane.sourceWidth != plane.crtcWidth || plane.sourceHeight != plane.crtcHeight;
+    if (scaled && !kms.planeScales) return errno = EINVAL, -EINVAL;  // this plane shows buffers 1:1 only
+    if (flags & DRM_MODE_ATOMIC_TEST_ONLY) {  // asked, nothing changes
+        ++kms.testCommits;
+        return 0;
+    }
     if (!full && !kms.modeset) return errno = EINVAL, -EINVAL;  // the first commit needs ALLOW_MODESET
+    kms.primaryShown = plane;
     if (flags & DRM_MODE_PAGE_FLIP_EVENT) {
         if (kms.pendingFlip) return errno = EBUSY, -EBUSY;
         kms.pendingFlip = Kms::Flip{*fb, data};

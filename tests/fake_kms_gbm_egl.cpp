@@ -93,6 +93,7 @@ gbm_surface* __wrap_gbm_surface_create(gbm_device* device, std::uint32_t width, 
     *surface = {device, width, height, {}, false, 0};
     for (auto*& buffer : surface->buffers) buffer = new gbm_bo{surface, kms.nextHandle++, width, height};
     ++device->surfaces;
+    kms.surfaceWidth = width, kms.surfaceHeight = height;
     kms.event("gbm_surface_create");
     return surface;
 }

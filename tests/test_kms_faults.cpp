@@ -26,10 +26,12 @@ struct BringUp {
     std::string error;  // what the display threw, if it did
     std::string log;    // what it logged (stderr), and its notes
     bool showedOurs = false;  // the screen showed one of our framebuffers before the teardown
+    glm::ivec2 size{0, 0};    // what the display said it draws at
+    bool scaleApplied = false;  // the display (its plane) applies the render scale itself
 };
 
 // Opens the display, presents `frames` frames (completing each flip), tears it down.
-BringUp bringUp(fake::Kms& kms, int frames = 3)
+BringUp bringUp(fake::Kms& kms, int frames = 3, const KmsSettings& settings = {})
 {
     BringUp run;
     std::vector<std::string> notes;
@@ -38,8 +40,10 @@ BringUp bringUp(fake::Kms& kms, int frames = 3)
     {
         std::unique_ptr<Display> display;
         try {
-            display = openKmsDisplay(KmsSettings{}, note, false);
+            display = openKmsDisplay(settings, note, false);
             run.opened = true;
+            run.size = display->size();
+            run.scaleApplied = display->renderScaleApplied();
             for (int frame = 0; frame < frames; ++frame) {
                 if (!display->readyForFrame()) display->handleReadable(display->pollFds().at(0));
                 display->present();
@@ -77,6 +81,7 @@ void expectCleanTeardown(const fake::Kms& kms)
     EXPECT_TRUE(kms.fds.empty()) << "descriptors never closed:" << fds;
     EXPECT_TRUE(kms.framebuffers.empty()) << kms.framebuffers.size() << " framebuffers never removed";
     EXPECT_TRUE(kms.blobs.empty()) << kms.blobs.size() << " property blobs never destroyed";
+    EXPECT_TRUE(kms.dumbBuffers.empty()) << kms.dumbBuffers.size() << " dumb buffers never destroyed";
     EXPECT_TRUE(kms.violations.empty()) << "misuses of the API:\n" << join(kms.violations);
 #ifdef SPHEREMAP_SANITIZE
     EXPECT_LE(kms.eglInitialized, 1);  // egl_context.cpp skips eglTerminate in sanitizer builds
@@ -164,6 +169,60 @@ TEST(KmsFaults, LegacyModesettingWhereTheDriverRefusesAtomic)
     EXPECT_EQ(kms.calls.count("drmModeAtomicCommit"), 0u);
     EXPECT_GE(kms.calls["drmModePageFlip"], 2);
     expectCleanTeardown(kms);
+}
+
+// render_scale = 0.5 where the primary plane scales: buffers of half the mode's size each
+// way, shown full screen by the plane (SRC_* != CRTC_*), asked first in a TEST_ONLY commit;
+// the display applies the scale itself, so the app draws no upscale pass.
+TEST(KmsFaults, ARenderScaleIsThePlanesWhereThePlaneScales)
+{
+    fake::Kms kms;
+    kms.planeScales = true;
+    KmsSettings settings;
+    settings.renderScale.factor = 0.5;
+    const BringUp run = bringUp(kms, 3, settings);
+    ASSERT_TRUE(run.error.empty()) << run.error << "\n" << run.log;
+    EXPECT_EQ(run.presented, 3);
+    EXPECT_GE(kms.vblanks, 2u) << "both page flips completed";
+    EXPECT_NE(run.log.find("kms: render scale 960x540 to 1920x1080 by the display plane"), std::string::npos) << run.log;
+    EXPECT_EQ(kms.testCommits, 1);
+    EXPECT_TRUE(run.scaleApplied);
+    EXPECT_EQ(run.size, glm::ivec2(960, 540));
+    EXPECT_EQ(kms.surfaceWidth, 960u);
+    EXPECT_EQ(kms.surfaceHeight, 540u);
+    EXPECT_EQ(kms.primaryShown.sourceWidth, 960u);
+    EXPECT_EQ(kms.primaryShown.sourceHeight, 540u);
+    EXPECT_EQ(kms.primaryShown.crtcWidth, 1920u);
+    EXPECT_EQ(kms.primaryShown.crtcHeight, 1080u);
+    expectCleanTeardown(kms);
+}
+
+// Where the plane refuses (bochs, virtio-gpu), or the test buffer cannot be made: buffers of
+// the mode's size, shown 1:1, and the log says the GL pass upscales and why.
+TEST(KmsFaults, ARenderScaleIsAGlPassWhereThePlaneCannotScale)
+{
+    for (const char* failing : {"", "drmModeCreateDumbBuffer"}) {
+        SCOPED_TRACE(*failing ? failing : "the plane refuses");
+        fake::Kms kms;
+        kms.failStep = failing;
+        kms.planeScales = *failing != 0;  // the plane would, but the check cannot be made
+        KmsSettings settings;
+        settings.renderScale.factor = 0.5;
+        const BringUp run = bringUp(kms, 3, settings);
+        ASSERT_TRUE(run.error.empty()) << run.error << "\n" << run.log;
+        EXPECT_EQ(run.presented, 3);
+        EXPECT_NE(run.log.find(*failing ? "kms: render scale 960x540 to 1920x1080 by a GL pass: a test buffer"
+                                        : "kms: render scale 960x540 to 1920x1080 by a GL pass: the driver refused a "
+                                          "scaling primary plane in a TEST_ONLY commit"),
+                  std::string::npos)
+            << run.log;
+        EXPECT_FALSE(run.scaleApplied);
+        EXPECT_EQ(run.size, glm::ivec2(1920, 1080));
+        EXPECT_EQ(kms.surfaceWidth, 1920u);
+        EXPECT_EQ(kms.primaryShown.sourceWidth, 1920u);
+        EXPECT_EQ(kms.primaryShown.crtcWidth, 1920u);
+        expectCleanTeardown(kms);
+    }
 }
 
 TEST(KmsFaults, NoVirtualConsoleLeavesTheTerminalAlone)
