@@ -87,6 +87,19 @@ void completePendingFlip(Kms& kms)
     kms.pendingFlip.reset();
 }
 
+// Ends `id`, one of `held`; destroying one that is not there is a misuse (-ENOENT, as the kernel).
+int destroyHeld(Kms& kms, std::vector<std::uint32_t>& held, std::uint32_t id, const std::string& what)
+{
+    const auto found = std::find(held.begin(), held.end(), id);
+    if (found == held.end()) {
+        kms.misuse("destroyed " + what + " " + std::to_string(id) + " that does not exist");
+        return -ENOENT;
+    }
+    held.erase(found);
+    kms.event("destroy " + what);
+    return 0;
+}
+
 bool framebufferUsable(Kms& kms, std::uint32_t fb, const char* call)
 {
     if (kms.framebuffers.count(fb)) return true;
@@ -282,14 +295,7 @@ int __wrap_drmModeCreatePropertyBlob(int fd, const void*, std::size_t size, std:
 int __wrap_drmModeDestroyPropertyBlob(int fd, std::uint32_t id)
 {
     Kms& kms = onCard(fd, "drmModeDestroyPropertyBlob");
-    const auto found = std::find(kms.blobs.begin(), kms.blobs.end(), id);
-    if (found == kms.blobs.end()) {
-        kms.misuse("destroyed blob " + std::to_string(id) + " that does not exist");
-        return -ENOENT;
-    }
-    kms.blobs.erase(found);
-    kms.event("destroy blob");
-    return 0;
+    return destroyHeld(kms, kms.blobs, id, "blob");
 }
 
 int __wrap_drmModeAddFB2(int fd, std::uint32_t width, std::uint32_t height, std::uint32_t, const std::uint32_t handles[4],
@@ -319,14 +325,7 @@ int __wrap_drmModeCreateDumbBuffer(int fd, std::uint32_t width, std::uint32_t he
 int __wrap_drmModeDestroyDumbBuffer(int fd, std::uint32_t handle)
 {
     Kms& kms = onCard(fd, "drmModeDestroyDumbBuffer");
-    const auto found = std::find(kms.dumbBuffers.begin(), kms.dumbBuffers.end(), handle);
-    if (found == kms.dumbBuffers.end()) {
-        kms.misuse("destroyed dumb buffer " + std::to_string(handle) + " that does not exist");
-        return -ENOENT;
-    }
-    kms.dumbBuffers.erase(found);
-    kms.event("destroy dumb buffer");
-    return 0;
+    return destroyHeld(kms, kms.dumbBuffers, handle, "dumb buffer");
 }
 int __wrap_drmModeRmFB(int fd, std::uint32_t id)
 {
