@@ -44,6 +44,7 @@ const char* misbehaviourName(Misbehaviour m)
     case Misbehaviour::Flood: return "flood";
     case Misbehaviour::Escape: return "escape";
     case Misbehaviour::Busy: return "busy";
+    case Misbehaviour::SlowStart: return "slow-start";
     default: return "none";
     }
 }
@@ -388,7 +389,7 @@ static Misbehaviour misbehaviourFromEnvironment()
     const char* value = std::getenv("SPHEREMAP_DECODER_TEST");
     const std::string how = value ? value : "";
     for (const Misbehaviour m : {Misbehaviour::Crash, Misbehaviour::Spin, Misbehaviour::Sleep, Misbehaviour::Flood,
-                                 Misbehaviour::Escape, Misbehaviour::Busy})
+                                 Misbehaviour::Escape, Misbehaviour::Busy, Misbehaviour::SlowStart})
         if (how == misbehaviourName(m)) return m;
     return Misbehaviour::None;
 }

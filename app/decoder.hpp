@@ -16,7 +16,7 @@ namespace spheremap {
 
 struct DecoderLimits {
     std::uint64_t addressSpaceBytes = std::uint64_t(3) << 30;  // the image module maps ~270 libraries
-    int cpuSeconds = 20;
+    int cpuSeconds = 20;  // for the decoding, counted once the child's libraries are loaded
     // A child that uses no CPU for wallSeconds is hung and stopped; one still working (starved
     // on a busy machine) is given up to wallWindows such windows in all.
     int wallSeconds = 30;
@@ -26,8 +26,10 @@ struct DecoderLimits {
 
 // What a test asks the child to do instead of decoding (hidden: for tests of the parent).
 // Escape tries to create the file it was given and to open a socket, and reports how that went;
-// Busy works for 2.5 s (as a starved decoder takes long) and then decodes.
-enum class Misbehaviour { None, Crash, Spin, Sleep, Flood, Escape, Busy };
+// Busy works for 2.5 s (as a starved decoder takes long) and then decodes; SlowStart uses
+// 1.5 s of CPU before its CPU limit starts (as the image module's loading does on a slow or
+// emulated machine) and 0.5 s after, then decodes.
+enum class Misbehaviour { None, Crash, Spin, Sleep, Flood, Escape, Busy, SlowStart };
 
 // The binary to run as the decoder (normally /proc/self/exe of spheremap itself); empty:
 // decode in this process (library users and unit tests that link the app directly).
@@ -35,7 +37,7 @@ void useChildDecoder(const std::filesystem::path& executable);
 bool childDecoderEnabled();
 
 // Decode in a child when enabled. Throw InputError naming the file on any failure.
-// $SPHEREMAP_DECODER_TEST (crash, spin, sleep, flood, escape or busy; for tests only) makes the child
+// $SPHEREMAP_DECODER_TEST (crash, spin, sleep, flood, escape, busy or slow-start; for tests only) makes the child
 // misbehave instead of decoding, to show what the show does then.
 Image decodeImageAtArmsLength(const std::filesystem::path& file);
 // Float RGB (app/convert.hpp's panoramas), the same way: loadFloatImage in the child.

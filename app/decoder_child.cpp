@@ -2,8 +2,10 @@
 // tests ask for, and the reply on stdout.
 #include "decoder.hpp"
 
+#include <chrono>
 #include <csignal>
 #include <cstring>
+#include <ctime>
 #include <string>
 #include <thread>
 #include <vector>
@@ -35,12 +37,45 @@ void applyLimits(const DecoderLimits& limits)
 #ifndef SPHEREMAP_SANITIZE  // AddressSanitizer reserves terabytes of address space
     limit(RLIMIT_AS, limits.addressSpaceBytes, limits.addressSpaceBytes);
 #endif
-    limit(RLIMIT_CPU, rlim_t(limits.cpuSeconds), rlim_t(limits.cpuSeconds) + 1);  // SIGXCPU, then SIGKILL
     limit(RLIMIT_FSIZE, 0, 0);  // no file may grow (pipes are not files)
     limit(RLIMIT_NOFILE, 64, 64);
     limit(RLIMIT_CORE, 0, 0);
     prctl(PR_SET_NO_NEW_PRIVS, 1, 0, 0, 0);
     prctl(PR_SET_PDEATHSIG, SIGKILL, 0, 0, 0);  // never outlive the show
+}
+
+// The CPU limit: `seconds` more than this process has used so far, SIGXCPU then SIGKILL.
+// Set once the libraries are in, since loading them is not the file's doing: the image
+// module maps ~270 libraries, 0.5 s of CPU here but over 20 s in an emulated board on a
+// loaded host, where it stopped good files. Until then the parent's patience bounds it.
+void limitCpuFromNow(int seconds)
+{
+    rusage used{};
+    getrusage(RUSAGE_SELF, &used);
+    const rlim_t spent = rlim_t(used.ru_utime.tv_sec + used.ru_stime.tv_sec) + 1;  // rounded up
+    const rlimit value{spent + rlim_t(seconds), spent + rlim_t(seconds) + 1};
+    setrlimit(RLIMIT_CPU, &value);
+}
+
+// Works until this process has used `duration` more CPU time (however long that takes).
+void useCpu(std::chrono::nanoseconds duration)
+{
+    auto cpuNow = [] {
+        timespec now{};
+        clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &now);
+        return std::chrono::seconds(now.tv_sec) + std::chrono::nanoseconds(now.tv_nsec);
+    };
+    const auto until = cpuNow() + duration;
+    volatile std::uint64_t counter = 0;
+    while (cpuNow() < until) counter = counter + 1;
+}
+
+// Works for `duration` of wall-clock time (as much CPU as the machine gives it).
+void workFor(std::chrono::milliseconds duration)
+{
+    const auto until = std::chrono::steady_clock::now() + duration;
+    volatile std::uint64_t counter = 0;
+    while (std::chrono::steady_clock::now() < until) counter = counter + 1;
 }
 
 // Allows everything a decoder needs (reading files, mapping libraries, threads) and
@@ -98,11 +133,7 @@ void misbehave(const std::string& how, const std::string& target, const DecoderL
         for (;;) counter = counter + 1;
     }
     if (how == "sleep") std::this_thread::sleep_for(std::chrono::hours(1));
-    if (how == "busy") {  // works, then decodes as asked
-        const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(2500);
-        volatile std::uint64_t counter = 0;
-        while (std::chrono::steady_clock::now() < until) counter = counter + 1;
-    }
+    if (how == "busy") workFor(std::chrono::milliseconds(2500));  // then decodes as asked
     if (how == "escape") {
         errno = 0;
         const int file = open(target.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
@@ -164,16 +195,21 @@ int decodeAsChild(int argc, char** argv)  // runDecoderChild without its ending
 #endif
     applyLimits(limits);
     if (!applySeccomp()) return replyError(Status::Refused, file + ": cannot confine the decoder (seccomp failed)");
-    misbehave(misbehaviour, file, limits);
     try {
-        if (kind == "image") {
+        if (kind == "image" || kind == "float-image") {
             configureImageLibrary(1);
+            loadImageModule();
+        }
+        if (misbehaviour == "slow-start") useCpu(std::chrono::milliseconds(1500));
+        limitCpuFromNow(limits.cpuSeconds);
+        if (misbehaviour == "slow-start") useCpu(std::chrono::milliseconds(500));  // within its limit of 1 s
+        misbehave(misbehaviour, file, limits);
+        if (kind == "image") {
             const Image image = decodeImageFile(file);
             return reply(Status::Ok, std::uint64_t(image.width), std::uint64_t(image.height), 0,
                          {{image.rgba.data(), image.rgba.size()}});
         }
         if (kind == "float-image") {
-            configureImageLibrary(1);
             const FloatImage image = loadFloatImage(file);
             return reply(Status::Ok, std::uint64_t(image.width), std::uint64_t(image.height), image.hdr ? 1 : 0,
                          {{image.rgb.data(), image.rgb.size() * sizeof(float)}});

@@ -253,4 +253,6 @@ void configureImageLibrary(int threads)
     if (module.codec) module.codec->setThreads(threads);
 }
 
+void loadImageModule() { CodecModule::get().require(); }
+
 }  // namespace spheremap

@@ -78,4 +78,8 @@ struct ImageModuleMissing : InputError {
 // Keeps OpenImageIO's thread pool small: a kiosk has other work to do.
 void configureImageLibrary(int threads);
 
+// Loads the image module now rather than on first use (the decoder child does, so that its
+// CPU limit counts the decoding, not the loading). Throws ImageModuleMissing.
+void loadImageModule();
+
 }  // namespace spheremap
