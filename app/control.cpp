@@ -90,6 +90,7 @@ std::string statusJson(const KioskStatus& s)
 {
     nlohmann::json json = {
         {"environment", s.environment},
+        {"environment_on_screen", s.onScreen.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.onScreen)},
         {"environment_index", s.environmentIndex},
         {"environments", s.environmentCount},
         {"roughness", s.roughness},
@@ -111,11 +112,15 @@ std::string statusJson(const KioskStatus& s)
 
 std::string statusLine(const KioskStatus& s)
 {
-    const std::string shown = s.environment + " (roughness " + (s.roughness ? "on" : "off") + (s.paused ? ", paused)" : ")");
+    const auto described = [&](const std::string& name) {
+        return name + " (roughness " + (s.roughness ? "on" : "off") + (s.paused ? ", paused)" : ")");
+    };
     const std::string on = s.connector.empty() ? std::string() : " on " + s.connector;
-    if (s.display == "waiting") return "waiting for a display" + on + "; then showing " + shown;
-    if (s.display == "off") return "display off (" + s.powerReason + ")" + on + "; then showing " + shown;
-    return "showing " + shown + on;
+    if (s.display == "waiting") return "waiting for a display" + on + "; then showing " + described(s.environment);
+    if (s.display == "off") return "display off (" + s.powerReason + ")" + on + "; then showing " + described(s.environment);
+    if (!s.onScreen.empty() && s.onScreen != s.environment)
+        return "showing " + described(s.onScreen) + on + "; " + s.environment + " next, still being read";
+    return "showing " + described(s.environment) + on;
 }
 
 }  // namespace spheremap

@@ -27,7 +27,8 @@ ParsedControl parseControlLine(std::string_view line);
 
 // What `status` reports.
 struct KioskStatus {
-    std::string environment;
+    std::string environment;   // the one asked for (a button, attract mode, ctl)
+    std::string onScreen;      // the one the screen shows: another while `environment` is being read; empty before the first frame
     int environmentIndex = 0;
     int environmentCount = 0;
     bool roughness = false;
@@ -48,8 +49,9 @@ struct KioskStatus {
 // One line of JSON (no newline); strings escaped by the JSON library.
 std::string statusJson(const KioskStatus& status);
 // systemd's STATUS= (systemctl status): what is shown and whether the screen shows it,
-// "showing studio (roughness off, paused) on HDMI-A-1", "waiting for a display on
-// HDMI-A-1; then showing ...", "display off (schedule) on HDMI-A-1; then showing ...".
+// "showing studio (roughness off, paused) on HDMI-A-1", "showing studio (roughness off) on
+// HDMI-A-1; night next, still being read", "waiting for a display on HDMI-A-1; then
+// showing ...", "display off (schedule) on HDMI-A-1; then showing ...".
 // Only what a person cares about: no counters, so it changes only when they would.
 std::string statusLine(const KioskStatus& status);
 

@@ -231,6 +231,7 @@ KioskStatus Loop::status() const
     KioskStatus s;
     const ShowState& state = show_.state();
     s.environment = stage_.environmentName(state.environment);
+    s.onScreen = stage_.environmentOnScreen();
     s.environmentIndex = state.environment;
     s.environmentCount = stage_.environmentCount();
     s.roughness = state.roughness;

@@ -433,6 +433,7 @@ const GpuEnvironment& Stage::environmentToDraw(int wanted)
     if (arrival_ == Arrival::Waited || ready || !onScreen) {
         const GpuEnvironment& gpu = environment(wanted);
         shown_ = wanted;
+        onScreen_ = environmentName(wanted);
         wanted_ = -1;
         outgoing_.reset();
         return gpu;

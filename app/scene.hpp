@@ -131,6 +131,10 @@ public:
     std::optional<CacheSize> cacheSize() const { return cacheSize_; }
     int environmentCount() const { return int(sources_.size()); }
     const std::string& environmentName(int index) const { return sources_.at(std::size_t(index)).name; }
+    // The environment the last frame drew, by its name then (a reload may have renamed it
+    // since); empty before the first frame. It differs from the one asked for while that
+    // one is still being read (Arrival::MayFollow).
+    const std::string& environmentOnScreen() const { return onScreen_; }
     Renderer& renderer() { return renderer_; }
 
 private:
@@ -173,6 +177,7 @@ private:
     int startEnvironment_ = -1;  // the one read ahead; -1 once uploaded
     Arrival arrival_;
     int shown_ = -1;                         // the environment the last frame drew
+    std::string onScreen_;                   // its name when it was drawn
     int wanted_ = -1;                        // one asked for and not yet read: fetched first
     std::optional<GpuEnvironment> outgoing_;  // on screen when a reload let it go, until its successor is in
     struct MaskRead {

@@ -15,6 +15,7 @@
 #include <pthread.h>
 #include <unistd.h>
 
+#include "control.hpp"
 #include "decoder.hpp"
 #include "headless.hpp"
 #include "loop.hpp"
@@ -111,11 +112,15 @@ TEST_F(EnvironmentArrival, ASwitchToAnEnvironmentStillBeingReadKeepsThePictureAn
         Image picture;
     };
     std::vector<Frame> frames;
+    std::vector<std::string> statusLines;  // systemd's STATUS=, in order
+    std::string switchStatus;              // ctl status at the switch's frame
+    loop.onStatusLine([&](const std::string& line) { statusLines.push_back(line); });
     const auto began = std::chrono::steady_clock::now();
     bool stopping = false;
     loop.onFrameDone([&](long, const ShowState& state) {
         frames.push_back({std::chrono::duration<double>(std::chrono::steady_clock::now() - began).count(),
                           state.environment, headless.read()});
+        if (frames.size() == 2) switchStatus = statusJson(loop.status());
         if (!stopping && state.environment == 1 && differing(frames.back().picture, matte) == 0) {
             stopping = true;
             pthread_kill(pthread_self(), SIGTERM);  // pending until the loop reads it
@@ -144,6 +149,12 @@ TEST_F(EnvironmentArrival, ASwitchToAnEnvironmentStillBeingReadKeepsThePictureAn
     EXPECT_GT(frames.back().at - frames[1].at, 1.0) << "it arrived too soon for this test to mean anything";
     EXPECT_NE(said.find("environment matte: still being read"), std::string::npos) << said;
     EXPECT_TRUE(warnings.empty());
+    // What is on screen is said, not what was asked for, until it is so.
+    EXPECT_EQ(statusLines, (std::vector<std::string>{"showing lights (roughness off)",
+                                                     "showing lights (roughness off); matte next, still being read",
+                                                     "showing matte (roughness off)"}));
+    EXPECT_NE(switchStatus.find(R"("environment":"matte","environment_index":1,"environment_on_screen":"lights")"),
+              std::string::npos) << switchStatus;
 }
 
 // The environment a switch asked for is read before the ones it skipped over.
