@@ -393,8 +393,7 @@ def scenario_keys(vm, console, references):
         raise Failure(f"{name}: no one-line report of the missing connector:\n{vm.log(start).strip()}")
     vm.wait_for(r"spheremap: evdev: reading", 30, start)
 
-    def press(qcode, expect, device=None):
-        mark = vm.log_size()
+    def send(qcode, device):
         if device:  # input-send-event on a display reaches the keyboard bound to it alone
             for down in (True, False):
                 vm.qmp("input-send-event", device="video0",
@@ -402,6 +401,21 @@ def scenario_keys(vm, console, references):
                 time.sleep(0.1)
         else:
             vm.qmp("send-key", keys=[{"type": "qcode", "data": qcode}], **{"hold-time": 100})
+
+    def press(qcode, expect, device=None):
+        mark = vm.log_size()
+        send(qcode, device)
+        if device:
+            # A virtio keyboard just plugged in: Linux's driver makes its event node before it
+            # gives QEMU buffers for events, and QEMU drops what comes in between (seen once
+            # in CI under load: the show was reading the node, and no key came). So a press
+            # that gets no action at all in 15 s is sent again; one that was only slow would
+            # have shown its action line by then (it takes under a second here).
+            try:
+                vm.wait_for(r"spheremap: (NextEnvironment|ToggleRoughness)", 15, mark)
+            except Failure:
+                print(f"vm: key {qcode} on {device}: no action in 15 s (lost before the driver's buffers); sent again")
+                send(qcode, device)
         line = vm.wait_for(expect, 30, mark)
         print(f"vm: key {qcode}{' on ' + device if device else ''}: {line.group(0).strip()}")
 
