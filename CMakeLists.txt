@@ -73,6 +73,7 @@ add_library(spheremap_app STATIC
   app/mesh_cache_bench.cpp
   app/decoder.cpp
   app/decoder_child.cpp
+  app/decoder_server.cpp
   app/install_paths.cpp
   app/mesh.cpp
   app/mesh_io.cpp

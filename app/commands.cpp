@@ -12,6 +12,7 @@
 #include "control_socket.hpp"
 #include "ctl.hpp"
 #include "decoder.hpp"
+#include "decoder_server.hpp"
 #include "gallery.hpp"
 #include "log.hpp"
 #include "loop.hpp"
@@ -220,6 +221,7 @@ int runCommandLine(int argc, char** argv, const Platform& platform)
 {
     // The child decoder (decoder.hpp): hidden, and outside CLI11 so it stays small.
     if (argc >= 2 && std::string_view(argv[1]) == "decode-child") return runDecoderChild(argc, argv);
+    if (argc >= 2 && std::string_view(argv[1]) == "decode-server") return runDecoderServer(argc, argv);
     useChildDecoder("/proc/self/exe");
     const OpenDisplay& openDisplay = platform.openDisplay;
     CLI::App app{"spheremap: a sphere-mapped object for kiosk displays"};

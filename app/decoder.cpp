@@ -8,25 +8,22 @@
 #include <csignal>
 #include <cstdlib>
 #include <cstring>
-#include <fstream>
-#include <sstream>
 #include <string_view>
 #include <thread>
 
 #include <fcntl.h>
 #include <poll.h>
-#include <spawn.h>
 #include <sys/mman.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "decoder_patience.hpp"
 #include "decoder_protocol.hpp"
+#include "decoder_server.hpp"
 #include "fd_io.hpp"
 #include "image_codec.hpp"
 #include "mesh_cache.hpp"
 #include "texture_cache.hpp"
-
-extern char** environ;
 
 namespace spheremap {
 
@@ -45,12 +42,14 @@ const char* misbehaviourName(Misbehaviour m)
     case Misbehaviour::Escape: return "escape";
     case Misbehaviour::Busy: return "busy";
     case Misbehaviour::SlowStart: return "slow-start";
+    case Misbehaviour::NoFork: return "no-fork";
     default: return "none";
     }
 }
 
 struct DecoderSetting {
     fs::path executable;
+    DecoderServer server;
 };
 DecoderSetting& decoderSetting()
 {
@@ -58,127 +57,29 @@ DecoderSetting& decoderSetting()
     return setting;
 }
 
-// The child's environment: ours, with malloc asked to back large blocks with transparent
-// huge pages. A decoder fills tens of MB it has just allocated, and one fault per 2 MB
-// instead of per 4 KB was over a quarter of a large mesh's decoding time here (a VM: ~10 us a
-// fault). Kernels without them, and glibc before 2.35, ignore it.
-std::vector<std::string> childEnvironment()
-{
-    constexpr std::string_view kTunables = "GLIBC_TUNABLES=";
-    std::vector<std::string> environment;
-    std::string tunables = "glibc.malloc.hugetlb=1";
-    for (char** entry = environ; *entry; ++entry) {
-        const std::string_view text = *entry;
-        if (text.starts_with(kTunables)) tunables = std::string(text.substr(kTunables.size())) + ":" + tunables;
-        else environment.emplace_back(text);
-    }
-    environment.push_back(std::string(kTunables) + tunables);
-    return environment;
-}
-
-// The CPU time a child has used, in clock ticks; -1 if it cannot be read.
-long cpuTicks(pid_t pid)
-{
-    std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
-    std::string line;
-    std::getline(in, line);
-    const std::size_t name = line.rfind(')');  // the command name may hold spaces
-    if (name == std::string::npos) return -1;
-    std::istringstream fields(line.substr(name + 1));
-    std::string field;
-    long utime = -1, stime = -1;
-    for (int number = 3; number <= 15 && fields >> field; ++number) {  // proc(5): utime 14, stime 15
-        if (number == 14) utime = std::atol(field.c_str());
-        if (number == 15) stime = std::atol(field.c_str());
-    }
-    return utime < 0 || stime < 0 ? -1 : utime + stime;
-}
-
-// How long the parent waits for a child. One that uses no CPU for a window (asleep, blocked:
-// hung) is stopped at the window's end; one that still works is starved on a busy machine,
-// not hung, and is given further windows, up to `windows` in all. Its CPU limit bounds its
-// work either way.
-class Patience {
-public:
-    using Clock = std::chrono::steady_clock;
-    Patience(pid_t pid, int windowSeconds, int windows)
-        : pid_(pid), window_(std::chrono::seconds(windowSeconds)), windowSeconds_(windowSeconds),
-          windows_(windows), end_(Clock::now() + window_), cap_(Clock::now() + window_ * windows),
-          ticksAtWindow_(cpuTicks(pid))
-    {
-    }
-    // Milliseconds left (0 or less: over); moves the end on while the child works.
-    long long leftMs()
-    {
-        const auto now = Clock::now();
-        if (now >= end_ && end_ < cap_) {
-            // At least 1 % of the window (and a tick): a woken sleeper uses next to none.
-            const long ticks = cpuTicks(pid_);
-            const long enough = std::max(1L, windowSeconds_ * sysconf(_SC_CLK_TCK) / 100);
-            if (ticks >= 0 && ticksAtWindow_ >= 0 && ticks - ticksAtWindow_ >= enough) {
-                end_ = std::min(cap_, now + window_);
-                ticksAtWindow_ = ticks;
-            }
-        }
-        // Rounded up: 0.3 ms left is not over (truncated, it was, and a working child was
-        // stopped for "no progress" without its CPU time being looked at).
-        return std::chrono::ceil<std::chrono::milliseconds>(end_ - now).count();
-    }
-    // Why the wait ended, for the one-line error.
-    std::string why() const
-    {
-        if (end_ < cap_) return "made no progress for " + std::to_string(windowSeconds_) + " s";
-        return "did not finish within " + std::to_string(windowSeconds_ * windows_) + " s";
-    }
-
-private:
-    pid_t pid_;
-    std::chrono::seconds window_;
-    long windowSeconds_;
-    int windows_;
-    Clock::time_point end_, cap_;
-    long ticksAtWindow_;
-};
-
 // The running child; killed and reaped on every way out.
 class Child {
 public:
-    Child(const fs::path& executable, const std::vector<std::string>& args)
+    // Started by the decoder server (the image module loaded once), or by this process
+    // where no server will run.
+    Child(DecoderServer& server, const fs::path& executable, const std::vector<std::string>& args)
     {
+        if (const auto started = server.start(executable, args)) {
+            pid_ = started->pid;
+            output_ = started->output;
+            return;
+        }
         int fds[2];
         if (pipe2(fds, O_CLOEXEC) != 0) throw std::runtime_error(std::string("pipe: ") + std::strerror(errno));
         output_ = fds[0];
-        // A reply of tens of MB through the default 64 KB pipe is hundreds of wake-ups each
-        // way; 1 MB (pipe-max-size's default) makes it a few dozen. Best effort.
-        fcntl(fds[0], F_SETPIPE_SZ, 1 << 20);
-        posix_spawn_file_actions_t actions;
-        posix_spawn_file_actions_init(&actions);
-        posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
-        posix_spawn_file_actions_adddup2(&actions, fds[1], 1);
-        posix_spawn_file_actions_addopen(&actions, 2, "/dev/null", O_WRONLY, 0);
-        posix_spawnattr_t attributes;
-        posix_spawnattr_init(&attributes);
-        sigset_t none, all;
-        sigemptyset(&none);
-        sigfillset(&all);
-        posix_spawnattr_setsigmask(&attributes, &none);   // the loop may block signals it reads itself
-        posix_spawnattr_setsigdefault(&attributes, &all);
-        posix_spawnattr_setflags(&attributes, POSIX_SPAWN_SETSIGMASK | POSIX_SPAWN_SETSIGDEF);
-        std::vector<char*> argv;
-        for (const auto& arg : args) argv.push_back(const_cast<char*>(arg.c_str()));
-        argv.push_back(nullptr);
-        std::vector<std::string> environment = childEnvironment();
-        std::vector<char*> envp;
-        for (auto& entry : environment) envp.push_back(entry.data());
-        envp.push_back(nullptr);
-        const int error = posix_spawn(&pid_, executable.c_str(), &actions, &attributes, argv.data(), envp.data());
-        posix_spawn_file_actions_destroy(&actions);
-        posix_spawnattr_destroy(&attributes);
-        close(fds[1]);
-        if (error != 0) {
-            pid_ = -1;
-            throw std::runtime_error("cannot start the decoder " + executable.string() + ": " + std::strerror(error));
+        fcntl(fds[0], F_SETPIPE_SZ, 1 << 20);  // as the server's pipes (decoder_server.cpp)
+        try {
+            pid_ = spawnDecoderProcess(executable, args, fds[1], -1);
+        } catch (...) {
+            close(fds[1]);
+            throw;
         }
+        close(fds[1]);
     }
     ~Child()
     {
@@ -283,7 +184,7 @@ ReplyHeader runChild(const fs::path& executable, const std::string& kind, const 
                      const std::function<Destination(const ReplyHeader&)>& receive)
 {
     const std::string name = file.string();
-    Child child(executable, {"spheremap", "decode-child", kind, name, misbehaviourName(misbehaviour),
+    Child child(decoderSetting().server, executable, {"spheremap", "decode-child", kind, name, misbehaviourName(misbehaviour),
                              std::to_string(limits.addressSpaceBytes), std::to_string(limits.cpuSeconds),
                              std::to_string(limits.maxOutputBytes)});
     Patience patience(child.pid(), limits.wallSeconds, limits.wallWindows);
@@ -332,6 +233,7 @@ ReplyHeader runChild(const fs::path& executable, const std::string& kind, const 
 }  // namespace
 
 void useChildDecoder(const fs::path& executable) { decoderSetting().executable = executable; }
+DecoderServer& decoderServer() { return decoderSetting().server; }
 bool childDecoderEnabled() { return !decoderSetting().executable.empty(); }
 
 Image decodeImageInChild(const fs::path& executable, const fs::path& file, const DecoderLimits& limits,
@@ -389,7 +291,7 @@ static Misbehaviour misbehaviourFromEnvironment()
     const char* value = std::getenv("SPHEREMAP_DECODER_TEST");
     const std::string how = value ? value : "";
     for (const Misbehaviour m : {Misbehaviour::Crash, Misbehaviour::Spin, Misbehaviour::Sleep, Misbehaviour::Flood,
-                                 Misbehaviour::Escape, Misbehaviour::Busy, Misbehaviour::SlowStart})
+                                 Misbehaviour::Escape, Misbehaviour::Busy, Misbehaviour::SlowStart, Misbehaviour::NoFork})
         if (how == misbehaviourName(m)) return m;
     return Misbehaviour::None;
 }

@@ -27,14 +27,18 @@ struct DecoderLimits {
 // What a test asks the child to do instead of decoding (hidden: for tests of the parent).
 // Escape tries to create the file it was given and to open a socket, and reports how that went;
 // Busy works for 2.5 s (as a starved decoder takes long) and then decodes; SlowStart uses
-// 1.5 s of CPU before its CPU limit starts (as the image module's loading does on a slow or
-// emulated machine) and 0.5 s after, then decodes.
-enum class Misbehaviour { None, Crash, Spin, Sleep, Flood, Escape, Busy, SlowStart };
+// 2.5 s of CPU before its CPU limit starts (as the image module's loading does on a slow or
+// emulated machine) and 0.5 s after, then decodes; NoFork is refused by the decoder server
+// as where it cannot start children (app/decoder_server.hpp), and decodes.
+enum class Misbehaviour { None, Crash, Spin, Sleep, Flood, Escape, Busy, SlowStart, NoFork };
 
 // The binary to run as the decoder (normally /proc/self/exe of spheremap itself); empty:
 // decode in this process (library users and unit tests that link the app directly).
 void useChildDecoder(const std::filesystem::path& executable);
 bool childDecoderEnabled();
+// The process-wide decoder server that starts the children (for tests).
+class DecoderServer;
+DecoderServer& decoderServer();
 
 // Decode in a child when enabled. Throw InputError naming the file on any failure.
 // $SPHEREMAP_DECODER_TEST (crash, spin, sleep, flood, escape, busy or slow-start; for tests only) makes the child
@@ -57,6 +61,8 @@ Mesh decodeMeshInChild(const std::filesystem::path& executable, const std::files
 // The child's side, `spheremap decode-child KIND FILE MISBEHAVIOUR AS_BYTES CPU_SECONDS
 // OUTPUT_BYTES` (KIND: image or mesh): applies the limits, decodes, writes the reply to
 // stdout; returns the exit status.
-int runDecoderChild(int argc, char** argv);
+// `deathSignal`: ask to be killed when the parent thread ends (PR_SET_PDEATHSIG); false
+// where the caller has asked already (the decoder server's children, once adopted).
+int runDecoderChild(int argc, char** argv, bool deathSignal = true);
 
 }  // namespace spheremap

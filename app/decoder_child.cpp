@@ -28,7 +28,7 @@ using namespace decoder_protocol;
 
 namespace {
 
-void applyLimits(const DecoderLimits& limits)
+void applyLimits([[maybe_unused]] const DecoderLimits& limits, bool deathSignal)
 {
     auto limit = [](int resource, rlim_t soft, rlim_t hard) {
         const rlimit value{soft, hard};
@@ -41,7 +41,7 @@ void applyLimits(const DecoderLimits& limits)
     limit(RLIMIT_NOFILE, 64, 64);
     limit(RLIMIT_CORE, 0, 0);
     prctl(PR_SET_NO_NEW_PRIVS, 1, 0, 0, 0);
-    prctl(PR_SET_PDEATHSIG, SIGKILL, 0, 0, 0);  // never outlive the show
+    if (deathSignal) prctl(PR_SET_PDEATHSIG, SIGKILL, 0, 0, 0);  // never outlive the show
 }
 
 // The CPU limit: `seconds` more than this process has used so far, SIGXCPU then SIGKILL.
@@ -175,7 +175,7 @@ int replyError(Status status, std::string message)
     return reply(status, 0, 0, 0, {{message.data(), message.size()}});
 }
 
-int decodeAsChild(int argc, char** argv)  // runDecoderChild without its ending
+int decodeAsChild(int argc, char** argv, bool deathSignal)  // runDecoderChild without its ending
 {
     if (argc != 8) return 2;
     const std::string kind = argv[2], file = argv[3], misbehaviour = argv[4];
@@ -193,16 +193,16 @@ int decodeAsChild(int argc, char** argv)  // runDecoderChild without its ending
     // release build's does (memory errors are still reported, on the child's stderr).
     for (const int fatal : {SIGSEGV, SIGBUS, SIGFPE, SIGILL}) std::signal(fatal, SIG_DFL);
 #endif
-    applyLimits(limits);
+    applyLimits(limits, deathSignal);
     if (!applySeccomp()) return replyError(Status::Refused, file + ": cannot confine the decoder (seccomp failed)");
     try {
         if (kind == "image" || kind == "float-image") {
             configureImageLibrary(1);
             loadImageModule();
         }
-        if (misbehaviour == "slow-start") useCpu(std::chrono::milliseconds(1500));
+        if (misbehaviour == "slow-start") useCpu(std::chrono::milliseconds(2500));
         limitCpuFromNow(limits.cpuSeconds);
-        if (misbehaviour == "slow-start") useCpu(std::chrono::milliseconds(500));  // within its limit of 1 s
+        if (misbehaviour == "slow-start") useCpu(std::chrono::milliseconds(500));  // within its limit of 2 s
         misbehave(misbehaviour, file, limits);
         if (kind == "image") {
             const Image image = decodeImageFile(file);
@@ -235,9 +235,9 @@ int decodeAsChild(int argc, char** argv)  // runDecoderChild without its ending
 
 }  // namespace
 
-int runDecoderChild(int argc, char** argv)
+int runDecoderChild(int argc, char** argv, bool deathSignal)
 {
-    const int status = decodeAsChild(argc, argv);
+    const int status = decodeAsChild(argc, argv, deathSignal);
 #ifdef SPHEREMAP_SANITIZE
     // LeakSanitizer's check at exit needs ptrace, which the seccomp filter refuses: the
     // child ends here without it (its leaks would be the libraries' anyway; the parent's

@@ -48,6 +48,7 @@ struct CodecModule {
     const ImageCodec* codec = nullptr;
     std::string failure;  // why it could not be loaded; empty until tried
     int threads = 2;
+    bool configured = false;  // its thread pool told `threads` (which starts the pool)
 
     static CodecModule& get()
     {
@@ -57,13 +58,20 @@ struct CodecModule {
 
     const ImageCodec& require()
     {
+        const ImageCodec& loaded = load();
+        if (!configured) loaded.setThreads(threads);
+        configured = true;
+        return loaded;
+    }
+
+    const ImageCodec& load()
+    {
         if (codec) return *codec;
         if (!failure.empty()) throw ImageModuleMissing(failure, false);
         std::string tried;
         for (const fs::path& candidate : imageModuleCandidates()) {
             if (const ImageCodec* found = open(candidate, tried)) {
                 codec = found;
-                codec->setThreads(threads);
                 return *codec;
             }
         }
@@ -250,9 +258,9 @@ void configureImageLibrary(int threads)
 {
     CodecModule& module = CodecModule::get();
     module.threads = threads;
-    if (module.codec) module.codec->setThreads(threads);
+    if (module.configured) module.codec->setThreads(threads);
 }
 
-void loadImageModule() { CodecModule::get().require(); }
+void loadImageModule() { CodecModule::get().load(); }
 
 }  // namespace spheremap

@@ -79,7 +79,9 @@ struct ImageModuleMissing : InputError {
 void configureImageLibrary(int threads);
 
 // Loads the image module now rather than on first use (the decoder child does, so that its
-// CPU limit counts the decoding, not the loading). Throws ImageModuleMissing.
+// CPU limit counts the decoding, not the loading), without starting its thread pool (the
+// decoder server forks copies of itself, which must not hold a pool's locks). Throws
+// ImageModuleMissing.
 void loadImageModule();
 
 }  // namespace spheremap

@@ -112,6 +112,8 @@ add_dependencies(test_image_hostile spheremap_oiio)
 # The child decoder, with the real binary as the child (crash, spin, sleep, flood).
 spheremap_test(test_decoder unit test_decoder.cpp)
 add_dependencies(test_decoder spheremap)
+spheremap_test(test_decoder_server unit test_decoder_server.cpp)
+add_dependencies(test_decoder_server spheremap)
 
 # The decoded-mesh cache, and the binary restarted with its decoder children crashing.
 spheremap_test(test_mesh_cache unit test_mesh_cache.cpp)

@@ -110,12 +110,12 @@ TEST_F(ChildDecoder, ACpuSpinIsStoppedByItsCpuLimit)
     EXPECT_LT(seconds, 15);
 }
 
-// The limit is the decoding's: loading the libraries first (here 1.5 s of CPU, as the image
+// The limit is the decoding's: loading the libraries first (here 2.5 s of CPU, as the image
 // module takes in an emulated board on a loaded host) does not count against it.
 TEST_F(ChildDecoder, TheCpuLimitCountsTheDecodingNotTheLibrariesLoading)
 {
     DecoderLimits limits;
-    limits.cpuSeconds = 1;
+    limits.cpuSeconds = 2;
     const Image image = decodeImageInChild(SPHEREMAP_BINARY, picture, limits, Misbehaviour::SlowStart);
     EXPECT_TRUE(image.rgba == decodeImageFile(picture).rgba);
 }

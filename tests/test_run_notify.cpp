@@ -161,6 +161,9 @@ TEST(RunNotify, ReadyStatusReloadingWatchdogAndStoppingInOrder)
     long pings = 0;
     bool pingAfterStopping = false;
     for (const std::string& message : got) {
+        // Said while a switch waits for maps still being read, if it has to (as the preload
+        // and the ctl race): test_environment_arrival checks those lines.
+        if (message.ends_with("next, still being read")) continue;
         if (message == "WATCHDOG=1") {
             ++pings;
             pingAfterStopping = pingAfterStopping || (!messages.empty() && messages.back() == "STOPPING=1");
