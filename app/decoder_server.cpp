@@ -285,7 +285,26 @@ std::optional<DecoderServer::Started> DecoderServer::start(const fs::path& execu
     return std::nullopt;
 }
 
-DecoderServer::~DecoderServer() { stop(); }
+// The server leaves when it reads its socket's end; the show waits for that, so it is never
+// left behind to be init's (a VM test's init shell lost a line of input to its end).
+DecoderServer::~DecoderServer() { shutDown(); }
+
+void DecoderServer::shutDown()
+{
+    const std::lock_guard lock(mutex_);
+    const pid_t pid = pid_;
+    const auto exited = exited_;
+    stop();
+    if (pid <= 0 || !exited) return;
+    auto waitForExit = [&](int milliseconds) {
+        for (int waited = 0; waited < milliseconds && !*exited; waited += 5)
+            std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    };
+    waitForExit(2000);
+    if (*exited) return;
+    kill(pid, SIGKILL);
+    waitForExit(1000);
+}
 
 void DecoderServer::setIdleSeconds(int seconds)
 {

@@ -35,6 +35,9 @@ public:
     // A decoder child started by the server with `args` (as `spheremap decode-child`
     // takes them), or nothing when no server will run (the caller starts one itself).
     std::optional<Started> start(const std::filesystem::path& executable, const std::vector<std::string>& args);
+    // Lets the server go and waits (up to 3 s) for it to leave, so it is never left to init;
+    // the destructor's work, at the show's exit. A later start() starts another.
+    void shutDown();
     ~DecoderServer();
 
     // For tests: how long an idle server stays, how many servers were started, the running one.

@@ -168,6 +168,33 @@ TEST_F(DecoderServerTest, NothingOutlivesTheShow)
     for (const pid_t pid : left) EXPECT_TRUE(gone(pid, 5)) << pid << " outlived the show";
 }
 
+// A show that exits waits for its server to leave, so the server is never left to init
+// (whose shell, in vm_kms's VM, lost a line of input to such an end). The copy of this
+// process ends as the show's exit does, with the decoder server's destructor, shutDown()
+// (not exit(): the copy has OpenImageIO's pool without its threads).
+TEST_F(DecoderServerTest, AShowThatExitsWaitsForItsServer)
+{
+    int report[2];
+    ASSERT_EQ(pipe(report), 0);
+    const pid_t show = fork();
+    if (show == 0) {
+        decodeImageInChild(SPHEREMAP_BINARY, pictures[0], DecoderLimits{});
+        const pid_t server = decoderServer().serverPid();
+        if (write(report[1], &server, sizeof server) != sizeof server) _exit(2);
+        decoderServer().shutDown();
+        _exit(0);
+    }
+    close(report[1]);
+    pid_t server = -1;
+    const bool reported = read(report[0], &server, sizeof server) == sizeof server;
+    close(report[0]);
+    int status = 0;
+    waitpid(show, &status, 0);
+    ASSERT_TRUE(reported && server > 0);
+    EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << status;
+    EXPECT_FALSE(fs::exists("/proc/" + std::to_string(server))) << "the server outlived the show that started it";
+}
+
 // A server killed from outside (out of memory, an operator) is replaced on the next decode.
 TEST_F(DecoderServerTest, AKilledServerIsReplaced)
 {

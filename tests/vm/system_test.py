@@ -292,9 +292,15 @@ def check_cache_sweep(system, timeout=240):
         if time.monotonic() > deadline:
             raise Failure(f"{STALE_ENTRY} still there {timeout} s after the restart\n{system.journal()[-2500:]}")
         time.sleep(2)
-    line = next((l for l in system.journal().splitlines() if "cache /var/cache/spheremap: removed" in l), None)
-    if not line:
-        raise Failure("the stale entry went, but no 'cache /var/cache/spheremap: removed' line in the journal")
+    # The sweep removes on a worker and the loop says so once it takes the result: the line
+    # may come a little after the entry has gone.
+    while True:
+        line = next((l for l in system.journal().splitlines() if "cache /var/cache/spheremap: removed" in l), None)
+        if line:
+            break
+        if time.monotonic() > deadline:
+            raise Failure("the stale entry went, but no 'cache /var/cache/spheremap: removed' line in the journal")
+        time.sleep(2)
     kept = system.agent.out("ls /var/cache/spheremap | grep -c '[.]rgba$'; ls -d /var/cache/spheremap/mesa_shader_cache*")
     print("vm: cache sweep: " + line.split("spheremap: ", 1)[-1].strip() + "; left: " + kept.strip().replace("\n", ", "))
 
