@@ -278,7 +278,7 @@ std::optional<DecoderServer::Started> DecoderServer::start(const fs::path& execu
             continue;
         }
         // Hung, or it cannot start children here (fork refused): the show starts them.
-        if (!replied) kill(pid_, SIGKILL);
+        if (!replied && !*exited_) kill(pid_, SIGKILL);  // not once reaped: the pid may be another's
         stop();
         refused_ = true;
     }

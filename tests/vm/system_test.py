@@ -268,7 +268,6 @@ def check_reload_and_restart(system, refs):
     if state["MainPID"] != pid:
         raise Failure(f"systemctl reload: pid {pid} -> {state['MainPID']}: restarted, not reloaded")
     print(f"vm: systemctl reload: same pid {pid}, {state['ActiveState']}/{state['SubState']}")
-    system.agent.out(f"printf SMRGBA01 > {STALE_ENTRY}")  # for check_cache_sweep: the restart's sweep removes it
     system.agent.out("systemctl restart spheremap", 300)
     new = system.wait_unit("spheremap", 300, other_pid=pid)
     time.sleep(5)  # a getty started by the stop would take tty1 (Conflicts=) a moment later
@@ -280,17 +279,19 @@ def check_reload_and_restart(system, refs):
     check_picture(system, refs[None], "after-restart")
 
 
-# An entry of a format older than any the binary reads, planted before the restart.
+# An entry of a format older than any the binary reads, planted while the show is stopped
+# (planted while it runs, a sweep of its own could remove it and be stopped by a restart
+# before it says so: seen once).
 STALE_ENTRY = "/var/cache/spheremap/0123456789abcdef.rgba"
 
 
 def check_cache_sweep(system, timeout=240):
-    """Once the restarted show has everything loaded, its sweep removes the stale entry and
+    """Once the started show has everything loaded, its sweep removes the stale entry and
     says so in the journal; its own entries and Mesa's folder stay."""
     deadline = time.monotonic() + timeout
     while system.agent.sh(f"test -e {STALE_ENTRY}", check=False)[0] == 0:
         if time.monotonic() > deadline:
-            raise Failure(f"{STALE_ENTRY} still there {timeout} s after the restart\n{system.journal()[-2500:]}")
+            raise Failure(f"{STALE_ENTRY} still there {timeout} s after the start\n{system.journal()[-2500:]}")
         time.sleep(2)
     # The sweep removes on a worker and the loop says so once it takes the result: the line
     # may come a little after the entry has gone.
@@ -398,14 +399,20 @@ def main():
                 failures.append("watchdog")
             try:
                 check_reload_and_restart(system, refs)
-                check_cache_sweep(system)
             except Failure as e:
-                print(f"vm: FAILED CHECK reload, restart and cache sweep: {e}")
+                print(f"vm: FAILED CHECK reload and restart: {e}")
                 failures.append("reload and restart")
         agent.out("systemctl stop spheremap", 120)
         system.getty_back(console, "systemctl stop")
+        agent.out(f"printf SMRGBA01 > {STALE_ENTRY}")  # for check_cache_sweep: this start's sweep removes it
         agent.out("systemctl start spheremap", 120)
         system.wait_unit("spheremap", 300)
+        if not args.standin:
+            try:
+                check_cache_sweep(system)
+            except Failure as e:
+                print(f"vm: FAILED CHECK cache sweep: {e}")
+                failures.append("cache sweep")
         agent.out("DEBIAN_FRONTEND=noninteractive apt-get remove -y spheremap", 300)
         system.no_process("apt remove")
         system.getty_back(console, "apt remove")
