@@ -39,9 +39,9 @@ struct CaseResult {
 };
 
 // Fork + exec `self bench-case DRAWS FLAGS...`; time exec -> "first-frame" on its stdout.
-CaseResult runCase(const char* self, const std::string& draws, const std::vector<std::string>& flags)
+CaseResult runCase(const std::filesystem::path& self, const std::string& draws, const std::vector<std::string>& flags)
 {
-    std::vector<std::string> args{self, "bench-case", draws};
+    std::vector<std::string> args{"spheremap", "bench-case", draws};
     args.insert(args.end(), flags.begin(), flags.end());
     std::vector<char*> argv;
     for (auto& a : args) argv.push_back(a.data());
@@ -55,7 +55,7 @@ CaseResult runCase(const char* self, const std::string& draws, const std::vector
         dup2(pipeFds[1], STDOUT_FILENO);
         close(pipeFds[0]);
         close(pipeFds[1]);
-        execv("/proc/self/exe", argv.data());
+        execv(self.c_str(), argv.data());
         _exit(127);
     }
     close(pipeFds[1]);
@@ -231,8 +231,12 @@ constexpr int kFirstFrameRuns = 21;  // medians of 11 still moved by up to 14 ms
 
 }  // namespace
 
-int bench(const char* self, const BenchOptions& options)
+int bench(const std::filesystem::path& self, const BenchOptions& options)
 {
+    if (self.empty()) {
+        logError("bench: runs its cases in the spheremap binary, and this program is not it (run spheremap bench)");
+        return 1;
+    }
     const auto& cases = benchCases();
     std::vector<std::string> forwarded;  // bench's own flags but its own options
     for (const auto& flag : options.forwarded)

@@ -2,6 +2,7 @@
 // is measured from exec and its peak RSS is its own.
 #pragma once
 
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -18,8 +19,9 @@ struct BenchOptions {
 };
 
 // Runs every case of the table in bench.cpp and prints their figures, and what they say
-// about which output sizes and render scales fit a 60 Hz refresh here.
-int bench(const char* self, const BenchOptions& options);
+// about which output sizes and render scales fit a 60 Hz refresh here. `self` is the
+// spheremap binary that runs each case (Platform::self).
+int bench(const std::filesystem::path& self, const BenchOptions& options);
 // One case, in the child: prints "first-frame" when frame 0 is done, then its timings.
 int benchOneCase(const Overrides& overrides, const BenchOptions& options, const OpenDisplay& openDisplay);
 

@@ -222,7 +222,7 @@ int runCommandLine(int argc, char** argv, const Platform& platform)
     // The child decoder (decoder.hpp): hidden, and outside CLI11 so it stays small.
     if (argc >= 2 && std::string_view(argv[1]) == "decode-child") return runDecoderChild(argc, argv);
     if (argc >= 2 && std::string_view(argv[1]) == "decode-server") return runDecoderServer(argc, argv);
-    useChildDecoder("/proc/self/exe");
+    useChildDecoder(platform.self);
     const OpenDisplay& openDisplay = platform.openDisplay;
     CLI::App app{"spheremap: a sphere-mapped object for kiosk displays"};
     app.require_subcommand(0, 1);
@@ -318,7 +318,7 @@ int runCommandLine(int argc, char** argv, const Platform& platform)
         if (*benchCommand) {
             // Each case gets bench's own flags: everything after the subcommand name.
             for (int i = 2; i < argc; ++i) b.forwarded.emplace_back(argv[i]);
-            return bench(argv[0], b);
+            return bench(platform.self, b);
         }
         if (*benchCase) return benchOneCase(overrides, b, openDisplay);
         if (*meshCacheBench) return benchMeshCache(meshCacheBenchFile);

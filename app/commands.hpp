@@ -1,6 +1,7 @@
 // The commands (run, render, bake, bench) and the command line that picks one.
 #pragma once
 
+#include <filesystem>
 #include <functional>
 #include <memory>
 #include <string>
@@ -30,6 +31,11 @@ struct Platform {
     OpenInputs openInputs;
     // One sd_notify message to systemd ("STATUS=...", "RELOADING=1", "READY=1"); may be empty.
     std::function<void(const std::string& message)> notify;
+    // The spheremap binary, re-executed for the decoder (decoder.hpp) and the bench's cases;
+    // only main() knows it is that binary. Empty: images and models are decoded in this
+    // process and `bench` refuses (a test that calls runCommandLine is not spheremap, and
+    // re-executing it would run the tests again).
+    std::filesystem::path self;
 };
 
 // Parses argv and runs the chosen command; returns the process exit status.

@@ -12,6 +12,8 @@
 #include <algorithm>
 #include <chrono>
 #include <csignal>
+#include <cstdio>
+#include <cstdlib>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
@@ -40,6 +42,8 @@ namespace {
 namespace fs = std::filesystem;
 
 const fs::path kAssets = SPHEREMAP_SOURCE_ASSETS;
+// The file main() below notes a re-execution of this program in (from the environment).
+constexpr const char* kReExecutedMarker = "SPHEREMAP_TEST_RE_EXECUTED";
 
 long long monotonicUsec()
 {
@@ -92,6 +96,9 @@ TEST(RunNotify, ReadyStatusReloadingWatchdogAndStoppingInOrder)
     const std::string scene = "[scene]\nmesh = \"sphere\"\nrotation_speed = 0\n";
     std::ofstream(config) << "fps = 0\n" + scene + environments({{"first", "matte.png"}, {"second", "silver.png"}});
 
+    // A cold cache, as on a first boot: every map goes through the decoder server.
+    setenv("SPHEREMAP_CACHE", (dir / "cache").c_str(), 1);
+    setenv(kReExecutedMarker, (dir / "re-executed").c_str(), 1);
     NotifySocket systemd((dir / "notify").string());
     setenv("NOTIFY_SOCKET", systemd.path().c_str(), 1);
     setenv("WATCHDOG_USEC", "20000", 1);  // a ping at most every 10 ms
@@ -147,14 +154,18 @@ TEST(RunNotify, ReadyStatusReloadingWatchdogAndStoppingInOrder)
             [&](const Settings&, const Warn&) { return std::make_unique<FakeScreen>(headless); },
             [](bool) { return std::string(); },
             [](const Settings&, const Warn&) { return std::vector<std::unique_ptr<InputSource>>(); },
-            [&](const std::string& message) { notifier.forward(message); }};
+            [&](const std::string& message) { notifier.forward(message); },
+            SPHEREMAP_BINARY};  // main()'s decoder: the spheremap binary, not this test
         status = runCommandLine(int(argv.size()), argv.data(), platform);
     }
     driver.join();
     unsetenv("NOTIFY_SOCKET");
     unsetenv("WATCHDOG_USEC");
+    unsetenv("SPHEREMAP_CACHE");
+    unsetenv(kReExecutedMarker);
     for (std::string& message : systemd.drain()) got.push_back(std::move(message));
     EXPECT_EQ(status, 0);
+    EXPECT_FALSE(fs::exists(dir / "re-executed")) << readFile(dir / "re-executed");
 
     // The order, the watchdog's pings aside.
     std::vector<std::string> messages;
@@ -217,11 +228,49 @@ TEST(RunNotify, ReadyStatusReloadingWatchdogAndStoppingInOrder)
     fs::remove_all(dir);
 }
 
-// runCommandLine makes /proc/self/exe (this test) the child decoder: answer as the
-// binary's main() does.
+// A program that calls runCommandLine without naming the spheremap binary (Platform::self)
+// decodes in its own process: with a cold cache no decoder server is started from
+// /proc/self/exe, which here is this test (under ctest that forked without end).
+TEST(RunNotify, ACommandLineThatIsNotTheBinaryNeverReExecutesItself)
+{
+    const Headless probe("surfaceless", {64, 48});
+    SPHEREMAP_REQUIRE(probe);
+    const fs::path dir = fs::temp_directory_path() / ("spheremap-not-the-binary-" + std::to_string(getpid()));
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    const fs::path config = dir / "kiosk.toml", picture = dir / "out.png", marker = dir / "re-executed";
+    std::ofstream(config) << "[scene]\nmesh = \"sphere\"\n" + environments({{"first", "lights.png"}});
+    setenv("SPHEREMAP_CACHE", (dir / "cache").c_str(), 1);  // empty: the map must be decoded
+    setenv(kReExecutedMarker, marker.c_str(), 1);
+    std::string programName = "spheremap";
+    std::vector<char*> argv{programName.data()};
+    std::vector<std::string> args{"render", "--config", config.string(), "--display", "surfaceless", "--size",
+                                  "64x48", "--strict", "--output", picture.string()};
+    for (std::string& arg : args) argv.push_back(arg.data());
+    const Platform platform{[](const Settings&, const Warn&) { return openOffscreenDisplay("surfaceless", {64, 48}); },
+                            [](bool) { return std::string(); },
+                            [](const Settings&, const Warn&) { return std::vector<std::unique_ptr<InputSource>>(); },
+                            [](const std::string&) {}, {}};
+    const int status = runCommandLine(int(argv.size()), argv.data(), platform);
+    unsetenv("SPHEREMAP_CACHE");
+    unsetenv(kReExecutedMarker);
+    EXPECT_FALSE(fs::exists(marker)) << "re-executed as: " << readFile(marker);
+    EXPECT_EQ(status, 0);
+    EXPECT_TRUE(fs::exists(picture));
+    fs::remove_all(dir);
+}
+
+// This program is not spheremap: were the show ever to re-execute it as its decoder
+// (`decode-server`, `decode-child`) or a bench case, it would run the tests again, which
+// start another show, without end. Such a call is counted in a file and refused.
 int main(int argc, char** argv)
 {
-    if (argc >= 2 && std::string_view(argv[1]) == "decode-child") return runDecoderChild(argc, argv);
+    for (const char* hidden : {"decode-child", "decode-server", "bench-case"})
+        if (argc >= 2 && std::string_view(argv[1]) == hidden) {
+            if (const char* marker = std::getenv(kReExecutedMarker)) std::ofstream(marker, std::ios::app) << hidden << "\n";
+            std::fprintf(stderr, "test_run_notify: re-executed as '%s'; only the spheremap binary answers that\n", hidden);
+            return 3;
+        }
     ::testing::InitGoogleTest(&argc, argv);
     return RUN_ALL_TESTS();
 }
