@@ -68,6 +68,8 @@ add_library(spheremap_app STATIC
   app/image.cpp
   app/texture_cache.cpp
   app/cache_entry.cpp
+  app/whole_file.cpp
+  app/screenshots.cpp
   app/cache_sweep.cpp
   app/mesh_cache.cpp
   app/mesh_cache_bench.cpp
@@ -146,8 +148,7 @@ target_link_libraries(spheremap_app PUBLIC
 # OpenImageIO lives in a module loaded on first use (app/image_codec.hpp says why).
 include(GNUInstallDirs)
 add_library(spheremap_oiio MODULE app/image_oiio.cpp)
-set_target_properties(spheremap_oiio PROPERTIES PREFIX "lib"
-  LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+set_target_properties(spheremap_oiio PROPERTIES PREFIX "lib")
 target_include_directories(spheremap_oiio PRIVATE app)
 target_link_libraries(spheremap_oiio PRIVATE PkgConfig::OIIO glm::glm)
 
@@ -169,10 +170,22 @@ set(SPHEREMAP_PATH_DEFINITIONS
   SPHEREMAP_MODULE_PACKAGE="${SPHEREMAP_MODULE_PACKAGE}"
   SPHEREMAP_MODULE_FROM_BINDIR="${SPHEREMAP_MODULE_FROM_BINDIR}"
   SPHEREMAP_ASSETS_FROM_BINDIR="${SPHEREMAP_ASSETS_FROM_BINDIR}")
+# The build tree is laid out as the installed tree is: the binary in bin/, the module and
+# the assets at the same places relative to it (the assets a link to the source's). So a
+# binary run from its build tree finds them as an installed one does, whatever the build
+# type, with no path of this machine compiled in: the package's own tests run that way.
+# (The tests' programs sit one folder deep too, in tests/, and find them the same way.)
+set(SPHEREMAP_STAGED_BINDIR ${CMAKE_BINARY_DIR}/bin)
+get_filename_component(SPHEREMAP_STAGED_MODULE_DIR "${SPHEREMAP_STAGED_BINDIR}/${SPHEREMAP_MODULE_FROM_BINDIR}" ABSOLUTE)
+get_filename_component(SPHEREMAP_STAGED_ASSETS "${SPHEREMAP_STAGED_BINDIR}/${SPHEREMAP_ASSETS_FROM_BINDIR}" ABSOLUTE)
+set_target_properties(spheremap_oiio PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${SPHEREMAP_STAGED_MODULE_DIR})
+get_filename_component(staged_share "${SPHEREMAP_STAGED_ASSETS}" DIRECTORY)
+file(MAKE_DIRECTORY ${staged_share})
+file(CREATE_LINK ${CMAKE_SOURCE_DIR}/assets ${SPHEREMAP_STAGED_ASSETS} SYMBOLIC)
 if(SPHEREMAP_DEV_PATHS)
   list(APPEND SPHEREMAP_PATH_DEFINITIONS
     SPHEREMAP_DEV_BUILD_TREE="${CMAKE_BINARY_DIR}"
-    SPHEREMAP_DEV_MODULE_DIR="${CMAKE_BINARY_DIR}"
+    SPHEREMAP_DEV_MODULE_DIR="${SPHEREMAP_STAGED_MODULE_DIR}"
     SPHEREMAP_DEV_SOURCE_ASSETS="${CMAKE_SOURCE_DIR}/assets")
 endif()
 message(STATUS "Build-tree paths in the binary (SPHEREMAP_DEV_PATHS): ${SPHEREMAP_DEV_PATHS}")
@@ -225,6 +238,12 @@ endif()
 
 add_executable(spheremap app/main.cpp)
 target_link_libraries(spheremap PRIVATE spheremap_platform)
+# In bin/ (see the staged layout above); build/spheremap is a link to it, for people.
+set_target_properties(spheremap PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${SPHEREMAP_STAGED_BINDIR})
+add_custom_command(TARGET spheremap POST_BUILD
+  COMMAND ${CMAKE_COMMAND} -E rm -f ${CMAKE_BINARY_DIR}/spheremap
+  COMMAND ${CMAKE_COMMAND} -E create_symlink bin/spheremap ${CMAKE_BINARY_DIR}/spheremap
+  VERBATIM)
 
 install(TARGETS spheremap RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(TARGETS spheremap_oiio LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/spheremap)

@@ -10,6 +10,7 @@
 
 #include "content_hash.hpp"
 #include "fd_io.hpp"
+#include "whole_file.hpp"
 
 namespace spheremap {
 
@@ -45,21 +46,10 @@ void writeCacheEntry(const fs::path& file, std::initializer_list<std::pair<const
 {
     std::error_code error;
     fs::create_directories(file.parent_path(), error);
-    std::string temporary = file.string() + ".XXXXXX";
-    bool ok = false;
-    {
-        const Fd fd(mkostemp(temporary.data(), O_CLOEXEC));
-        if (fd.get() < 0) return;
-        fchmod(fd.get(), 0644);
-        ok = true;
-        for (const auto& [data, size] : parts) ok = ok && writeAll(fd.get(), data, size);
-    }
-    if (ok) {
-        if (fs::is_directory(fs::symlink_status(file, error)))
-            fs::remove_all(file, error);  // planted in the entry's place: rename cannot replace a folder
-        fs::rename(temporary, file, error);  // atomic: readers see all or nothing
-    }
-    if (!ok || error) fs::remove(temporary, error);
+    if (fs::is_directory(fs::symlink_status(file, error)))
+        fs::remove_all(file, error);  // planted in the entry's place: rename cannot replace a folder
+    // Not synced: a lost entry is decoded again; a torn one never has the entry's name.
+    writeWholeFile(file, parts, {.replace = true, .sync = false});
 }
 
 std::optional<std::string> CacheHeaderReader::magicAndKey(const std::array<char, 8>& magic)

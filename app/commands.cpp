@@ -18,6 +18,7 @@
 #include "loop.hpp"
 #include "mesh_cache.hpp"
 #include "reload.hpp"
+#include "screenshots.hpp"
 #include "session.hpp"
 
 namespace spheremap {
@@ -60,6 +61,10 @@ int render(const Overrides& overrides, const RenderOptions& r, const OpenDisplay
     WarningLog log;
     Settings settings = resolveSettings(overrides, log.warn());
     if (settings.display == "auto") settings.display = "surfaceless";  // render is headless by nature
+    // Refused before a display is opened: kms would wait for a card that may never come.
+    if (settings.display == "kms")
+        throw InputError("render draws offscreen, and --display kms shows on a screen (render with --display "
+                         "surfaceless or osmesa; spheremap run shows on the screen)");
     const auto script = parseScript(r.script, settings.fps);  // refuse a bad script before any work
     Session session(settings, openDisplay, log.warn(), overrides.environment);
     if (!session.offscreen) throw InputError("render needs an offscreen display (--display surfaceless)");
@@ -79,7 +84,8 @@ int render(const Overrides& overrides, const RenderOptions& r, const OpenDisplay
     loop.onFrameDone([&](long frame, const ShowState& state) {
         if (!everyFrame && frame != options.maxFrames - 1) return;
         std::string path = r.output;
-        if (everyFrame) path.replace(path.find("{frame}"), 7, std::to_string(frame));
+        for (auto at = path.find("{frame}"); everyFrame && at != std::string::npos; at = path.find("{frame}", at))
+            path.replace(at, 7, std::to_string(frame));
         writeImage(path, readPixels(*session.gl, session.size()));
         std::cout << "frame " << frame << ": " << session.stage->environmentName(state.environment)
                   << ", roughness " << (state.roughness ? "on" : "off") << " -> " << path << "\n";
@@ -145,36 +151,19 @@ int run(const Overrides& overrides, const std::string& outputFolder, const Platf
             log.warn()(std::string(e.what()) + "; running without a control socket");
         }
     loop.onLastWarning([&] { return log.last; });
-    // Screenshot: the next frame's pixels, read before it is shown.
-    std::optional<std::filesystem::path> screenshot;
-    const auto stampedPath = [&] {
-        const auto stamp = std::chrono::system_clock::now().time_since_epoch() / std::chrono::milliseconds(1);
-        return settings.input.screenshots / ("spheremap-" + std::to_string(stamp) + ".png");
-    };
-    loop.onScreenshotPath([&](const std::string& requested) {
-        std::filesystem::path path = requested.empty() ? stampedPath() : std::filesystem::path(requested);
-        if (path.extension() != ".png") throw InputError("screenshot '" + requested + "': expected a path ending in .png");
-        if (path.is_relative()) path = settings.input.screenshots / path;  // a name: in the screenshots folder
-        screenshot = path;
-        return path.string();
-    });
+    // Screenshot: the next frame's pixels, read before it is shown, written beside the loop.
+    Screenshots screenshots(settings.input.screenshots, log.warn());
+    loop.onScreenshotPath([&](const std::string& requested) { return screenshots.request(requested).string(); });
+    loop.addWatch([&] { return screenshots.fd(); }, [&] { screenshots.finished(); });
     loop.onAction([&](Action action, long) {
-        if (action == Action::Screenshot && !screenshot) screenshot = stampedPath();
+        if (action == Action::Screenshot && !screenshots.wanted()) screenshots.request("");
         if (action == Action::Reload) return;  // reloadShow logged what it did
         const ShowState& state = show.state();  // one line per action: the kiosk's journal
         logNotice(std::string(actionName(action)) + ": environment " + session.stage->environmentName(state.environment) +
                   ", roughness " + (state.roughness ? "on" : "off") + (state.paused ? ", paused" : ""));
     });
     loop.onFrameDone([&](long, const ShowState&) {
-        if (!screenshot) return;
-        const auto path = *screenshot;
-        screenshot.reset();
-        try {
-            writeImage(path, readPixels(*session.gl, session.size()));
-            logNotice("screenshot " + path.string());
-        } catch (const InputError& e) {
-            log.warn()(std::string(e.what()) + "; no screenshot");
-        }
+        if (screenshots.wanted()) screenshots.write(readPixels(*session.gl, session.size()));
     });
     loop.run();
     notify("STOPPING=1");  // the display and the socket are closed next

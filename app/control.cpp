@@ -54,7 +54,7 @@ std::string_view trim(std::string_view text)
 
 std::string_view controlCommandList()
 {
-    return "next, previous, environment NAME|INDEX, roughness on|off|toggle, pause, resume, screenshot [PATH], "
+    return "next, previous, environment NAME|INDEX, roughness on|off|toggle, pause, resume, screenshot [NAME], "
            "display on|off, reload, status";
 }
 

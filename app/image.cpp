@@ -8,8 +8,8 @@
 #include <cmath>
 #include <cstring>
 #include <cstdlib>
-#include <fstream>
 #include <functional>
+#include <mutex>
 
 #include <dlfcn.h>
 #include <fcntl.h>
@@ -20,6 +20,7 @@
 #include "image_codec.hpp"
 #include "install_paths.hpp"
 #include "texture_cache.hpp"
+#include "whole_file.hpp"
 
 namespace spheremap {
 
@@ -48,6 +49,7 @@ struct CodecModule {
     const ImageCodec* codec = nullptr;
     std::string failure;  // why it could not be loaded; empty until tried
     int threads = 2;
+    std::recursive_mutex mutex;  // load() and require(), from the loop and a writer's thread
     bool configured = false;  // its thread pool told `threads` (which starts the pool)
 
     static CodecModule& get()
@@ -58,6 +60,7 @@ struct CodecModule {
 
     const ImageCodec& require()
     {
+        const std::lock_guard lock(mutex);  // a screenshot is written on a thread of its own
         const ImageCodec& loaded = load();
         if (!configured) loaded.setThreads(threads);
         configured = true;
@@ -66,6 +69,7 @@ struct CodecModule {
 
     const ImageCodec& load()
     {
+        const std::lock_guard lock(mutex);
         if (codec) return *codec;
         if (!failure.empty()) throw ImageModuleMissing(failure, false);
         std::string tried;
@@ -127,17 +131,17 @@ void checkReadable(const fs::path& path)
 }
 
 // The output's folder exists and the file can be created: else say why (errno).
-void checkWritable(const fs::path& path)
+// The bytes as `path`, whole or not at all (whole_file.hpp); makes the folder.
+void writeFileBytes(const fs::path& path, const std::vector<unsigned char>& bytes, const WholeFileOptions& options)
 {
     if (path.has_parent_path()) {
         std::error_code ignored;
         fs::create_directories(path.parent_path(), ignored);
     }
-    const int fd = open(path.c_str(), O_WRONLY | O_CREAT | O_CLOEXEC, 0644);
-    if (fd < 0)
-        throw InputError(path.string() + ": cannot write image: " + std::strerror(errno) +
-                         " (check the folder exists and is writable)");
-    close(fd);
+    if (const std::string why = writeWholeFile(path, {{bytes.data(), bytes.size()}}, options); !why.empty())
+        throw InputError(path.string() + ": cannot write image: " + why +
+                         (why == std::strerror(EEXIST) ? " (something of that name is there: choose another name)"
+                                                       : " (check the folder exists, is writable and has space)"));
 }
 
 }  // namespace
@@ -209,30 +213,23 @@ Image resizeImage(const Image& image, int width, int height)
 
 namespace {
 
-// Binary PPM (P6, RGB, top-down): written here, so a picture can be saved without the module.
-void writePpm(const fs::path& path, const Image& image)
+// Binary PPM (P6, RGB, top-down): made here, so a picture can be saved without the module.
+std::vector<unsigned char> encodePpm(const Image& image)
 {
-    std::ofstream out(path, std::ios::binary);
-    out << "P6\n" << image.width << " " << image.height << "\n255\n";
-    std::vector<char> row(std::size_t(image.width) * 3);
-    for (int y = image.height - 1; y >= 0; --y) {
-        for (int x = 0; x < image.width; ++x)
-            for (int c = 0; c < 3; ++c) row[std::size_t(x) * 3 + c] = char(image.pixel(x, y)[c]);
-        out.write(row.data(), std::streamsize(row.size()));
-    }
-    out.close();
-    if (!out) throw InputError(path.string() + ": cannot write image: " + std::strerror(errno));
+    const std::string header = "P6\n" + std::to_string(image.width) + " " + std::to_string(image.height) + "\n255\n";
+    std::vector<unsigned char> bytes(header.begin(), header.end());
+    bytes.reserve(bytes.size() + std::size_t(image.width) * image.height * 3);
+    for (int y = image.height - 1; y >= 0; --y)
+        for (int x = 0; x < image.width; ++x) bytes.insert(bytes.end(), image.pixel(x, y), image.pixel(x, y) + 3);
+    return bytes;
 }
 
 }  // namespace
 
-void writeImage(const fs::path& path, const Image& image)
+void writeImage(const fs::path& path, const Image& image, const WholeFileOptions& options)
 {
     if (image.empty()) throw InputError(path.string() + ": nothing to write (the image is empty)");
-    if (path.extension() == ".ppm") {
-        checkWritable(path);
-        return writePpm(path, image);
-    }
+    if (path.extension() == ".ppm") return writeFileBytes(path, encodePpm(image), options);
     const ImageCodec* codec = nullptr;
     try {
         codec = &CodecModule::get().require();
@@ -240,18 +237,20 @@ void writeImage(const fs::path& path, const Image& image)
         throw ImageModuleMissing(path.string() + ": cannot write a PNG: " + e.what() + " (or write a .ppm)",
                                  e.firstReport);
     }
-    checkWritable(path);
+    std::vector<unsigned char> bytes;
     std::string failure;
-    if (!codec->write(path.string(), image, failure)) throw InputError(failure);
+    if (!codec->encode(path.string(), image, bytes, failure)) throw InputError(failure);
+    writeFileBytes(path, bytes, options);
 }
 
 void writeFloatImage(const fs::path& path, const FloatImage& image)
 {
     if (image.empty()) throw InputError(path.string() + ": nothing to write (the image is empty)");
     const ImageCodec& codec = CodecModule::get().require();
-    checkWritable(path);
+    std::vector<unsigned char> bytes;
     std::string failure;
-    if (!codec.writeFloat(path.string(), image, failure)) throw InputError(failure);
+    if (!codec.encodeFloat(path.string(), image, bytes, failure)) throw InputError(failure);
+    writeFileBytes(path, bytes, {});
 }
 
 void configureImageLibrary(int threads)

@@ -9,6 +9,7 @@
 #include <glm/glm.hpp>
 
 #include "errors.hpp"
+#include "whole_file.hpp"
 
 namespace spheremap {
 
@@ -64,8 +65,9 @@ Image decodeImageFile(const std::filesystem::path& path);
 Image resizeImage(const Image& image, int width, int height);
 
 // Writes a PNG through the module, or a binary PPM (no module needed) when the path ends
-// in .ppm; rows are flipped back to top-down. Throws InputError naming the file on failure.
-void writeImage(const std::filesystem::path& path, const Image& image);
+// in .ppm; rows are flipped back to top-down. The file is whole or not written
+// (whole_file.hpp); throws InputError naming the file on failure (a full disk too).
+void writeImage(const std::filesystem::path& path, const Image& image, const WholeFileOptions& options = {});
 
 // The image module cannot be loaded. Thrown by every call that needs it; `firstReport`
 // is true only the first time in the process, so callers can say it once and then fall

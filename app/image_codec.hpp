@@ -6,6 +6,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "image.hpp"
 
@@ -21,10 +22,12 @@ inline constexpr const char* kTextureCacheVariant = "rgba8-max4096-v2";
 struct ImageCodec {
     // Each returns false and sets `error` (one line naming the file) on failure.
     bool (*load)(const std::string& path, Image& out, std::string& error);
-    bool (*write)(const std::string& path, const Image& image, std::string& error);
+    // The bytes of a file in the format `name`'s extension says (image.hpp writes them).
+    bool (*encode)(const std::string& name, const Image& image, std::vector<unsigned char>& bytes, std::string& error);
     void (*setThreads)(int threads);
     bool (*loadFloat)(const std::string& path, FloatImage& out, std::string& error);  // unclamped, for convert
-    bool (*writeFloat)(const std::string& path, const FloatImage& image, std::string& error);
+    bool (*encodeFloat)(const std::string& name, const FloatImage& image, std::vector<unsigned char>& bytes,
+                        std::string& error);
 };
 
 }  // namespace spheremap

@@ -218,31 +218,36 @@ FloatImage loadFloat(const std::string& name)
     return image;
 }
 
-void write(const std::string& name, const Image& image)
+// The file's bytes, in the format `name`'s extension says: made in memory, so the caller
+// writes them with every error checked (app/whole_file.hpp), which OpenImageIO's own file
+// writers do not all do (a full disk left a truncated PNG and no error).
+template <typename Pixels>
+std::vector<unsigned char> encodeAs(const std::string& name, const OIIO::ImageSpec& spec, const Pixels* lastRow,
+                                    OIIO::stride_t rowBytes)
 {
+    std::vector<unsigned char> bytes;
+    OIIO::Filesystem::IOVecOutput memory(bytes);
     auto output = OIIO::ImageOutput::create(name);
-    const OIIO::ImageSpec spec(image.width, image.height, 4, OIIO::TypeDesc::UINT8);
-    if (!output || !output->open(name, spec))
-        throw InputError(name + ": cannot write image: " + firstLine(OIIO::geterror()) +
-                         " (check the folder exists and is writable)");
-    const auto rowBytes = OIIO::stride_t(image.width) * 4;
-    const bool ok = output->write_image(OIIO::TypeDesc::UINT8, image.pixel(0, image.height - 1),
-                                        OIIO::AutoStride, -rowBytes);
-    if (!ok || !output->close())
-        throw InputError(name + ": cannot write image: " + firstLine(output->geterror()));
+    if (!output || !output->set_ioproxy(&memory) || !output->open(name, spec))
+        throw InputError(name + ": cannot write image: " + firstLine(output ? output->geterror() : OIIO::geterror()) +
+                         " (choose a .png, .jpg, .exr or .tif name)");
+    // Negative y stride: the last row first, so the rows come out top-down as files store them.
+    const bool ok = output->write_image(spec.format, lastRow, OIIO::AutoStride, -rowBytes);
+    if (!ok || !output->close()) throw InputError(name + ": cannot write image: " + firstLine(output->geterror()));
+    return bytes;
 }
 
-void writeFloat(const std::string& name, const FloatImage& image)
+std::vector<unsigned char> encode(const std::string& name, const Image& image)
 {
-    auto output = OIIO::ImageOutput::create(name);
-    const OIIO::ImageSpec spec(image.width, image.height, 3, OIIO::TypeDesc::FLOAT);
-    if (!output || !output->open(name, spec))
-        throw InputError(name + ": cannot write image: " + firstLine(OIIO::geterror()) +
-                         " (check the folder exists and is writable)");
-    const auto rowStride = OIIO::stride_t(image.width) * 3 * OIIO::stride_t(sizeof(float));
-    const bool ok = output->write_image(OIIO::TypeDesc::FLOAT, &image.rgb[std::size_t(image.height - 1) * image.width * 3],
-                                        OIIO::AutoStride, -rowStride);
-    if (!ok || !output->close()) throw InputError(name + ": cannot write image: " + firstLine(output->geterror()));
+    return encodeAs(name, OIIO::ImageSpec(image.width, image.height, 4, OIIO::TypeDesc::UINT8),
+                    image.pixel(0, image.height - 1), OIIO::stride_t(image.width) * 4);
+}
+
+std::vector<unsigned char> encodeFloat(const std::string& name, const FloatImage& image)
+{
+    return encodeAs(name, OIIO::ImageSpec(image.width, image.height, 3, OIIO::TypeDesc::FLOAT),
+                    &image.rgb[std::size_t(image.height - 1) * image.width * 3],
+                    OIIO::stride_t(image.width) * 3 * OIIO::stride_t(sizeof(float)));
 }
 
 // The codec's functions report errors as strings: nothing throws across the module edge.
@@ -260,8 +265,8 @@ bool guarded(std::string& error, F&& f)
 
 const ImageCodec kCodec{
     [](const std::string& path, Image& out, std::string& error) { return guarded(error, [&] { out = load(path); }); },
-    [](const std::string& path, const Image& image, std::string& error) {
-        return guarded(error, [&] { write(path, image); });
+    [](const std::string& name, const Image& image, std::vector<unsigned char>& bytes, std::string& error) {
+        return guarded(error, [&] { bytes = encode(name, image); });
     },
     [](int threads) {
         OIIO::attribute("threads", threads);
@@ -270,8 +275,8 @@ const ImageCodec kCodec{
     [](const std::string& path, FloatImage& out, std::string& error) {
         return guarded(error, [&] { out = loadFloat(path); });
     },
-    [](const std::string& path, const FloatImage& image, std::string& error) {
-        return guarded(error, [&] { writeFloat(path, image); });
+    [](const std::string& name, const FloatImage& image, std::vector<unsigned char>& bytes, std::string& error) {
+        return guarded(error, [&] { bytes = encodeFloat(name, image); });
     },
 };
 

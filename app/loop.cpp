@@ -263,6 +263,7 @@ long Loop::run()
     double nextStats = options_.statsInterval;
     std::vector<pollfd> fds;
     std::vector<InputSource*> owners;  // the source of each input fd
+    std::vector<std::pair<std::size_t, Watch*>> watched;  // a watch's fd: its place in fds
     updatePower();  // the schedule may say off from the start
     while (options_.maxFrames < 0 || frames_ < options_.maxFrames) {
         // Waiting for a flip, or idle: the environments not yet loaded are read on a
@@ -291,6 +292,12 @@ long Loop::run()
         // The preload's worker wakes the loop when its read is in, for the step above
         // (only when quiet: a frame comes first, and a done job's fd stays readable).
         if (const int fd = stage_.preloadFd(); fd >= 0 && quiet) fds.push_back({fd, POLLIN, 0});
+        watched.clear();
+        for (Watch& watch : watches_)
+            if (const int fd = watch.fd(); fd >= 0) {
+                watched.emplace_back(fds.size(), &watch);
+                fds.push_back({fd, POLLIN, 0});
+            }
 
         const int timeout = timeoutMs(clock(frames_), nextStats);
         const int ready = poll(fds.data(), nfds_t(fds.size()), timeout);
@@ -335,6 +342,8 @@ long Loop::run()
         for (std::size_t i = firstControl; i < meshAt; ++i)
             if (fds[i].revents) control_->handle(fds[i]);
         if (meshAt < preloadAt && (fds[meshAt].revents & POLLIN) && stage_.takePendingMesh()) changed_ = true;
+        for (const auto& [at, watch] : watched)
+            if (fds[at].revents) watch->ready();
         if (const auto deadline = control_ ? control_->nextDeadline() : std::nullopt;
             deadline && std::chrono::steady_clock::now() >= *deadline)
             control_->handleDeadline(std::chrono::steady_clock::now());

@@ -58,6 +58,9 @@ public:
     void addSource(InputSource& source) { sources_.push_back(&source); }
     // The loop answers the socket's lines (control.hpp) and polls it with the rest.
     void addControl(ControlSocket& control);
+    // Work done beside the loop (a screenshot being written): while `fd()` gives one (>= 0)
+    // it is polled with the rest, and `ready` runs on this thread once it is readable.
+    void addWatch(std::function<int()> fd, std::function<void()> ready) { watches_.push_back({std::move(fd), std::move(ready)}); }
     void onFrameDone(FrameDone callback) { frameDone_ = std::move(callback); }
     void onAction(OnAction callback) { onAction_ = std::move(callback); }
     // Action::Reload (SIGHUP, a button, `ctl reload`): re-read the settings and apply
@@ -99,6 +102,11 @@ private:
     AttractMode attract_;
     DisplayPower power_;
     std::vector<InputSource*> sources_;
+    struct Watch {
+        std::function<int()> fd;
+        std::function<void()> ready;
+    };
+    std::vector<Watch> watches_;
     ControlSocket* control_ = nullptr;
     FrameDone frameDone_;
     OnAction onAction_;

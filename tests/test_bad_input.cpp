@@ -170,6 +170,46 @@ TEST_F(BadInput, BadFlagsAreRefusedInOneLine)
     expectOneLine(huge, {"--size", "16384x16384", "8192"});
 }
 
+// render with the kiosk display is refused at once, card or no card (it used to wait for
+// one without end on a machine that has none: the timeout ends it then).
+TEST_F(BadInput, RenderOnTheKioskDisplayIsRefusedAtOnce)
+{
+    const Result r = runProgram("timeout", "20 " SPHEREMAP_BINARY " render --display kms --output " + (dir / "frame.png").string(), dir);
+    EXPECT_EQ(r.status, 2);
+    expectOneLine(r, {"render", "--display kms", "surfaceless"});
+    EXPECT_FALSE(fs::exists(dir / "frame.png"));
+}
+
+// A full disk: the frame is not written, and render says so in one line and fails (it
+// used to exit 0 and leave a truncated PNG). A tmpfs of one 4 KB page in a mount namespace of the
+// test's own stands in for the full disk.
+TEST_F(BadInput, AFullDiskIsAnErrorAndLeavesNoFile)
+{
+    const fs::path full = dir / "full";
+    fs::create_directories(full);
+    const auto inFullDisk = [&](const std::string& command) {
+        return runProgram("unshare", "--map-root-user --mount sh -c 'mount -t tmpfs -o size=4k tmpfs " + full.string() +
+                                         " || exit 99; exec " + command + "'", dir);
+    };
+    if (inFullDisk("true").status != 0) SPHEREMAP_SKIP("cannot mount a small tmpfs here (unshare --map-root-user --mount)");
+    const Result r = inFullDisk(std::string(SPHEREMAP_BINARY) + " render --strict --display surfaceless --size 640x480 --assets " +
+                                SPHEREMAP_SOURCE_ASSETS + " --output " + (full / "frame.png").string());
+    EXPECT_EQ(r.status, 2) << r.err;
+    expectOneLine(r, {(full / "frame.png").string(), "No space left on device"});
+    const Result listing = inFullDisk("ls -A " + full.string());
+    EXPECT_EQ(listing.out, "") << "left in the full disk";
+}
+
+// Every {frame} in the output name is the frame's number.
+TEST_F(BadInput, EveryFrameMarkInTheOutputNameIsReplaced)
+{
+    const Result r = runBinary("render --display surfaceless --size 32x24 --frames 2 --assets " SPHEREMAP_SOURCE_ASSETS
+                               " --output " + (dir / "f{frame}-{frame}.png").string(), dir);
+    EXPECT_EQ(r.status, 0) << r.err;
+    EXPECT_TRUE(fs::exists(dir / "f0-0.png"));
+    EXPECT_TRUE(fs::exists(dir / "f1-1.png"));
+}
+
 // The parser's own errors (unknown flag, a value that is not a number, a missing value)
 // are in our style too: one line, "spheremap: ", a pointer to --help, status 2.
 TEST_F(BadInput, CommandLineMistakesAreOneLineWithStatusTwo)

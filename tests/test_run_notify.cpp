@@ -10,6 +10,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <atomic>
+#include <map>
 #include <chrono>
 #include <csignal>
 #include <cstdio>
@@ -257,6 +259,84 @@ TEST(RunNotify, ACommandLineThatIsNotTheBinaryNeverReExecutesItself)
     EXPECT_FALSE(fs::exists(marker)) << "re-executed as: " << readFile(marker);
     EXPECT_EQ(status, 0);
     EXPECT_TRUE(fs::exists(picture));
+    fs::remove_all(dir);
+}
+
+// Screenshots asked for over the control socket stay in the screenshots folder and never
+// hold the show: a FIFO under the name (which used to freeze the loop until something
+// opened it), a link planted there (whose target was overwritten) and a name with '..'
+// are each refused, while the show keeps drawing and answering.
+TEST(RunNotify, ScreenshotsStayInTheirFolderAndNeverHoldTheShow)
+{
+    Headless headless("surfaceless", {64, 48});
+    SPHEREMAP_REQUIRE(headless);
+    const fs::path dir = fs::temp_directory_path() / ("spheremap-screenshots-" + std::to_string(getpid()));
+    fs::remove_all(dir);
+    const fs::path shots = dir / "shots", config = dir / "kiosk.toml", socket = dir / "control", journal = dir / "journal";
+    fs::create_directories(shots);
+    ASSERT_EQ(mkfifo((shots / "fifo.png").c_str(), 0600), 0);
+    std::ofstream(dir / "precious.txt") << "precious";
+    fs::create_symlink(dir / "precious.txt", shots / "link.png");
+    std::ofstream(config) << "[input]\nscreenshots = \"" + shots.string() + "\"\n[scene]\nmesh = \"sphere\"\n" +
+                                 environments({{"first", "matte.png"}});
+
+    std::atomic<FakeScreen*> screen{nullptr};
+    std::map<std::string, BinaryRun> replies;
+    const pthread_t show = pthread_self();
+    std::thread driver([&] {
+        const auto ctl = [&](const std::string& command) {
+            return replies[command] = runBinary("ctl --socket " + socket.string() + " " + command, dir);
+        };
+        const auto until = std::chrono::steady_clock::now() + 60s;
+        while (ctl("status").status != 0 && std::chrono::steady_clock::now() < until) std::this_thread::sleep_for(50ms);
+        ctl("screenshot fifo.png");
+        ctl("screenshot link.png");
+        ctl("screenshot ../escape.png");
+        ctl("screenshot " + (dir / "absolute.png").string());
+        ctl("screenshot good.png");
+        while (!fs::exists(shots / "good.png") && std::chrono::steady_clock::now() < until) std::this_thread::sleep_for(20ms);
+        const long before = screen.load() ? screen.load()->presents.load() : 0;
+        std::this_thread::sleep_for(300ms);
+        ctl("status");  // answered after all of the above
+        EXPECT_GT(screen.load() ? screen.load()->presents.load() : 0, before) << "the show stopped drawing";
+        pthread_kill(show, SIGTERM);
+    });
+    std::string programName = "spheremap";
+    std::vector<char*> argv{programName.data()};
+    std::vector<std::string> args{"run", "--config", config.string(), "--control-socket", socket.string()};
+    for (std::string& arg : args) argv.push_back(arg.data());
+    int status = -1;
+    {
+        const StderrAsJournal stderrAsJournal(journal);
+        const Platform platform{[&](const Settings&, const Warn&) {
+                                    auto fake = std::make_unique<FakeScreen>(headless);
+                                    screen = fake.get();
+                                    return fake;
+                                },
+                                [](bool) { return std::string(); },
+                                [](const Settings&, const Warn&) { return std::vector<std::unique_ptr<InputSource>>(); },
+                                [](const std::string&) {}, SPHEREMAP_BINARY};
+        status = runCommandLine(int(argv.size()), argv.data(), platform);
+    }
+    driver.join();
+    EXPECT_EQ(status, 0);
+    const std::string log = readFile(journal);
+    for (const char* name : {"fifo.png", "link.png", "good.png"})
+        EXPECT_EQ(replies["screenshot " + std::string(name)].status, 0) << name << ": " << replies["screenshot " + std::string(name)].err;
+    for (const std::string& name : {std::string("../escape.png"), (dir / "absolute.png").string()}) {
+        EXPECT_NE(replies["screenshot " + name].status, 0) << name;
+        const BinaryRun& refused = replies["screenshot " + name];
+        EXPECT_NE((refused.out + refused.err).find("screenshots folder"), std::string::npos) << refused.out << refused.err;
+    }
+    EXPECT_EQ(replies["status"].status, 0) << replies["status"].err;
+    EXPECT_NE(log.find((shots / "fifo.png").string() + ": cannot write image: File exists"), std::string::npos) << log;
+    EXPECT_NE(log.find((shots / "link.png").string() + ": cannot write image: File exists"), std::string::npos) << log;
+    EXPECT_NE(log.find("screenshot " + (shots / "good.png").string()), std::string::npos) << log;
+    EXPECT_EQ(readFile(dir / "precious.txt"), "precious");
+    EXPECT_TRUE(fs::is_symlink(shots / "link.png"));
+    EXPECT_FALSE(fs::exists(dir / "escape.png"));
+    EXPECT_FALSE(fs::exists(dir / "absolute.png"));
+    EXPECT_EQ(loadImage(shots / "good.png").width, 64);
     fs::remove_all(dir);
 }
 
