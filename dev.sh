@@ -24,7 +24,10 @@ setup() {
 
 build() {  # build DIR [cmake args...]
     dir=$1; shift
-    cmake -S . -B "$dir" "$@" >/dev/null
+    # ccache (scripts/install-deps installs it): a rebuild of an unchanged tree takes seconds.
+    launcher=""
+    if command -v ccache >/dev/null; then launcher="-DCMAKE_CXX_COMPILER_LAUNCHER=ccache"; fi
+    cmake -S . -B "$dir" $launcher "$@" >/dev/null
     cmake --build "$dir" -j "$jobs"
 }
 
