@@ -1,11 +1,13 @@
 // Work begun on a thread of its own, so that start-up can go on beside it (the display
 // and EGL coming up while a map is read or a model decoded); its end is a readable
 // eventfd, so the poll loop learns of it with everything else and nothing waits or spins.
-// The result is taken on the owner's thread. An owner that goes first (the show stopped
-// while a decoder still runs) leaves the thread to end by itself: the work holds only
-// copies, and a decoder child has its own time limit and dies with the process.
+// The result is taken on the owner's thread. An owner that goes first (the show stopped,
+// or a reload chose another model, while a decoder still runs) leaves the thread to end by
+// itself: the work holds only copies, and work that takes the `abandoned` flag sees it
+// set, so a decoder it waits for is stopped at once instead of finishing for nobody.
 #pragma once
 
+#include <atomic>
 #include <condition_variable>
 #include <exception>
 #include <functional>
@@ -26,7 +28,12 @@ namespace spheremap {
 template <typename T>
 class BackgroundJob {
 public:
-    explicit BackgroundJob(std::function<T()> work) : state_(std::make_shared<State>())
+    explicit BackgroundJob(std::function<T()> work)
+        : BackgroundJob(std::function<T(const std::atomic<bool>&)>([work = std::move(work)](const std::atomic<bool>&) { return work(); }))
+    {
+    }
+    // The work is told, through `abandoned`, once this job's owner has let it go.
+    explicit BackgroundJob(std::function<T(const std::atomic<bool>& abandoned)> work) : state_(std::make_shared<State>())
     {
         // The thread starts with every signal blocked: SIGTERM and SIGHUP are the loop's to
         // read from its signalfd, and one delivered to a worker would end the process
@@ -38,7 +45,7 @@ public:
             std::optional<T> value;
             std::exception_ptr error;
             try {
-                value.emplace(work());
+                value.emplace(work(state->abandoned));
             } catch (...) {
                 error = std::current_exception();
             }
@@ -53,6 +60,7 @@ public:
         }).detach();
         pthread_sigmask(SIG_SETMASK, &previous, nullptr);
     }
+    ~BackgroundJob() { state_->abandoned = true; }
     BackgroundJob(const BackgroundJob&) = delete;
     BackgroundJob& operator=(const BackgroundJob&) = delete;
 
@@ -86,6 +94,7 @@ private:
         std::mutex mutex;
         std::condition_variable finished;
         bool done = false;
+        std::atomic<bool> abandoned{false};
         std::optional<T> value;
         std::exception_ptr error;
     };

@@ -122,17 +122,18 @@ private:
     int output_ = -1;
 };
 
-enum class ReadResult { Done, Eof, TimedOut };
+enum class ReadResult { Done, Eof, TimedOut, Abandoned };
 
-// Reads exactly `size` bytes while `patience` lasts.
-ReadResult readUntil(int fd, void* data, std::size_t size, Patience& patience)
+// Reads exactly `size` bytes while `patience` lasts, and until `abandoned` (if given) is set.
+ReadResult readUntil(int fd, void* data, std::size_t size, Patience& patience, const std::atomic<bool>* abandoned = nullptr)
 {
     auto* at = static_cast<char*>(data);
     while (size > 0) {
+        if (abandoned && *abandoned) return ReadResult::Abandoned;
         const long long left = patience.leftMs();
         if (left <= 0) return ReadResult::TimedOut;
         pollfd p{fd, POLLIN, 0};
-        const int ready = poll(&p, 1, int(std::min<long long>(left, 1000)));
+        const int ready = poll(&p, 1, int(std::min<long long>(left, abandoned ? 50 : 1000)));
         if (ready < 0 && errno == EINTR) continue;
         if (ready <= 0) continue;
         const ssize_t n = read(fd, at, size);
@@ -181,7 +182,8 @@ void adviseHugePages(void* data, std::size_t bytes)
 ReplyHeader runChild(const fs::path& executable, const std::string& kind, const fs::path& file,
                      const DecoderLimits& limits, Misbehaviour misbehaviour,
                      const std::function<bool(const ReplyHeader&)>& consistent,
-                     const std::function<Destination(const ReplyHeader&)>& receive)
+                     const std::function<Destination(const ReplyHeader&)>& receive,
+                     const std::atomic<bool>* abandoned = nullptr)
 {
     const std::string name = file.string();
     Child child(decoderSetting().server, executable, {"spheremap", "decode-child", kind, name, misbehaviourName(misbehaviour),
@@ -194,11 +196,14 @@ ReplyHeader runChild(const fs::path& executable, const std::string& kind, const 
     // The pipe ended early or the time ran out: say how the child ended.
     auto ended = [&](ReadResult result) {
         bool killed = false;
-        const int status = child.finish(result == ReadResult::TimedOut ? nullptr : &patience, killed);
+        const int status = child.finish(result == ReadResult::Eof ? &patience : nullptr, killed);
+        if (result == ReadResult::Abandoned)
+            return InputError(name + ": no longer wanted (a reload chose another); its decoder was stopped");
         return failure(describeEnd(status, killed, patience, limits));
     };
     ReplyHeader header;
-    if (const auto got = readUntil(child.output(), &header, sizeof header, patience); got != ReadResult::Done) throw ended(got);
+    if (const auto got = readUntil(child.output(), &header, sizeof header, patience, abandoned); got != ReadResult::Done)
+        throw ended(got);
     const bool isMessage = header.status != Status::Ok;
     if (std::memcmp(header.magic, "SMD1", 4) != 0) throw failure("the decoder's reply is garbled");
     if (header.payloadBytes > (isMessage ? kMaxMessage : limits.maxOutputBytes))
@@ -209,7 +214,7 @@ ReplyHeader runChild(const fs::path& executable, const std::string& kind, const 
     const Destination destination = isMessage ? Destination{{message.data(), message.size()}} : receive(header);
     std::uint64_t received = 0;
     for (const auto& [data, size] : destination) {
-        if (const auto got = readUntil(child.output(), data, size, patience); got != ReadResult::Done) throw ended(got);
+        if (const auto got = readUntil(child.output(), data, size, patience, abandoned); got != ReadResult::Done) throw ended(got);
         received += size;
     }
     if (received != header.payloadBytes) throw std::logic_error("decoder reply: destination of the wrong size");
@@ -256,7 +261,7 @@ Image decodeImageInChild(const fs::path& executable, const fs::path& file, const
 }
 
 Mesh decodeMeshInChild(const fs::path& executable, const fs::path& file, const DecoderLimits& limits,
-                       Misbehaviour misbehaviour)
+                       Misbehaviour misbehaviour, const std::atomic<bool>* abandoned)
 {
     Mesh mesh;
     const ReplyHeader header = runChild(
@@ -274,7 +279,8 @@ Mesh decodeMeshInChild(const fs::path& executable, const fs::path& file, const D
             mesh.indices.resize(std::size_t(h.second));
             return Destination{{mesh.vertices.data(), mesh.vertices.size() * sizeof(Vertex)},
                                {mesh.indices.data(), mesh.indices.size() * sizeof(std::uint32_t)}};
-        });
+        },
+        abandoned);
     mesh.closed = header.flags & 1;
     // The arrays are the child's word: check what the GPU would trust.
     const std::size_t vertexCount = mesh.vertices.size();
@@ -322,16 +328,46 @@ FloatImage decodeFloatImageAtArmsLength(const fs::path& file)
     return image;
 }
 
-Mesh decodeMeshAtArmsLength(const fs::path& file)
+std::uint64_t meshDecoderMemory(std::uint64_t fileBytes, std::uint64_t physicalBytes)
 {
-    if (!childDecoderEnabled()) return makeNamedMesh(file.string());  // loaded and fitted, as the child does
-    return decodeMeshInChild(decoderSetting().executable, file, DecoderLimits{}, misbehaviourFromEnvironment());
+    const std::uint64_t floor = std::uint64_t(256) << 20;
+    const std::uint64_t wanted = fileBytes > (std::uint64_t(1) << 58) ? ~std::uint64_t(0) : fileBytes * 32;
+    return std::max(floor, std::min(wanted, physicalBytes / 2));
 }
 
-Mesh loadNamedMeshAtArmsLength(const std::string& nameOrPath)
+namespace {
+
+// A model's size for its memory budget: the file's, and for a .gltf the files beside it
+// too, where its buffers are (a few thousand looked at, at most).
+std::uint64_t modelBytes(const fs::path& file)
+{
+    std::error_code error;
+    std::uint64_t bytes = fs::file_size(file, error);
+    if (error) return 0;  // the child says what is wrong with it
+    if (file.extension() != ".gltf") return bytes;
+    int looked = 0;
+    for (fs::directory_iterator entry(file.parent_path(), error), end; !error && entry != end && ++looked < 4096;
+         entry.increment(error))
+        if (entry->path() != file && entry->is_regular_file(error)) bytes += entry->file_size(error);
+    return bytes;
+}
+
+}  // namespace
+
+Mesh decodeMeshAtArmsLength(const fs::path& file, const std::atomic<bool>* abandoned)
+{
+    if (!childDecoderEnabled()) return makeNamedMesh(file.string());  // loaded and fitted, as the child does
+    DecoderLimits limits;
+    const auto physical = std::uint64_t(sysconf(_SC_PHYS_PAGES)) * std::uint64_t(sysconf(_SC_PAGESIZE));
+    limits.addressSpaceBytes = meshDecoderMemory(modelBytes(file), physical);
+    return decodeMeshInChild(decoderSetting().executable, file, limits, misbehaviourFromEnvironment(), abandoned);
+}
+
+Mesh loadNamedMeshAtArmsLength(const std::string& nameOrPath, const std::atomic<bool>* abandoned)
 {
     if (isProceduralMesh(nameOrPath)) return makeNamedMesh(nameOrPath);
-    return loadMeshThroughCache(textureCacheFolder(), nameOrPath, decodeMeshAtArmsLength);  // app/mesh_cache.hpp
+    return loadMeshThroughCache(textureCacheFolder(), nameOrPath,  // app/mesh_cache.hpp
+                                [abandoned](const fs::path& file) { return decodeMeshAtArmsLength(file, abandoned); });
 }
 
 }  // namespace spheremap

@@ -6,6 +6,7 @@
 // bomb or library bug in it becomes one InputError naming the file.
 #pragma once
 
+#include <atomic>
 #include <filesystem>
 #include <string>
 
@@ -15,7 +16,8 @@
 namespace spheremap {
 
 struct DecoderLimits {
-    std::uint64_t addressSpaceBytes = std::uint64_t(3) << 30;  // the image module maps ~270 libraries
+    // What the decoding may map beyond the child's libraries (counted once they are in).
+    std::uint64_t addressSpaceBytes = std::uint64_t(5) << 29;  // 2.5 GiB: an 8k float panorama and its reduction
     int cpuSeconds = 20;  // for the decoding, counted once the child's libraries are loaded
     // A child that uses no CPU for wallSeconds is hung and stopped; one still working (starved
     // on a busy machine) is given up to wallWindows such windows in all.
@@ -40,23 +42,31 @@ bool childDecoderEnabled();
 class DecoderServer;
 DecoderServer& decoderServer();
 
+// The memory a model's decoder may use: 32 times its size (a .gltf's with the files beside
+// it, its buffers), at least 256 MiB and at most half the machine's memory. A small file
+// that claims or instances gigabytes is refused inside its budget, never left to the
+// kernel's OOM killer.
+std::uint64_t meshDecoderMemory(std::uint64_t fileBytes, std::uint64_t physicalBytes);
+
 // Decode in a child when enabled. Throw InputError naming the file on any failure.
 // $SPHEREMAP_DECODER_TEST (crash, spin, sleep, flood, escape, busy or slow-start; for tests only) makes the child
 // misbehave instead of decoding, to show what the show does then.
 Image decodeImageAtArmsLength(const std::filesystem::path& file);
 // Float RGB (app/convert.hpp's panoramas), the same way: loadFloatImage in the child.
 FloatImage decodeFloatImageAtArmsLength(const std::filesystem::path& file);
-// A model file decoded in a child when enabled (in this process otherwise); no cache.
-Mesh decodeMeshAtArmsLength(const std::filesystem::path& file);
+// A model file decoded in a child when enabled (in this process otherwise); no cache. Once
+// `abandoned` is set (a reload chose another model) the child is stopped and this throws.
+Mesh decodeMeshAtArmsLength(const std::filesystem::path& file, const std::atomic<bool>* abandoned = nullptr);
 // A built-in name (sphere, torus, torus-knot) is made here; a file comes from the mesh
 // cache (mesh_cache.hpp), or is decoded as above and stored there.
-Mesh loadNamedMeshAtArmsLength(const std::string& nameOrPath);
+Mesh loadNamedMeshAtArmsLength(const std::string& nameOrPath, const std::atomic<bool>* abandoned = nullptr);
 
 // The same with explicit executable, limits and misbehaviour (for tests).
 Image decodeImageInChild(const std::filesystem::path& executable, const std::filesystem::path& file,
                          const DecoderLimits& limits, Misbehaviour misbehaviour = Misbehaviour::None);
 Mesh decodeMeshInChild(const std::filesystem::path& executable, const std::filesystem::path& file,
-                       const DecoderLimits& limits, Misbehaviour misbehaviour = Misbehaviour::None);
+                       const DecoderLimits& limits, Misbehaviour misbehaviour = Misbehaviour::None,
+                       const std::atomic<bool>* abandoned = nullptr);
 
 // The child's side, `spheremap decode-child KIND FILE MISBEHAVIOUR AS_BYTES CPU_SECONDS
 // OUTPUT_BYTES` (KIND: image or mesh): applies the limits, decodes, writes the reply to

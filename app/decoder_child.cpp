@@ -1,9 +1,11 @@
 // The decoder child's side (decoder.hpp): limits, the seccomp filter, the misbehaviours
 // tests ask for, and the reply on stdout.
+
 #include "decoder.hpp"
 
 #include <chrono>
 #include <csignal>
+#include <cstdio>
 #include <cstring>
 #include <ctime>
 #include <string>
@@ -34,9 +36,6 @@ void applyLimits([[maybe_unused]] const DecoderLimits& limits, bool deathSignal)
         const rlimit value{soft, hard};
         setrlimit(resource, &value);
     };
-#ifndef SPHEREMAP_SANITIZE  // AddressSanitizer reserves terabytes of address space
-    limit(RLIMIT_AS, limits.addressSpaceBytes, limits.addressSpaceBytes);
-#endif
     limit(RLIMIT_FSIZE, 0, 0);  // no file may grow (pipes are not files)
     limit(RLIMIT_NOFILE, 64, 64);
     limit(RLIMIT_CORE, 0, 0);
@@ -55,6 +54,23 @@ void limitCpuFromNow(int seconds)
     const rlim_t spent = rlim_t(used.ru_utime.tv_sec + used.ru_stime.tv_sec) + 1;  // rounded up
     const rlimit value{spent + rlim_t(seconds), spent + rlim_t(seconds) + 1};
     setrlimit(RLIMIT_CPU, &value);
+}
+
+// The address-space limit: `bytes` more than this process has mapped now, once its
+// libraries are in (the image module's ~270 are ~0.4 GB of address space, none of it the
+// file's doing). A decoder that asks for more gets std::bad_alloc, reported as such.
+void limitAddressSpaceFromNow([[maybe_unused]] std::uint64_t bytes)
+{
+#ifndef SPHEREMAP_SANITIZE  // AddressSanitizer reserves terabytes of address space
+    unsigned long long pages = 0;
+    if (FILE* statm = std::fopen("/proc/self/statm", "r")) {
+        if (std::fscanf(statm, "%llu", &pages) != 1) pages = 0;
+        std::fclose(statm);
+    }
+    const rlim_t mapped = rlim_t(pages) * rlim_t(sysconf(_SC_PAGESIZE));
+    const rlimit value{mapped + bytes, mapped + bytes};
+    setrlimit(RLIMIT_AS, &value);
+#endif
 }
 
 // Works until this process has used `duration` more CPU time (however long that takes).
@@ -202,6 +218,7 @@ int decodeAsChild(int argc, char** argv, bool deathSignal)  // runDecoderChild w
         }
         if (misbehaviour == "slow-start") useCpu(std::chrono::milliseconds(2500));
         limitCpuFromNow(limits.cpuSeconds);
+        limitAddressSpaceFromNow(limits.addressSpaceBytes);
         if (misbehaviour == "slow-start") useCpu(std::chrono::milliseconds(500));  // within its limit of 2 s
         misbehave(misbehaviour, file, limits);
         if (kind == "image") {

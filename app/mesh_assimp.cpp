@@ -1,13 +1,15 @@
 // FBX, COLLADA, STL, PLY and 3DS through assimp, and Draco-compressed glTF (Debian's assimp
 // decodes KHR_draco_mesh_compression with libdraco; tinygltf refuses such files). Files are
 // opened only through our own IOSystem: read-only, inside the model's folder, size-capped.
-// The node tree is flattened by assimp (pre-transformed vertices); only triangles are kept.
+// The node tree is flattened by assimp (pre-transformed vertices) once what it would make
+// is counted and within the budget; only triangles are kept.
 // STL facets without a normal get a flat one (a smooth guess would round a CAD part's edges).
 #include <cmath>
 #include <cstring>
 #include <limits>
 #include <memory>
 #include <optional>
+#include <vector>
 
 #include <assimp/IOStream.hpp>
 #include <assimp/IOSystem.hpp>
@@ -157,6 +159,33 @@ void flatNormal(Mesh& mesh, std::uint32_t base, const std::uint32_t (&t)[3])
         if (corner->normal == glm::vec3(0.0f)) corner->normal = n / length;
 }
 
+// Refuses a scene whose flattening would be over the budget: each mesh counted as many
+// times as nodes name it (sums that saturate), the tree walked without recursion (a deep
+// one must not exhaust the stack), and at most kMaxNodes nodes (a cycle would be endless).
+void checkInstancedBudget(const aiScene& scene, const fs::path& path)
+{
+    constexpr std::size_t kMaxNodes = std::size_t(1) << 22;
+    const auto add = [](std::size_t& total, std::size_t more) {
+        total = more > std::numeric_limits<std::size_t>::max() - total ? std::numeric_limits<std::size_t>::max() : total + more;
+    };
+    std::size_t vertices = 0, triangles = 0, visited = 0;
+    std::vector<const aiNode*> pending;
+    if (scene.mRootNode) pending.push_back(scene.mRootNode);
+    while (!pending.empty()) {
+        if (++visited + pending.size() > kMaxNodes)
+            fail(path, "has over " + std::to_string(kMaxNodes) + " nodes, or nodes that contain themselves", kFix);
+        const aiNode* node = pending.back();
+        pending.pop_back();
+        for (unsigned i = 0; i < node->mNumMeshes; ++i) {
+            if (node->mMeshes[i] >= scene.mNumMeshes) continue;  // ValidateDataStructure refuses these
+            add(vertices, scene.mMeshes[node->mMeshes[i]]->mNumVertices);
+            add(triangles, scene.mMeshes[node->mMeshes[i]]->mNumFaces);
+        }
+        for (unsigned i = 0; i < node->mNumChildren; ++i) pending.push_back(node->mChildren[i]);
+    }
+    checkBudget(path, vertices, triangles);
+}
+
 }  // namespace
 
 bool readByAssimp(const std::string& extension)
@@ -174,18 +203,30 @@ Mesh readAssimp(std::string bytes, const fs::path& path)
     auto* files = new ConfinedFiles(path, std::move(bytes));
     importer.SetIOHandler(files);  // the importer owns it
     importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
-    const unsigned steps = aiProcess_Triangulate | aiProcess_SortByPType | aiProcess_PreTransformVertices |
-                           aiProcess_ValidateDataStructure;
+    // Flattening (PreTransformVertices) copies a mesh once for each node that instances it:
+    // a small file can name one mesh thousands of times. So it comes after the count.
+    const unsigned steps = aiProcess_Triangulate | aiProcess_SortByPType | aiProcess_ValidateDataStructure;
     const aiScene* scene = nullptr;
+    const auto importerFailed = [&](std::string reason) {
+        if (reason.find("bad_alloc") != std::string::npos) throw std::bad_alloc();  // the decoder's memory message
+        fail(path, oneLine(std::move(reason)), kFix);
+    };
     try {
         scene = importer.ReadFile(fs::absolute(path).lexically_normal().string(), steps);
+        if (!files->refused.empty())
+            fail(path, "refers to '" + files->refused + "', outside the model's folder",
+                 "keep its textures and parts beside it and name them without .. or a leading /");
+        if (!scene) importerFailed(importer.GetErrorString());
+        checkInstancedBudget(*scene, path);
+        scene = importer.ApplyPostProcessing(aiProcess_PreTransformVertices);
+    } catch (const InputError&) {
+        throw;
+    } catch (const std::bad_alloc&) {
+        throw;
     } catch (const std::exception& e) {
-        fail(path, oneLine(e.what()), kFix);
+        importerFailed(e.what());
     }
-    if (!files->refused.empty())
-        fail(path, "refers to '" + files->refused + "', outside the model's folder",
-             "keep its textures and parts beside it and name them without .. or a leading /");
-    if (!scene) fail(path, oneLine(importer.GetErrorString()), kFix);
+    if (!scene) importerFailed(importer.GetErrorString());
 
     aiMatrix4x4 axes;  // identity: assimp's COLLADA, 3DS and glTF readers turn the scene y-up
     if (ext == ".fbx") axes = fbxAxes(*scene);

@@ -177,13 +177,15 @@ StageStart beginStage(const Settings& settings, int startEnvironment)
 
 std::unique_ptr<BackgroundJob<StageStart::MeshLoad>> beginMeshLoad(const std::string& nameOrPath)
 {
-    return std::make_unique<BackgroundJob<StageStart::MeshLoad>>([nameOrPath] {
+    // Abandoned when a reload replaces this job: its decoder is stopped, not left to finish.
+    using Work = std::function<StageStart::MeshLoad(const std::atomic<bool>&)>;
+    return std::make_unique<BackgroundJob<StageStart::MeshLoad>>(Work([nameOrPath](const std::atomic<bool>& abandoned) {
         try {
-            return StageStart::MeshLoad{loadNamedMeshAtArmsLength(nameOrPath), {}};
+            return StageStart::MeshLoad{loadNamedMeshAtArmsLength(nameOrPath, &abandoned), {}};
         } catch (const InputError& e) {
             return StageStart::MeshLoad{makeNamedMesh("torus-knot"), e.what()};
         }
-    });
+    }));
 }
 
 Stage::Stage(const GlApi& gl, const Settings& settings, const Warn& warn, StageStart start, Arrival arrival)

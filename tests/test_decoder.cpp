@@ -2,11 +2,15 @@
 // request (crash, CPU spin, sleep past the wall clock, flood of output). Each ends in one
 // InputError naming the file, and the process that asked survives; through the binary,
 // the show goes on with the built-in picture.
+#include <atomic>
 #include <chrono>
 #include <cstdlib>
 #include <fstream>
+#include <functional>
 #include <sstream>
+#include <thread>
 
+#include "background_job.hpp"
 #include "decoder.hpp"
 #include "headless.hpp"
 #include "run_binary.hpp"
@@ -79,6 +83,86 @@ TEST_F(ChildDecoder, DecodesTheSameMeshAsThisProcess)
     ASSERT_EQ(there.indices, here.indices);
     EXPECT_EQ(there.closed, here.closed);
     for (std::size_t i = 0; i < here.vertices.size(); ++i) EXPECT_EQ(there.vertices[i].position, here.vertices[i].position);
+}
+
+#ifndef SPHEREMAP_SANITIZE  // the sanitizers reserve terabytes: the child has no address-space limit there
+// The child's memory limit counts what the decoding maps, beyond its libraries (the image
+// module's alone are ~0.4 GB): a tetrahedron decodes in 16 MB, a 300k-triangle grid does
+// not, and says so in one line naming the file and the limit.
+TEST_F(ChildDecoder, TheMemoryLimitCountsTheDecodingNotTheLibraries)
+{
+    DecoderLimits tight;
+    tight.addressSpaceBytes = std::uint64_t(16) << 20;
+    EXPECT_EQ(decodeMeshInChild(SPHEREMAP_BINARY, dir / "tetra.obj", tight).indices.size(), 12u);
+    {
+        std::ofstream grid(dir / "grid.obj");
+        constexpr int side = 400;
+        for (int y = 0; y < side; ++y)
+            for (int x = 0; x < side; ++x) grid << "v " << x << " " << y << " " << (x * y % 7) << "\n";
+        for (int y = 0; y + 1 < side; ++y)
+            for (int x = 0; x + 1 < side; ++x) {
+                const int a = y * side + x + 1;
+                grid << "f " << a << " " << a + 1 << " " << a + side << "\nf " << a + 1 << " " << a + side + 1 << " " << a + side << "\n";
+            }
+    }
+    try {
+        decodeMeshInChild(SPHEREMAP_BINARY, dir / "grid.obj", tight);
+        FAIL() << "decoded in 16 MB";
+    } catch (const InputError& e) {
+        const std::string what = e.what();
+        EXPECT_NE(what.find((dir / "grid.obj").string() + ": needs more memory than the decoder may use (16 MB)"),
+                  std::string::npos) << what;
+        EXPECT_EQ(what.find('\n'), std::string::npos) << what;
+    }
+    EXPECT_EQ(decodeMeshInChild(SPHEREMAP_BINARY, dir / "grid.obj", DecoderLimits{}).indices.size(), 399u * 399 * 6);
+}
+#endif
+
+// A model's decoder may use 32 times its file's size, at least 256 MiB, at most half the
+// machine's memory.
+TEST(MeshDecoderMemory, ScalesWithTheFileWithinTheMachine)
+{
+    constexpr std::uint64_t MiB = std::uint64_t(1) << 20, GiB = std::uint64_t(1) << 30;
+    EXPECT_EQ(meshDecoderMemory(0, 8 * GiB), 256 * MiB);
+    EXPECT_EQ(meshDecoderMemory(3 * MiB, 8 * GiB), 256 * MiB);
+    EXPECT_EQ(meshDecoderMemory(10 * MiB, 8 * GiB), 320 * MiB);
+    EXPECT_EQ(meshDecoderMemory(100 * MiB, 1 * GiB), 512 * MiB);  // a 1 GB board
+    EXPECT_EQ(meshDecoderMemory(~std::uint64_t(0), 8 * GiB), 4 * GiB);
+    EXPECT_EQ(meshDecoderMemory(10 * MiB, 256 * MiB), 256 * MiB);  // never under the floor
+}
+
+// A model decode that a reload abandoned is stopped at once, its child killed, instead of
+// finishing for nobody (a burst of reloads left four decoders running, 857 MB).
+TEST_F(ChildDecoder, AnAbandonedDecodeStopsItsChild)
+{
+    std::atomic<bool> abandoned{false};
+    std::thread reload([&] {
+        std::this_thread::sleep_for(std::chrono::milliseconds(300));
+        abandoned = true;
+    });
+    const auto start = std::chrono::steady_clock::now();
+    std::string what = "(no error)";
+    try {
+        decodeMeshInChild(SPHEREMAP_BINARY, dir / "tetra.obj", DecoderLimits{}, Misbehaviour::Sleep, &abandoned);
+    } catch (const InputError& e) {
+        what = e.what();
+    }
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    reload.join();
+    EXPECT_NE(what.find("tetra.obj: no longer wanted"), std::string::npos) << what;
+    EXPECT_LT(seconds, 10.0) << "the sleeping child was waited for (its window is 30 s)";
+    // Its owner gone, a background job's work sees the flag.
+    std::atomic<bool> seen{false};
+    {
+        using Work = std::function<int(const std::atomic<bool>&)>;
+        BackgroundJob<int> job(Work([&](const std::atomic<bool>& gone) {
+            while (!gone) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+            seen = true;
+            return 0;
+        }));
+    }
+    for (int i = 0; i < 400 && !seen; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    EXPECT_TRUE(seen);
 }
 
 TEST_F(ChildDecoder, ABadFileIsTheDecodersOwnOneLine)

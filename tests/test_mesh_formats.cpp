@@ -2,6 +2,8 @@
 // files without a scene, glTF 1.0 named as such) and the formats read through assimp.
 #include <gtest/gtest.h>
 
+#include <sys/resource.h>
+
 #include <cstdlib>
 #include <fstream>
 #include <random>
@@ -275,6 +277,42 @@ TEST_F(MeshFormats, DeclaredSizesOverTheBudgetAreRefusedBeforeDecoding)
     const std::string ply = errorOf(write("huge.ply", "ply\nformat ascii 1.0\nelement vertex 90000000\nproperty float x\n"
                                                       "property float y\nproperty float z\nend_header\n0 0 0\n"));
     EXPECT_NE(ply.find("huge.ply: has 90000000 vertices, over the limit"), std::string::npos) << ply;
+}
+
+// COLLADA: one mesh of `triangles` triangles, placed by `instances` nodes.
+std::string instancedCollada(int triangles, int instances)
+{
+    std::string indices;
+    for (int t = 0; t < triangles; ++t) indices += "0 1 2 ";
+    std::string nodes;
+    for (int n = 0; n < instances; ++n)
+        nodes += "<node id=\"n" + std::to_string(n) + "\"><instance_geometry url=\"#g\"/></node>";
+    return R"(<?xml version="1.0"?><COLLADA xmlns="http://www.collada.org/2005/11/COLLADASchema" version="1.4.1">
+<library_geometries><geometry id="g"><mesh>
+<source id="p"><float_array id="pa" count="9">0 0 0 1 0 0 0 1 0</float_array>
+<technique_common><accessor source="#pa" count="3" stride="3"><param name="X" type="float"/><param name="Y" type="float"/>
+<param name="Z" type="float"/></accessor></technique_common></source>
+<vertices id="v"><input semantic="POSITION" source="#p"/></vertices>
+<triangles count=")" + std::to_string(triangles) + R"("><input semantic="VERTEX" source="#v" offset="0"/><p>)" + indices +
+           R"(</p></triangles></mesh></geometry></library_geometries>
+<library_visual_scenes><visual_scene id="s">)" + nodes + R"(</visual_scene></library_visual_scenes>
+<scene><instance_visual_scene url="#s"/></scene></COLLADA>)";
+}
+
+// A small file that places one mesh many times is counted as the flattened scene it would
+// make, and refused before it is made (400 copies of a 100k-triangle mesh took 2.7 GB).
+TEST_F(MeshFormats, InstancesAreCountedBeforeTheyArePlaced)
+{
+    const Mesh twice = loadMesh(write("twice.dae", instancedCollada(1000, 2)));
+    EXPECT_EQ(twice.indices.size(), 2u * 1000 * 3);
+    const fs::path manyFile = write("many.dae", instancedCollada(20'000, 400));
+    rusage before{}, after{};
+    getrusage(RUSAGE_SELF, &before);
+    const std::string many = errorOf(manyFile);
+    getrusage(RUSAGE_SELF, &after);
+    EXPECT_NE(many.find("many.dae: has 24000000 vertices, over the limit"), std::string::npos) << many;
+    // Flattened first, the 24 million vertices took gigabytes before the count refused them.
+    EXPECT_LT(after.ru_maxrss - before.ru_maxrss, 256 * 1024) << "peak RSS grew by " << (after.ru_maxrss - before.ru_maxrss) << " KB";
 }
 
 TEST_F(MeshFormats, PlyLoadsItsFaces)
