@@ -90,11 +90,13 @@ private:
     {
         const fs::path p = (folder_ / name).lexically_normal();  // a relative name is the folder's
         const auto [end, _] = std::mismatch(folder_.begin(), folder_.end(), p.begin(), p.end());
-        if (end != folder_.end()) {
+        if (p == model_) return p;  // the model itself, read already
+        const auto resolved = end == folder_.end() ? resolveInside(folder_, p.lexically_relative(folder_)) : std::nullopt;
+        if (!resolved) {
             if (refused.empty()) refused = name;
             return std::nullopt;
         }
-        return p;
+        return resolved;
     }
 
     fs::path model_, folder_;

@@ -4,6 +4,7 @@
 
 #include <cstddef>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <string_view>
 
@@ -26,6 +27,13 @@ constexpr const char* kFix = "fix or re-export the mesh";
 
 // Refuses a mesh over the vertex or triangle budget, saying how to reduce it.
 void checkBudget(const std::filesystem::path& path, std::size_t vertices, std::size_t triangles);
+
+// `name`, relative to `folder`, as the file it really is, if that still lies inside `folder`
+// once every link on the way is followed (a link beside a model must not reach out of its
+// folder; `..` and absolute names are refused before this). Empty: it lies outside. The
+// decoder child cannot use openat2's RESOLVE_BENEATH (its filter refuses openat2, whose
+// flags a seccomp filter cannot read), so the links are resolved here and then checked.
+std::optional<std::filesystem::path> resolveInside(const std::filesystem::path& folder, const std::filesystem::path& name);
 
 // The whole of a regular file of at most `limit` bytes; the error names the reason
 // (missing, permission, not a regular file, too big, read error).

@@ -41,20 +41,32 @@ bool confinedExists(const std::string& candidate, void* user)
     if (candidate.rfind(confinement.folder, 0) != 0) return false;  // never the working folder
     const std::string uri = candidate.substr(confinement.folder.size());
     const fs::path relative = fs::path(uri).lexically_normal();
-    if (uri.empty() || uri.front() == '/' || (!relative.empty() && *relative.begin() == "..")) {
+    const auto resolved = uri.empty() || uri.front() == '/' || (!relative.empty() && *relative.begin() == "..")
+                              ? std::nullopt
+                              : resolveInside(confinement.folder, relative);
+    if (!resolved) {
         if (confinement.refused.empty()) confinement.refused = uri;
         return false;
     }
     struct stat info {};
-    return stat(candidate.c_str(), &info) == 0;
+    return stat(resolved->c_str(), &info) == 0;
 }
 
 std::string unexpanded(const std::string& path, void*) { return path; }  // no ~ or $VAR expansion
 
-bool confinedRead(std::vector<unsigned char>* out, std::string* error, const std::string& path, void*)
+bool confinedRead(std::vector<unsigned char>* out, std::string* error, const std::string& path, void* user)
 {
+    const auto& confinement = *static_cast<Confinement*>(user);
+    // Resolved again: a link may have been put in its place since confinedExists looked.
+    const auto resolved = path.rfind(confinement.folder, 0) == 0
+                              ? resolveInside(confinement.folder, path.substr(confinement.folder.size()))
+                              : std::nullopt;
+    if (!resolved) {
+        *error = path + ": outside the model's folder";
+        return false;
+    }
     try {
-        const std::string bytes = readFileCapped(path, kMaxFileBytes, "file");
+        const std::string bytes = readFileCapped(*resolved, kMaxFileBytes, "file");
         out->assign(bytes.begin(), bytes.end());
         return true;
     } catch (const InputError& e) {

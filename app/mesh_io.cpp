@@ -49,6 +49,18 @@ struct FileDescriptor {
 
 }  // namespace
 
+std::optional<fs::path> resolveInside(const fs::path& folder, const fs::path& name)
+{
+    std::error_code error;
+    const fs::path base = fs::canonical(folder, error);
+    if (error) return std::nullopt;
+    const fs::path target = fs::weakly_canonical(base / name, error);  // a missing file: said when it is read
+    if (error) return std::nullopt;
+    const auto [end, unused] = std::mismatch(base.begin(), base.end(), target.begin(), target.end());
+    if (end != base.end()) return std::nullopt;
+    return target;
+}
+
 std::string readFileCapped(const fs::path& path, std::size_t limit, const char* what)
 {
     // Non-blocking open: a FIFO in place of the file must not hang the start.

@@ -266,6 +266,13 @@ TEST_F(HostileMesh, GltfUrisAreConfinedToTheModelsFolder)
     expectRefused(write("encoded.gltf", gltf.json()), refused);
     gltf.uri = (root / "outside.bin").string();
     expectRefused(write("absolute.gltf", gltf.json()), refused);
+    // A link beside the model is followed only while it stays inside the folder.
+    fs::create_symlink(root / "outside.bin", dir / "link-out.bin");
+    fs::create_symlink(dir / "inside.bin", dir / "link-in.bin");
+    gltf.uri = "link-in.bin";
+    EXPECT_EQ(refusal(write("link-in.gltf", gltf.json())), "");
+    gltf.uri = "link-out.bin";
+    expectRefused(write("link-out.gltf", gltf.json()), "refers to 'link-out.bin', " + refused);
     gltf.uri = dataUri(tetrahedron());
     gltf.extra = R"(, "images": [{"uri": "../outside.png"}])";
     expectRefused(write("image.gltf", gltf.json()), "refers to '../outside.png'");
