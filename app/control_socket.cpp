@@ -38,13 +38,28 @@ void sendAndForget(int fd, const std::string& line)
     [[maybe_unused]] const auto sent = send(fd, text.data(), text.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
 }
 
+// 10000 ms -> "10", 1500 ms -> "1.5".
+std::string secondsText(std::chrono::milliseconds duration)
+{
+    const auto ms = duration.count();
+    std::string text = std::to_string(ms / 1000);
+    if (ms % 1000 != 0) {
+        std::string fraction = std::to_string(1000 + ms % 1000).substr(1);
+        fraction.erase(fraction.find_last_not_of('0') + 1);
+        text += "." + fraction;
+    }
+    return text;
+}
+
 }  // namespace
 
 struct ControlSocket::Client {
     explicit Client(int fd) : fd(fd) {}
     Fd fd;
     std::string in, out;
-    Clock::time_point lastHeard = Clock::now();
+    // When the line being read began: the connection, then each reply. Not moved by
+    // the bytes of the line itself (see Limits::lineDeadline).
+    Clock::time_point lineBegan = Clock::now();
     bool closeAfterReply = false;  // after an oversized line or the peer's end
 };
 
@@ -139,11 +154,11 @@ void ControlSocket::receive(Client& client)
     char buffer[4096];
     const ssize_t n = recv(client.fd.get(), buffer, sizeof buffer, MSG_DONTWAIT);
     if (n < 0 && (errno == EAGAIN || errno == EINTR)) return;
-    client.lastHeard = Clock::now();
     if (n <= 0) {  // the peer's end (or an error): answer a half-written line, then close
         if (!client.in.empty()) client.out += "error incomplete line (end each command with a newline)\n";
         client.in.clear();
         client.closeAfterReply = true;
+        client.lineBegan = Clock::now();  // a deadline for the peer to read that reply
         return;
     }
     client.in.append(buffer, std::size_t(n));
@@ -154,10 +169,12 @@ void ControlSocket::receive(Client& client)
         client.out += (handler_ ? handler_(line) : std::string("error not ready")) + "\n";
     }
     client.in.erase(0, start);
+    if (start > 0) client.lineBegan = Clock::now();  // answered: the next line begins now
     if (!client.closeAfterReply && client.in.size() > limits_.lineBytes) {
         client.out += "error line too long (at most " + std::to_string(limits_.lineBytes) + " bytes)\n";
         client.in.clear();
         client.closeAfterReply = true;
+        client.lineBegan = Clock::now();
     }
 }
 
@@ -195,15 +212,20 @@ std::optional<ControlSocket::Clock::time_point> ControlSocket::nextDeadline() co
 {
     std::optional<Clock::time_point> next;
     for (const auto& client : clients_)
-        if (!next || client->lastHeard + limits_.idle < *next) next = client->lastHeard + limits_.idle;
+        if (const auto due = client->lineBegan + limits_.lineDeadline; !next || due < *next) next = due;
     return next;
 }
 
 void ControlSocket::handleDeadline(Clock::time_point now)
 {
     std::erase_if(clients_, [&](const auto& client) {
-        if (now < client->lastHeard + limits_.idle) return false;
-        sendAndForget(client->fd.get(), "error idle too long; closing");
+        if (now < client->lineBegan + limits_.lineDeadline) return false;
+        // After the replies still queued, so a reply the peer has half read stays whole;
+        // one try, no waiting: what it has not made room for is lost with the connection.
+        // A client already closing (its last reply unread all this time) gets no more.
+        if (!client->closeAfterReply)
+            client->out += "error timeout: no complete line within " + secondsText(limits_.lineDeadline) + " s; closing\n";
+        flush(*client);
         return true;
     });
 }

@@ -1,7 +1,7 @@
 // The control socket's server side: a Unix stream socket (mode 0660), the peers it lets
 // in (same uid, root, or the socket's group, checked with SO_PEERCRED), and the bounds
 // that keep a bad client from stalling the show: a line length limit, a client limit,
-// an idle timeout and a cap on unread replies. Everything is non-blocking; the loop
+// a deadline for each line and a cap on unread replies. Everything is non-blocking; the loop
 // polls pollFds() with its other sources and passes each complete line to the handler.
 #pragma once
 
@@ -28,7 +28,13 @@ public:
     struct Limits {
         std::size_t lineBytes = 512;
         std::size_t clients = 8;
-        std::chrono::milliseconds idle{10000};
+        // A line must be whole this long after it began: the connection, or the reply to
+        // the line before. Bytes of it arriving do not extend it: a client that trickles
+        // a byte every few seconds would otherwise hold its slot for lineBytes times that
+        // (34 minutes at 4 s a byte), and a few of them keep everyone else out. It is the
+        // idle timeout as well: a silent client's line has begun and is not whole either,
+        // so one deadline, one timer per client, covers both.
+        std::chrono::milliseconds lineDeadline{10000};
         std::size_t unreadReplyBytes = 64 * 1024;  // a client that sends and never reads is dropped
     };
 
@@ -46,7 +52,8 @@ public:
 
     std::vector<pollfd> pollFds() const;
     void handle(const pollfd& ready);
-    // The next idle timeout; handleDeadline() closes the clients past theirs.
+    // The nearest line deadline; handleDeadline() closes the clients past theirs (with
+    // `error timeout: ...`). Steady time, as the loop's other timers.
     std::optional<Clock::time_point> nextDeadline() const;
     void handleDeadline(Clock::time_point now);
 

@@ -1,6 +1,7 @@
 // The control socket through the real loop: every command with its reply and its effect
 // on the show, the status JSON, the access check with a second uid, the bounds
-// (oversized line, many clients, half-written lines, idle clients, a flood), display
+// (oversized line, many clients, half-written lines, idle clients, clients that trickle
+// bytes and never end a line, a flood), display
 // power (off: no frames; on: a frame at once), the schedule with a fake wall clock, and
 // a still show that draws nothing and costs next to no CPU.
 #include <atomic>
@@ -12,6 +13,7 @@
 #include <cstring>
 #include <functional>
 #include <map>
+#include <optional>
 #include <thread>
 
 #include <grp.h>
@@ -267,7 +269,7 @@ TEST(Control, BoundsKeepBadClientsFromTheShow)
     ControlSocket::Limits limits;
     limits.lineBytes = 64;
     limits.clients = 3;
-    limits.idle = 300ms;
+    limits.lineDeadline = 300ms;
     limits.unreadReplyBytes = 4096;
     std::string oversized, busy, halfThenWhole, halfAtEnd, idle;
     bool oversizedClosed = false, idleClosed = false, othersServed = false;
@@ -311,20 +313,80 @@ TEST(Control, BoundsKeepBadClientsFromTheShow)
     EXPECT_TRUE(othersServed);
     EXPECT_EQ(halfThenWhole.rfind("ok {", 0), 0u) << halfThenWhole;
     EXPECT_EQ(halfAtEnd, "error incomplete line (end each command with a newline)");
-    EXPECT_EQ(idle, "error idle too long; closing");
+    EXPECT_EQ(idle, "error timeout: no complete line within 0.3 s; closing");
     EXPECT_TRUE(idleClosed);
 }
 
+// Slow clients cannot hold the slots: a line must be whole within its deadline, counted
+// from when it began (the connection, or the reply to the line before), and bytes that
+// trickle in do not extend it. Every slot taken by a client that sends a byte every tenth
+// of the deadline, or nothing at all, is freed at the deadline (the timeout line, then the
+// end), while a client that sends whole commands more often than that stays; then a
+// newcomer is served instead of being told the show is busy.
+TEST(Control, ClientsThatTrickleBytesLoseTheirSlotAtTheLineDeadline)
+{
+    Kiosk kiosk;
+    REQUIRE_KIOSK(kiosk);
+    ControlSocket::Limits limits;
+    limits.clients = 5;
+    limits.lineDeadline = 1500ms;
+    const std::string timeout = "error timeout: no complete line within 1.5 s; closing";
+    std::string busy, newcomer;
+    std::vector<std::string> slowLines, slowEnds, steadyReplies;
+    std::vector<std::chrono::steady_clock::duration> slowHeld;
+    bool allFreed = false, steadyStillServed = false;
+    kiosk.run(20.0, {}, limits, [&] {
+        const auto began = std::chrono::steady_clock::now();
+        std::vector<std::unique_ptr<Client>> slow;  // 3 tricklers, then one that says nothing
+        for (int i = 0; i < 4; ++i) slow.push_back(std::make_unique<Client>(kiosk.socketPath));
+        Client steady(kiosk.socketPath);
+        busy = Client(kiosk.socketPath).line();  // accepted in order: after the five
+        std::vector<std::optional<std::chrono::steady_clock::duration>> hungUp(slow.size());
+        auto lastCommand = std::chrono::steady_clock::now() - 1h;
+        // 15 s at the most: ten times the deadline; without one a trickler stays for ever.
+        while (!allFreed && std::chrono::steady_clock::now() - began < 15s) {
+            allFreed = true;
+            for (std::size_t i = 0; i < slow.size(); ++i) {
+                if (!hungUp[i] && slow[i]->hungUp(0ms)) hungUp[i] = std::chrono::steady_clock::now() - began;
+                if (!hungUp[i] && i < 3) slow[i]->send("x");  // never a newline
+                allFreed = allFreed && hungUp[i];
+            }
+            if (std::chrono::steady_clock::now() - lastCommand >= 400ms) {
+                lastCommand = std::chrono::steady_clock::now();
+                steadyReplies.push_back(steady.ask("status"));
+            }
+            std::this_thread::sleep_for(150ms);
+        }
+        for (std::size_t i = 0; i < slow.size(); ++i) {
+            slowLines.push_back(hungUp[i] ? slow[i]->line() : "<still connected>");
+            slowEnds.push_back(hungUp[i] ? slow[i]->line() : "<still connected>");
+            if (hungUp[i]) slowHeld.push_back(*hungUp[i]);
+        }
+        steadyStillServed = steady.ask("status").rfind("ok {", 0) == 0;
+        newcomer = Client(kiosk.socketPath).ask("status");
+    });
+    EXPECT_EQ(busy, "error busy: 5 clients connected already; try again");
+    EXPECT_TRUE(allFreed) << "slow clients still held their slots after 15 s";
+    EXPECT_EQ(slowLines, std::vector<std::string>(4, timeout));
+    EXPECT_EQ(slowEnds, std::vector<std::string>(4, ""));  // closed after that line
+    for (const auto held : slowHeld) EXPECT_GE(held, limits.lineDeadline);  // and not before the deadline
+    // Whole commands, each within its deadline, for longer than one deadline in all.
+    EXPECT_GE(steadyReplies.size(), 2u);
+    for (const std::string& reply : steadyReplies) EXPECT_EQ(reply.rfind("ok {", 0), 0u) << reply;
+    EXPECT_TRUE(steadyStillServed);
+    EXPECT_EQ(newcomer.rfind("ok {", 0), 0u) << newcomer;
+}
+
 // A client that sends commands and never reads the replies is dropped once its unread
-// replies pass the bound, and the show goes on. (A long idle limit here: a client thread
+// replies pass the bound, and the show goes on. (A long line deadline here: a client thread
 // held off the CPU between connecting and sending, on a loaded machine, would otherwise be
-// closed as idle first.)
+// closed for its deadline first.)
 TEST(Control, AClientThatNeverReadsIsDropped)
 {
     Kiosk kiosk;
     REQUIRE_KIOSK(kiosk);
     ControlSocket::Limits limits;
-    limits.idle = 30s;
+    limits.lineDeadline = 30s;
     limits.unreadReplyBytes = 4096;
     bool floodHungUp = false;
     long framesBefore = 0, framesAfter = 0;
@@ -441,7 +503,7 @@ TEST(Control, AStillShowDrawsNothingAndTheFirstActionShowsAtOnce)
             return double(r.ru_utime.tv_sec + r.ru_stime.tv_sec) + 1e-6 * double(r.ru_utime.tv_usec + r.ru_stime.tv_usec);
         };
         cpuSeconds = cpu(after) - cpu(before);
-        Client client(kiosk.socketPath);  // now: an idle connection would be closed after 10 s
+        Client client(kiosk.socketPath);  // now: a connection with no whole line is closed after 10 s
         const auto asked = std::chrono::steady_clock::now();
         client.ask("next");  // answered in the iteration that applies it, before its frame is drawn
         replyMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - asked).count();
