@@ -44,10 +44,10 @@ void Screenshots::write(Image pixels)
 
 void Screenshots::startWriting()
 {
-    auto [path, pixels] = std::move(queued_.front());
+    auto next = std::move(queued_.front());
     queued_.pop_front();
-    writingPath_ = path;
-    writing_ = std::make_unique<BackgroundJob<bool>>([path, pixels = std::move(pixels)] {
+    writingPath_ = next.first;
+    writing_ = std::make_unique<BackgroundJob<bool>>([path = next.first, pixels = std::move(next.second)] {
         writeImage(path, pixels, {.replace = false, .sync = true});
         return true;
     });

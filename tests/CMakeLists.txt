@@ -89,6 +89,8 @@ add_dependencies(test_run_notify spheremap)
 add_test(NAME packaging_unit COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/packaging/unit_test.sh ${CMAKE_SOURCE_DIR})
 # Label packaging: it checks the unit with the host's systemd, which a build root lacks.
 set_tests_properties(packaging_unit PROPERTIES LABELS packaging SKIP_RETURN_CODE 77)
+add_test(NAME packaging_postrm COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/packaging/postrm_test.sh ${CMAKE_SOURCE_DIR})
+set_tests_properties(packaging_postrm PROPERTIES LABELS unit)
 
 # The binary copied out of its build tree, with its image module missing, broken or in
 # its installed place (relative to the binary, as GNUInstallDirs lays it out).
