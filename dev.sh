@@ -1,7 +1,9 @@
 #!/bin/sh
 # The project's commands, each doing its own set-up on Debian 12:
-#   ./dev.sh run      install packages, build, run the main job (headless with no display)
-#   ./dev.sh test     install packages, build, run the whole test suite
+#   ./dev.sh run      install what building and running need, build, run the main job
+#                     (headless with no display)
+#   ./dev.sh test     install that and the test tools (QEMU, clang, ...), build, run the
+#                     whole test suite
 #   ./dev.sh sanitize the test suite built with AddressSanitizer + UBSan
 #   ./dev.sh bench    the benchmark at 1920x1080
 #   ./dev.sh fuzz [S] each fuzz target for S seconds (default 60), clang + ASan + UBSan
@@ -18,8 +20,8 @@ command="${1:-run}"
 
 jobs=$(nproc 2>/dev/null || echo 2)
 
-setup() {
-    if [ "${SPHEREMAP_SKIP_DEPS:-0}" != 1 ]; then scripts/install-deps; fi
+setup() {  # setup [--test]: the packages to build and run, and with --test those to test
+    if [ "${SPHEREMAP_SKIP_DEPS:-0}" != 1 ]; then scripts/install-deps "$@"; fi
 }
 
 build() {  # build DIR [cmake args...]
@@ -34,16 +36,16 @@ build() {  # build DIR [cmake args...]
 case "$command" in
 run)
     setup
-    build build
+    build build -DBUILD_TESTING=OFF
     exec build/spheremap run "$@"
     ;;
 test)
-    setup
-    build build
+    setup --test
+    build build -DBUILD_TESTING=ON
     exec ctest --test-dir build --output-on-failure -j "$jobs" "$@"
     ;;
 sanitize)
-    setup
+    setup --test
     build build-asan -DSPHEREMAP_SANITIZE=ON -DCMAKE_BUILD_TYPE=Debug
     top=$(pwd)
     . scripts/sanitizer-env
@@ -56,7 +58,7 @@ bench)
     exec build/spheremap bench "$@"
     ;;
 fuzz)
-    setup
+    setup --test
     exec scripts/fuzz "$@"
     ;;
 bake)
@@ -71,7 +73,7 @@ trixie)
     exec scripts/trixie-root "$@"
     ;;
 roots)
-    setup
+    setup --test
     exec scripts/make-roots
     ;;
 package)
