@@ -303,7 +303,7 @@ std::unique_ptr<Display> openKmsDisplay(const KmsSettings& settings, const Warn&
             for (auto& card : readAllCards(problems)) cards.push_back(std::move(card.card));
             return cards;
         };
-        spheremap::waitForCard(probe, {hotplug.fd(), [&] { hotplug.receive(); }}, notifier, say);
+        spheremap::waitForCard(probe, {hotplug.fd(), [&] { hotplug.receive(); }}, notifier, say, settings.card);
     }
     return std::make_unique<KmsDisplay>(settings, note);
 }

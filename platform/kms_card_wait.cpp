@@ -7,28 +7,33 @@
 
 #include <poll.h>
 
+#include "kms_select.hpp"
 #include "waiting_timer.hpp"
 
 namespace spheremap {
 
-bool hasDisplayCard(const std::vector<KmsCard>& cards)
+bool hasDisplayCard(const std::vector<KmsCard>& cards, const std::string& wanted)
 {
-    return std::any_of(cards.begin(), cards.end(), [](const KmsCard& card) { return !card.connectors.empty(); });
+    return std::any_of(cards.begin(), cards.end(),
+                       [&](const KmsCard& card) { return !card.connectors.empty() && cardMatches(card, wanted); });
 }
 
 int waitForCard(const CardProbe& probe, const CardEvents& events, ServiceNotifier& notifier,
-                const std::function<void(const std::string&)>& say)
+                const std::function<void(const std::string&)>& say, const std::string& wanted)
 {
     std::vector<std::string> problems;
     int probes = 1;
     std::vector<KmsCard> cards = probe(problems);
-    if (hasDisplayCard(cards)) return probes;
+    if (hasDisplayCard(cards, wanted)) return probes;
 
     std::string found;
-    for (const auto& card : cards) found += (found.empty() ? "" : ", ") + card.path + " (" + card.driver + ", no connectors)";
+    for (const auto& card : cards)
+        found += (found.empty() ? "" : ", ") + card.path + " (" + card.driver + (card.connectors.empty() ? ", no connectors)" : ")");
     for (const auto& problem : problems) found += (found.empty() ? "" : ", ") + problem;
-    say("kms: no DRM card with a connector yet" + (found.empty() ? "" : " (found: " + found + ")") + "; waiting for one");
-    notifier.ready("waiting for a DRM card with a connector");
+    const std::string what = wanted.empty() ? "no DRM card with a connector yet" : "no card '" + wanted + "' with a connector yet";
+    say("kms: " + what + (found.empty() ? "" : " (found: " + found + ")") + "; waiting for " +
+        (wanted.empty() ? "one" : "it (spheremap probe lists the cards; --card or [kms] card names one)"));
+    notifier.ready(wanted.empty() ? "waiting for a DRM card with a connector" : "waiting for DRM card '" + wanted + "'");
 
     using Clock = std::chrono::steady_clock;
     WaitingTimer timer(notifier, false);  // feeds the watchdog
@@ -57,7 +62,7 @@ int waitForCard(const CardProbe& probe, const CardEvents& events, ServiceNotifie
         if (!look) continue;
         problems.clear();
         ++probes;
-        if (hasDisplayCard(probe(problems))) return probes;
+        if (hasDisplayCard(probe(problems), wanted)) return probes;
     }
 }
 

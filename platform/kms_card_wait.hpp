@@ -25,12 +25,14 @@ struct CardEvents {
     std::chrono::milliseconds reprobe{1000};  // the timer without events
 };
 
-// True when `cards` has one with a connector: something the kiosk can show on.
-bool hasDisplayCard(const std::vector<KmsCard>& cards);
+// True when `cards` has one with a connector that `wanted` names (kms_select.hpp's
+// cardMatches; empty: any): something the kiosk can show on.
+bool hasDisplayCard(const std::vector<KmsCard>& cards, const std::string& wanted = "");
 
-// Returns at once if probe() finds a card with a connector, else once it does. Returns
-// how many times it probed.
+// Returns at once if probe() finds such a card, else once it does; the line it says names
+// the card asked for (`wanted`, from --card or [kms] card) and what was found. Returns how
+// many times it probed.
 int waitForCard(const CardProbe& probe, const CardEvents& events, ServiceNotifier& notifier,
-                const std::function<void(const std::string&)>& say);
+                const std::function<void(const std::string&)>& say, const std::string& wanted = "");
 
 }  // namespace spheremap

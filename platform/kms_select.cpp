@@ -7,14 +7,14 @@
 
 namespace spheremap {
 
-namespace {
-
 bool cardMatches(const KmsCard& card, const std::string& wanted)
 {
     if (wanted.empty()) return true;
     const std::string base = card.path.substr(card.path.rfind('/') + 1);  // "card1"
     return card.path == wanted || base == wanted || base == "card" + wanted || card.driver == wanted;
 }
+
+namespace {
 
 std::string cardList(const std::vector<KmsCard>& cards)
 {

@@ -46,6 +46,10 @@ struct ModeRequest {
     int width = 0, height = 0, refreshHz = 0;  // refreshHz 0 = any
 };
 
+// Whether `card` is the one `wanted` names: /dev/dri/cardN, cardN, N or its driver ("vc4");
+// an empty `wanted` matches every card.
+bool cardMatches(const KmsCard& card, const std::string& wanted);
+
 // "1920x1080" or "1920x1080@60"; nullopt if malformed.
 std::optional<ModeRequest> parseModeRequest(const std::string& text);
 

@@ -127,3 +127,27 @@ TEST(KmsCardWait, WhatWasFoundIsInTheOneLine)
     EXPECT_EQ(said[0], "kms: no DRM card with a connector yet (found: /dev/dri/card0 (v3d, no connectors), /dev/dri/card1: "
                        "Permission denied (add the user to the 'video' group)); waiting for one");
 }
+
+// A card asked for by name (--card 7, [kms] card) is what it waits for, and what its line
+// names: another card with a connector does not end the wait (it used to end it, and
+// never said which card it wanted).
+TEST(KmsCardWait, ACardAskedForIsTheOneWaitedForAndNamed)
+{
+    Notify notify("0");
+    std::vector<std::string> said;
+    int probes = 0;
+    const CardProbe probe = [&](std::vector<std::string>&) {
+        auto cards = loadCards("pi4-two-hdmi");  // card0 v3d, card1 vc4 with connectors
+        if (++probes < 3) return cards;
+        cards.push_back(cards.at(1));
+        cards.back().path = "/dev/dri/card7";
+        return cards;
+    };
+    EXPECT_EQ(waitForCard(probe, {-1, {}, std::chrono::milliseconds(5)}, *notify.notifier,
+                          [&](const std::string& l) { said.push_back(l); }, "7"),
+              3);
+    ASSERT_EQ(said.size(), 1u);
+    EXPECT_EQ(said[0], "kms: no card '7' with a connector yet (found: /dev/dri/card0 (v3d, no connectors), /dev/dri/card1 "
+                       "(vc4)); waiting for it (spheremap probe lists the cards; --card or [kms] card names one)");
+    EXPECT_EQ(notify.socket.drain(), std::vector<std::string>{"READY=1\nSTATUS=waiting for DRM card '7'"});
+}
