@@ -4,24 +4,10 @@
 #include <vector>
 
 #include "decoder.hpp"
-#include "image.hpp"
 #include "scene.hpp"
 #include "settings.hpp"
 
 namespace spheremap {
-
-namespace {
-
-void checkImage(const std::filesystem::path& path, const std::string& what, std::vector<std::string>& problems)
-{
-    try {
-        loadImage(path);
-    } catch (const InputError& e) {
-        problems.push_back(what + ": " + e.what());
-    }
-}
-
-}  // namespace
 
 int runCheck(const std::filesystem::path& config, const OpenInputs& openInputs, std::ostream& out)
 {
@@ -38,12 +24,13 @@ int runCheck(const std::filesystem::path& config, const OpenInputs& openInputs, 
     if (assets.empty() && settings.environments.empty())
         problems.push_back("no default maps found (set scene.assets, or install the spheremap package's assets)");
     else
-        for (const EnvironmentSource& source : environmentSources(settings, assets)) {
-            checkImage(source.sharp, "environment '" + source.name + "'", problems);
-            if (!source.blurred.empty()) checkImage(source.blurred, "environment '" + source.name + "' blurred", problems);
-        }
+        // Read as the show reads them (a panorama decoded and converted): what it would say
+        // is each problem, with what it would show instead.
+        for (const EnvironmentSource& source : environmentSources(settings, assets))
+            loadEnvironment(source, [&](const std::string& line) { problems.push_back("environment '" + source.name + "': " + line); });
     if (!settings.mask.empty() || !assets.empty())
-        checkImage(settings.mask.empty() ? assets / "mask.png" : settings.mask, "scene.mask", problems);
+        loadMask(settings.mask.empty() ? assets / "mask.png" : settings.mask,
+                 [&](const std::string& line) { problems.push_back("scene.mask: " + line); });
     if (!isProceduralMesh(settings.mesh)) {
         try {
             loadNamedMeshAtArmsLength(settings.mesh);

@@ -16,6 +16,7 @@
 #include <unistd.h>
 
 #include "headless.hpp"
+#include "image.hpp"
 #include "log.hpp"
 #include "run_binary.hpp"
 
@@ -198,4 +199,32 @@ TEST_F(Operate, CheckPassesAGoodFileAndListsEveryProblemOfABadOne)
     const Result missing = spheremap("check --config " + (dir / "nowhere.toml").string());
     EXPECT_EQ(missing.status, 1);
     EXPECT_NE(missing.out.find("cannot open settings file"), std::string::npos) << missing.out;
+}
+
+// A panorama environment is checked as the show reads it, decoded and converted: a good one
+// passes (check used to look for its empty image path: "environment 'hall': : no such
+// file"), a broken one is a problem naming the file.
+TEST_F(Operate, CheckReadsPanoramasAsTheShowDoes)
+{
+    Image panorama(64, 32);
+    for (int y = 0; y < 32; ++y)
+        for (int x = 0; x < 64; ++x) {
+            std::uint8_t* p = panorama.pixel(x, y);
+            p[0] = std::uint8_t(4 * x), p[1] = std::uint8_t(8 * y), p[2] = 90, p[3] = 255;
+        }
+    writeImage(dir / "hall.png", panorama);
+    write("broken.png", "not a png at all");
+    const std::string scene = "[scene]\nmesh = \"sphere\"\nassets = \"" + std::string(SPHEREMAP_SOURCE_ASSETS) +
+                              "\"\n[[buttons]]\ninput = \"tty:e\"\npress = \"NextEnvironment\"\n";
+    const fs::path good = write("hall.toml", scene + "[[environments]]\nname = \"hall\"\npanorama = \"hall.png\"\n");
+    const Result ok = spheremap("check --config " + good.string(), "SPHEREMAP_CACHE=" + (dir / "cache").string());
+    EXPECT_EQ(ok.status, 0) << ok.out << ok.err;
+    EXPECT_EQ(linesOf(ok.out), (std::vector<std::string>{good.string() + ": no problems"}));
+    const fs::path bad = write("broken.toml", scene + "[[environments]]\nname = \"hall\"\npanorama = \"broken.png\"\n");
+    const Result r = spheremap("check --config " + bad.string(), "SPHEREMAP_CACHE=" + (dir / "cache").string());
+    EXPECT_EQ(r.status, 1);
+    const auto lines = linesOf(r.out);
+    ASSERT_EQ(lines.size(), 2u) << r.out;
+    EXPECT_EQ(lines[0].rfind("environment 'hall': ", 0), 0u) << lines[0];
+    EXPECT_NE(lines[0].find("broken.png"), std::string::npos) << lines[0];
 }
