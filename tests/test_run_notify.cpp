@@ -85,6 +85,24 @@ private:
     int saved_;
 };
 
+// runCommandLine("spheremap ARGS...", platform), as main() calls it.
+int runSpheremap(std::vector<std::string> args, const Platform& platform)
+{
+    args.insert(args.begin(), "spheremap");
+    std::vector<char*> argv;
+    for (std::string& arg : args) argv.push_back(arg.data());
+    return runCommandLine(int(argv.size()), argv.data(), platform);
+}
+
+// A platform with no inputs and no probe: `openDisplay` and `notify` as given, and
+// `self` the binary re-executed as the decoder (empty: decoded in this process).
+Platform testPlatform(OpenDisplay openDisplay, std::function<void(const std::string&)> notify, std::filesystem::path self)
+{
+    return {std::move(openDisplay), [](bool) { return std::string(); },
+            [](const Settings&, const Warn&) { return std::vector<std::unique_ptr<InputSource>>(); }, std::move(notify),
+            std::move(self)};
+}
+
 }  // namespace
 
 TEST(RunNotify, ReadyStatusReloadingWatchdogAndStoppingInOrder)
@@ -144,21 +162,15 @@ TEST(RunNotify, ReadyStatusReloadingWatchdogAndStoppingInOrder)
         }
         pthread_kill(show, SIGTERM);  // as systemctl stop
     });
-    std::string programName = "spheremap";
-    std::vector<char*> argv{programName.data()};
-    std::vector<std::string> args{"run", "--config", config.string(), "--control-socket", socket.string()};
-    for (std::string& arg : args) argv.push_back(arg.data());
     int status = -1;
     {
         const StderrAsJournal stderrAsJournal(journal);
         ServiceNotifier notifier;  // main()'s
-        const Platform platform{
+        const Platform platform = testPlatform(
             [&](const Settings&, const Warn&) { return std::make_unique<FakeScreen>(headless); },
-            [](bool) { return std::string(); },
-            [](const Settings&, const Warn&) { return std::vector<std::unique_ptr<InputSource>>(); },
             [&](const std::string& message) { notifier.forward(message); },
-            SPHEREMAP_BINARY};  // main()'s decoder: the spheremap binary, not this test
-        status = runCommandLine(int(argv.size()), argv.data(), platform);
+            SPHEREMAP_BINARY);  // main()'s decoder: the spheremap binary, not this test
+        status = runSpheremap({"run", "--config", config.string(), "--control-socket", socket.string()}, platform);
     }
     driver.join();
     unsetenv("NOTIFY_SOCKET");
@@ -244,16 +256,11 @@ TEST(RunNotify, ACommandLineThatIsNotTheBinaryNeverReExecutesItself)
     std::ofstream(config) << "[scene]\nmesh = \"sphere\"\n" + environments({{"first", "lights.png"}});
     setenv("SPHEREMAP_CACHE", (dir / "cache").c_str(), 1);  // empty: the map must be decoded
     setenv(kReExecutedMarker, marker.c_str(), 1);
-    std::string programName = "spheremap";
-    std::vector<char*> argv{programName.data()};
-    std::vector<std::string> args{"render", "--config", config.string(), "--display", "surfaceless", "--size",
-                                  "64x48", "--strict", "--output", picture.string()};
-    for (std::string& arg : args) argv.push_back(arg.data());
-    const Platform platform{[](const Settings&, const Warn&) { return openOffscreenDisplay("surfaceless", {64, 48}); },
-                            [](bool) { return std::string(); },
-                            [](const Settings&, const Warn&) { return std::vector<std::unique_ptr<InputSource>>(); },
-                            [](const std::string&) {}, {}};
-    const int status = runCommandLine(int(argv.size()), argv.data(), platform);
+    const Platform platform = testPlatform(
+        [](const Settings&, const Warn&) { return openOffscreenDisplay("surfaceless", {64, 48}); }, {}, {});
+    const int status = runSpheremap({"render", "--config", config.string(), "--display", "surfaceless", "--size", "64x48",
+                                     "--strict", "--output", picture.string()},
+                                    platform);
     unsetenv("SPHEREMAP_CACHE");
     unsetenv(kReExecutedMarker);
     EXPECT_FALSE(fs::exists(marker)) << "re-executed as: " << readFile(marker);
@@ -301,22 +308,17 @@ TEST(RunNotify, ScreenshotsStayInTheirFolderAndNeverHoldTheShow)
         EXPECT_GT(screen.load() ? screen.load()->presents.load() : 0, before) << "the show stopped drawing";
         pthread_kill(show, SIGTERM);
     });
-    std::string programName = "spheremap";
-    std::vector<char*> argv{programName.data()};
-    std::vector<std::string> args{"run", "--config", config.string(), "--control-socket", socket.string()};
-    for (std::string& arg : args) argv.push_back(arg.data());
     int status = -1;
     {
         const StderrAsJournal stderrAsJournal(journal);
-        const Platform platform{[&](const Settings&, const Warn&) {
-                                    auto fake = std::make_unique<FakeScreen>(headless);
-                                    screen = fake.get();
-                                    return fake;
-                                },
-                                [](bool) { return std::string(); },
-                                [](const Settings&, const Warn&) { return std::vector<std::unique_ptr<InputSource>>(); },
-                                [](const std::string&) {}, SPHEREMAP_BINARY};
-        status = runCommandLine(int(argv.size()), argv.data(), platform);
+        const Platform platform = testPlatform(
+            [&](const Settings&, const Warn&) {
+                auto fake = std::make_unique<FakeScreen>(headless);
+                screen = fake.get();
+                return fake;
+            },
+            {}, SPHEREMAP_BINARY);
+        status = runSpheremap({"run", "--config", config.string(), "--control-socket", socket.string()}, platform);
     }
     driver.join();
     EXPECT_EQ(status, 0);
