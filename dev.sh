@@ -26,9 +26,14 @@ setup() {  # setup [--test]: the packages to build and run, and with --test thos
 
 build() {  # build DIR [cmake args...]
     dir=$1; shift
-    # ccache (scripts/install-deps installs it): a rebuild of an unchanged tree takes seconds.
+    # ccache (scripts/install-deps installs it): a rebuild of an unchanged tree takes seconds,
+    # in another clone of it too (CI's is a fresh one each time): paths taken relative to
+    # the clone, and the folder left out of the hash.
     launcher=""
-    if command -v ccache >/dev/null; then launcher="-DCMAKE_CXX_COMPILER_LAUNCHER=ccache"; fi
+    if command -v ccache >/dev/null; then
+        launcher="-DCMAKE_CXX_COMPILER_LAUNCHER=ccache"
+        export CCACHE_BASEDIR="$(pwd)" CCACHE_NOHASHDIR=1
+    fi
     cmake -S . -B "$dir" $launcher "$@" >/dev/null
     cmake --build "$dir" -j "$jobs"
 }
