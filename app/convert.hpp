@@ -36,11 +36,23 @@ class App;
 
 namespace spheremap {
 
-enum class PanoramaLayout { Auto, Equirect, CrossHorizontal, CrossVertical, StripHorizontal, StripVertical, Faces, MirrorBall };
+// Cross and Strip: a cross or a strip asked for (--layout cross|strip), either way round,
+// which one by the picture's shape.
+enum class PanoramaLayout { Auto, Equirect, CrossHorizontal, CrossVertical, StripHorizontal, StripVertical, Faces, MirrorBall, Cross, Strip };
 
 // The layout name for messages ("equirectangular", "cube cross 4:3", ...).
 std::string layoutName(PanoramaLayout layout);
-// The layout an image of this shape has, or Auto if none: 2:1, 4:3, 3:4, 6:1, 1:6, 1:1 (ball).
+// The shape a layout needs, for messages: "2:1", "4:3 or 3:4" (Cross), "1:1" (ball), ...
+std::string layoutAspect(PanoramaLayout layout);
+// The one shape rule, for the layout found from the shape and for one asked for alike: a
+// layout of a x b cells fits a width x height picture when the cell side measured across
+// (width / a) and down (height / b) differ by at most a pixel or 1 % (a resize, or
+// the decoder's reduction of a large file, rounds each side by a pixel); a mirror-ball
+// photo, cropped square by hand, by 2 %. Cross and Strip fit either way round; Auto and
+// Faces fit nothing here.
+bool layoutFits(PanoramaLayout layout, int width, int height);
+// The layout an image of this shape has, or Auto if none: 2:1, 4:3, 3:4, 6:1, 1:6, 1:1
+// (ball), by layoutFits.
 PanoramaLayout layoutFromShape(int width, int height);
 
 // The mirror ball's circle in photo pixels (x right, y down from the top-left corner).
@@ -78,7 +90,8 @@ inline constexpr std::array<const char*, 6> kFaceNames{"px", "nx", "py", "ny", "
 std::unique_ptr<Environment> equirectEnvironment(FloatImage image);
 // Six square faces of one size, in kFaceNames order, each as read from its file.
 std::unique_ptr<Environment> cubeEnvironment(std::array<FloatImage, 6> faces);
-// Cuts the six faces out of a cross or a strip (layout says which).
+// Cuts the six faces out of a cross or a strip (layout says which), of the side that fits
+// inside the picture (a picture a pixel or two off the shape loses those pixels).
 std::array<FloatImage, 6> facesFromLayout(const FloatImage& image, PanoramaLayout layout);
 // `distance`: the camera's distance from the ball's centre in ball radii (> 1), for a
 // perspective photo; 0 reads the photo as orthographic (a sphere map as it is).
@@ -97,7 +110,7 @@ glm::vec2 equirectUV(glm::vec3 d);
 glm::vec3 equirectDirection(glm::vec2 uv);
 
 struct ConvertOptions {
-    int size = 1024;             // side of both output maps
+    int size = 1024;             // side of both output maps: 16 to kMaxDecodedSide (what the show uses)
     float yawDegrees = 0.0f;     // what the map centre shows: panorama longitude...
     float pitchDegrees = 0.0f;   // ...and latitude
     float roughnessDegrees = 8.0f;  // the lobe's angular width (sigma)
@@ -127,18 +140,27 @@ LinearMap renderRoughMap(const Environment& world, const ConvertOptions& options
 // The same convolution brute force, on every texel of `map` itself (the reference for tests).
 LinearMap convolveBruteForce(const LinearMap& map, float roughnessDegrees, int outputSize);
 
-// Exposure: 2^EV multiplies linear radiance. Auto: EV = log2(0.18 / Lavg), Lavg the
-// solid-angle-weighted log-average luminance exp(mean(ln(1e-4 + Y))) over the sharp map.
+// Exposure: 2^EV multiplies linear radiance, EV within +-kMaxExposureEV (what --exposure
+// takes). Auto: EV = log2(0.18 / Lavg), Lavg the solid-angle-weighted log-average
+// luminance exp(mean(ln(1e-4 + Y))) over the sharp map, summed in double (texels that are
+// not finite are left out), clamped to that range.
+inline constexpr float kMaxExposureEV = 30.0f;
 float autoExposureEV(const LinearMap& sharp);
 // The tone curve for HDR after exposure: Narkowicz's fit of the ACES filmic curve per
 // channel, f(x) = x(2.51x + 0.03) / (x(2.43x + 0.59) + 0.14), clamped to [0, 1]; then sRGB.
+// It reaches 1 at x = 7.24: any larger x (infinity included) is 1, NaN is 0.
 float toneCurve(float x);
 // The sRGB encode (IEC 61966-2-1) of linear light, clamped to [0, 1].
 float encodeSrgb(float linear);
 // Linear map to 8-bit sRGB: HDR through exposure and the tone curve, LDR encoded unchanged.
 Image encodeMap(const LinearMap& map, bool hdr, float exposureEV);
 
+// The brightest linear value conversion keeps: far above any real radiance (the sun is
+// ~1.6e9 cd/m^2), far enough below the float's largest (3.4e38) that the filters' sums of
+// up to thousands of texels cannot overflow to infinity.
+inline constexpr float kMaxRadiance = 1e30f;
 // HDR pixels that are NaN, infinite or negative are set to 0; returns how many were.
+// Finite values above kMaxRadiance are clamped to it (not counted: they are light).
 long sanitizeHdr(FloatImage& image);
 // 0..1 sRGB-encoded samples (an LDR file) to linear light, in place.
 void decodeSrgb(FloatImage& image);

@@ -1,5 +1,6 @@
 // `spheremap convert INPUT... --output DIR|FILE`: reading the inputs, naming the outputs,
 // the summary line, and the bench case.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -13,6 +14,7 @@
 #include "convert.hpp"
 #include "decoder.hpp"
 #include "errors.hpp"
+#include "image_codec.hpp"
 #include "log.hpp"
 
 namespace spheremap {
@@ -29,11 +31,63 @@ PanoramaLayout parseLayout(const std::string& name)
 {
     if (name == "auto") return PanoramaLayout::Auto;
     if (name == "equirect") return PanoramaLayout::Equirect;
-    if (name == "cross") return PanoramaLayout::Auto;  // which cross: by shape
-    if (name == "strip") return PanoramaLayout::Auto;
+    if (name == "cross") return PanoramaLayout::Cross;  // which way round: by shape
+    if (name == "strip") return PanoramaLayout::Strip;
     if (name == "faces") return PanoramaLayout::Faces;
     if (name == "ball") return PanoramaLayout::MirrorBall;
     throw InputError("--layout " + name + ": expected auto, equirect, cross, strip, faces or ball");
+}
+
+// The --layout word for a layout, for messages.
+const char* layoutFlag(PanoramaLayout layout)
+{
+    switch (layout) {
+    case PanoramaLayout::Equirect: return "equirect";
+    case PanoramaLayout::CrossHorizontal:
+    case PanoramaLayout::CrossVertical:
+    case PanoramaLayout::Cross: return "cross";
+    case PanoramaLayout::StripHorizontal:
+    case PanoramaLayout::StripVertical:
+    case PanoramaLayout::Strip: return "strip";
+    case PanoramaLayout::Faces: return "faces";
+    case PanoramaLayout::MirrorBall: return "ball";
+    default: return "auto";
+    }
+}
+
+// A layout with its shape: "equirectangular 2:1", "cube cross 4:3", "mirror ball 1:1".
+std::string shapeName(PanoramaLayout layout)
+{
+    const std::string name = layoutName(layout);
+    return name.find(':') == std::string::npos ? name + " " + layoutAspect(layout) : name;
+}
+
+// The layout an image is converted as: the one asked for if the picture's shape fits it
+// (layoutFits, the rule the shape is recognised by), a cross or a strip the way round
+// that fits, or the one its shape has; anything else is refused in one line.
+PanoramaLayout chooseLayout(const std::string& name, int width, int height, PanoramaLayout asked, bool ball)
+{
+    const PanoramaLayout byShape = layoutFromShape(width, height);
+    const std::string size = std::to_string(width) + "x" + std::to_string(height);
+    if (ball && asked != PanoramaLayout::Auto && asked != PanoramaLayout::MirrorBall)
+        throw InputError(name + ": --ball gives a mirror ball's circle, and --layout " + layoutFlag(asked) +
+                         " is not a mirror ball; leave out one of them");
+    if (ball) return PanoramaLayout::MirrorBall;  // any shape: the circle says where the ball is
+    if (asked == PanoramaLayout::Auto) {
+        if (byShape == PanoramaLayout::Auto) throw InputError(name + ": a " + size + " image is no layout spheremap knows; " + kShapes);
+        return byShape;
+    }
+    if (layoutFits(asked, width, height)) {
+        if (asked == PanoramaLayout::Cross || asked == PanoramaLayout::Strip) return byShape;  // the way round that fits
+        return asked;
+    }
+    const std::string needs = asked == PanoramaLayout::MirrorBall
+                                  ? "1:1 (a photo cropped square to the ball; otherwise give --ball X,Y,R)"
+                                  : layoutAspect(asked) + " (" + layoutName(asked) + ")";
+    const std::string fits = byShape == PanoramaLayout::Auto
+                                 ? std::string("it fits no layout: ") + kShapes
+                                 : "it fits " + shapeName(byShape) + " (--layout " + layoutFlag(byShape) + " or auto)";
+    throw InputError(name + ": " + size + " does not fit --layout " + layoutFlag(asked) + ", which needs " + needs + "; " + fits);
 }
 
 // Six face files: one {face} pattern, tried with the usual spellings, or six names.
@@ -102,13 +156,34 @@ struct Loaded {
 };
 
 // The command decodes in this process (the user's own file, and the bench's 3 s); the
-// kiosk's settings decode in the confined child like every other image.
+// kiosk's settings decode in the confined child like every other image. A file with not
+// one usable pixel is refused here, in one line; `replaced` counts those set to 0.
 FloatImage readInput(const fs::path& path, bool confined, long& replaced)
 {
     FloatImage image = confined ? decodeFloatImageAtArmsLength(path) : loadFloatImage(path);
-    if (image.hdr) replaced += sanitizeHdr(image);
-    else decodeSrgb(image);
+    if (image.hdr) {
+        const long bad = sanitizeHdr(image);
+        if (bad > 0 && std::size_t(bad) * 3 == image.rgb.size())
+            throw InputError(path.string() + ": every pixel is NaN, infinite or negative; there is no picture in it (re-export it)");
+        replaced += bad;
+    } else {
+        decodeSrgb(image);
+    }
     return image;
+}
+
+// Whether any pixel holds light (after sanitizeHdr: no NaN, nothing negative).
+bool holdsLight(const FloatImage& image)
+{
+    return std::any_of(image.rgb.begin(), image.rgb.end(), [](float v) { return v > 0.0f; });
+}
+
+// A world black everywhere would make black maps: refused, in one line, instead.
+void refuseBlack(const std::string& name, const std::string& what, long replaced)
+{
+    std::string line = name + ": " + what + " black everywhere";
+    if (replaced > 0) line += " once its " + std::to_string(replaced) + " NaN, infinite or negative pixels are set to 0";
+    throw InputError(line + "; the maps would be black (check the file's exposure, or re-export it)");
 }
 
 Loaded loadWorld(const std::vector<std::string>& inputs, PanoramaLayout layout, const std::optional<BallCircle>& ball,
@@ -118,42 +193,41 @@ Loaded loadWorld(const std::vector<std::string>& inputs, PanoramaLayout layout, 
     long replaced = 0;
     const std::string& name = inputs.front();
     if (layout == PanoramaLayout::Faces || inputs.size() == 6 || name.find("{face}") != std::string::npos) {
+        if (layout != PanoramaLayout::Auto && layout != PanoramaLayout::Faces)
+            throw InputError(name + ": six cube faces do not go with --layout " + layoutFlag(layout) +
+                             "; leave out --layout or give --layout faces");
+        if (ball) throw InputError(name + ": --ball gives a mirror ball's circle, not six cube faces; leave it out");
         std::array<FloatImage, 6> faces;
         const auto paths = facePaths(inputs);
+        bool light = false;
         for (std::size_t i = 0; i < 6; ++i) {
             faces[i] = readInput(paths[i], confined, replaced);
             if (faces[i].width != faces[i].height || faces[i].width != faces[0].width)
                 throw InputError(paths[i].string() + ": cube face " + kFaceNames[i] + " is " + std::to_string(faces[i].width) +
                                  "x" + std::to_string(faces[i].height) + "; all six must be square and of one size");
+            light = light || holdsLight(faces[i]);
         }
+        if (!light) refuseBlack(name, "all six faces are", replaced);
         loaded.layout = PanoramaLayout::Faces;
         loaded.width = faces[0].width, loaded.height = faces[0].height, loaded.hdr = faces[0].hdr;
         loaded.world = cubeEnvironment(std::move(faces));
     } else {
         FloatImage image = readInput(name, confined, replaced);
         loaded.width = image.width, loaded.height = image.height, loaded.hdr = image.hdr;
-        loaded.layout = ball ? PanoramaLayout::MirrorBall : layout;
-        if (loaded.layout == PanoramaLayout::Auto) loaded.layout = layoutFromShape(image.width, image.height);
-        const std::string size = std::to_string(image.width) + "x" + std::to_string(image.height);
+        loaded.layout = chooseLayout(name, image.width, image.height, layout, ball.has_value());
+        // The ball is found automatically only in a photo cropped square to it (chooseLayout
+        // made sure): centre in the middle, radius half the side.
+        const BallCircle circle =
+            ball.value_or(BallCircle{{image.width / 2.0f, image.height / 2.0f}, std::min(image.width, image.height) / 2.0f});
+        if (loaded.layout == PanoramaLayout::MirrorBall &&
+            (circle.centre.x - circle.radius < -0.5f || circle.centre.y - circle.radius < -0.5f ||
+             circle.centre.x + circle.radius > image.width + 0.5f || circle.centre.y + circle.radius > image.height + 0.5f))
+            throw InputError(name + ": the ball's circle (--ball) reaches outside the " + std::to_string(image.width) + "x" +
+                             std::to_string(image.height) + " photo; give a centre and radius inside it");
+        if (!holdsLight(image)) refuseBlack(name, "the picture is", replaced);  // after what is wrong with its shape
         switch (loaded.layout) {
-        case PanoramaLayout::Auto: throw InputError(name + ": a " + size + " image is no layout spheremap knows; " + kShapes);
-        case PanoramaLayout::Equirect:
-            if (std::abs(image.width - 2 * image.height) > std::max(1, image.height / 100))
-                throw InputError(name + ": equirectangular needs 2:1, this is " + size + "; " + kShapes);
-            loaded.world = equirectEnvironment(std::move(image));
-            break;
-        case PanoramaLayout::MirrorBall: {
-            // Found automatically only for a photo cropped to the ball (square): centre in
-            // the middle, radius half the side. Anything else needs --ball.
-            BallCircle circle = ball.value_or(BallCircle{{image.width / 2.0f, image.height / 2.0f}, std::min(image.width, image.height) / 2.0f});
-            if (!ball && layoutFromShape(image.width, image.height) != PanoramaLayout::MirrorBall)
-                throw InputError(name + ": the ball is found automatically only in a photo cropped square to it; give --ball X,Y,R");
-            if (circle.centre.x - circle.radius < -0.5f || circle.centre.y - circle.radius < -0.5f ||
-                circle.centre.x + circle.radius > image.width + 0.5f || circle.centre.y + circle.radius > image.height + 0.5f)
-                throw InputError(name + ": the ball's circle (--ball) reaches outside the " + size + " photo; give a centre and radius inside it");
-            loaded.world = mirrorBallEnvironment(image, circle, ballDistance);
-            break;
-        }
+        case PanoramaLayout::Equirect: loaded.world = equirectEnvironment(std::move(image)); break;
+        case PanoramaLayout::MirrorBall: loaded.world = mirrorBallEnvironment(image, circle, ballDistance); break;
         default: loaded.world = cubeEnvironment(facesFromLayout(image, loaded.layout)); break;
         }
     }
@@ -167,14 +241,17 @@ ConvertedLayers convertInputs(const std::vector<std::string>& inputs, PanoramaLa
                               const std::optional<BallCircle>& ball, const ConvertOptions& options)
 {
     const Loaded loaded = loadWorld(inputs, layout, ball, options.ballDistance, options.confinedDecode);
-    const LinearMap sharp = renderSharpMap(*loaded.world, options);
-    const LinearMap rough = renderRoughMap(*loaded.world, options);
     ConvertedLayers out;
     out.layout = loaded.layout, out.hdr = loaded.hdr, out.width = loaded.width, out.height = loaded.height;
     out.replacedPixels = loaded.replaced;
-    out.exposureEV = loaded.hdr ? options.exposureEV.value_or(autoExposureEV(sharp)) : 0.0f;
-    out.sharp = encodeMap(sharp, loaded.hdr, out.exposureEV);
-    out.rough = encodeMap(rough, loaded.hdr, out.exposureEV);
+    // One float map (12 bytes a texel) at a time: the sharp one is encoded and gone before
+    // the rough one is made.
+    {
+        const LinearMap sharp = renderSharpMap(*loaded.world, options);
+        out.exposureEV = loaded.hdr ? options.exposureEV.value_or(autoExposureEV(sharp)) : 0.0f;
+        out.sharp = encodeMap(sharp, loaded.hdr, out.exposureEV);
+    }
+    out.rough = encodeMap(renderRoughMap(*loaded.world, options), loaded.hdr, out.exposureEV);
     return out;
 }
 
@@ -182,7 +259,7 @@ void addConvertOptions(CLI::App& command, ConvertRequest& r)
 {
     command.add_option("inputs", r.inputs, "Panorama, cross, strip, {face} pattern, six faces or ball photo")->required();
     command.add_option("-o,--output", r.output, "Folder for NAME.png and NAME-blurred.png, or the sharp map's .png")->required();
-    command.add_option("--size", r.options.size, "Side of both maps (default 1024)")->check(CLI::Range(16, 8192));
+    command.add_option("--size", r.options.size, "Side of both maps, 16 to " + std::to_string(kMaxDecodedSide) + " (default 1024)");
     command.add_option("--yaw", r.options.yawDegrees, "Degrees to the right the map centre looks")->check(CLI::Range(-360.0, 360.0));
     command.add_option("--pitch", r.options.pitchDegrees, "Degrees up the map centre looks")->check(CLI::Range(-90.0, 90.0));
     command.add_option("--roughness", r.options.roughnessDegrees, "Width of the rough layer's lobe, degrees (default 8)")
@@ -202,10 +279,16 @@ int runConvert(const ConvertRequest& request)
     if (r.exposure != "auto") {
         char* end = nullptr;
         const float ev = std::strtof(r.exposure.c_str(), &end);
-        if (end == r.exposure.c_str() || *end != '\0' || !std::isfinite(ev) || std::fabs(ev) > 30.0f)
+        if (end == r.exposure.c_str() || *end != '\0' || !std::isfinite(ev) || std::fabs(ev) > kMaxExposureEV)
             throw InputError("--exposure " + r.exposure + ": expected auto or a number of stops between -30 and 30");
         r.options.exposureEV = ev;
     }
+    // The show's decoder reduces every map to kMaxDecodedSide on its longer side (what the
+    // boards' GPUs show): a larger map is only slower and bigger (8192: ~56 s, 2.2 GB).
+    if (r.options.size < 16 || r.options.size > kMaxDecodedSide)
+        throw InputError("--size " + std::to_string(r.options.size) + ": expected 16 to " + std::to_string(kMaxDecodedSide) +
+                         " (the show reduces every map to " + std::to_string(kMaxDecodedSide) +
+                         " pixels on its longer side, so a larger one is only slower and bigger)");
     if (r.options.ballDistance != 0.0f && !(r.options.ballDistance > 1.01f && r.options.ballDistance < 1e6f))
         throw InputError("--ball-distance " + std::to_string(r.options.ballDistance) +
                          ": expected the camera's distance from the ball's centre in ball radii, above 1 (or 0: orthographic)");

@@ -158,7 +158,7 @@ private:
     std::vector<glm::vec3> texels_;
 };
 
-float luminance(glm::vec3 c) { return 0.2126f * c.r + 0.7152f * c.g + 0.0722f * c.b; }
+double luminance(glm::vec3 c) { return 0.2126 * double(c.r) + 0.7152 * double(c.g) + 0.0722 * double(c.b); }
 
 }  // namespace
 
@@ -223,17 +223,20 @@ LinearMap convolveBruteForce(const LinearMap& map, float roughnessDegrees, int o
 float autoExposureEV(const LinearMap& sharp)
 {
     // Texels inside the disc all span the same solid angle: a plain mean is the weighted one.
+    // In double, each term at most ln(3.4e38) = 89: the sum cannot overflow.
     double sum = 0.0;
     long count = 0;
     for (int y = 0; y < sharp.size; ++y)
         for (int x = 0; x < sharp.size; ++x) {
             const glm::vec2 st((float(x) + 0.5f) / float(sharp.size), (float(y) + 0.5f) / float(sharp.size));
-            if (!insideDisc(st)) continue;
-            sum += std::log(1e-4 + double(luminance(sharp.at(x, y))));
+            const double lum = luminance(sharp.at(x, y));
+            if (!insideDisc(st) || !std::isfinite(lum)) continue;
+            sum += std::log(1e-4 + std::max(lum, 0.0));
             ++count;
         }
     if (count == 0) return 0.0f;
-    return float(std::log2(0.18 / std::exp(sum / double(count))));
+    const double ev = std::log2(0.18 / std::exp(sum / double(count)));  // the mean is at most 89: exp is finite
+    return float(std::clamp(ev, -double(kMaxExposureEV), double(kMaxExposureEV)));
 }
 
 float encodeSrgb(float linear)
@@ -244,7 +247,9 @@ float encodeSrgb(float linear)
 
 float toneCurve(float x)
 {
-    x = std::max(x, 0.0f);
+    // Written so NaN is 0; from 8 on the curve is 1 (x(2.51x...) would overflow near 1e19).
+    if (!(x > 0.0f)) return 0.0f;
+    if (x >= 8.0f) return 1.0f;
     return std::clamp(x * (2.51f * x + 0.03f) / (x * (2.43f * x + 0.59f) + 0.14f), 0.0f, 1.0f);
 }
 
@@ -269,8 +274,10 @@ long sanitizeHdr(FloatImage& image)
     long replaced = 0;
     for (std::size_t i = 0; i < image.rgb.size(); i += 3) {
         float* p = &image.rgb[i];
-        if (std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]) && p[0] >= 0.0f && p[1] >= 0.0f && p[2] >= 0.0f)
+        if (std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]) && p[0] >= 0.0f && p[1] >= 0.0f && p[2] >= 0.0f) {
+            for (int k = 0; k < 3; ++k) p[k] = std::min(p[k], kMaxRadiance);
             continue;
+        }
         p[0] = p[1] = p[2] = 0.0f;
         ++replaced;
     }

@@ -9,14 +9,15 @@ namespace spheremap {
 
 namespace {
 
-// What the conversion depends on besides the file: change "convert-v1" when the code's
-// output changes.
+// What the conversion depends on besides the file: change "convert-v2" when the code's
+// output changes (v2: values near the float's largest made black maps under v1, and
+// such entries must not be shown again).
 std::string conversionVariant(const ConvertOptions& o, const char* layer)
 {
     char text[160];
     char exposure[32] = "auto";
     if (o.exposureEV) std::snprintf(exposure, sizeof exposure, "%.3f", double(*o.exposureEV));
-    std::snprintf(text, sizeof text, "convert-v1 %s size=%d exposure=%s yaw=%.3f pitch=%.3f roughness=%.3f", layer, o.size,
+    std::snprintf(text, sizeof text, "convert-v2 %s size=%d exposure=%s yaw=%.3f pitch=%.3f roughness=%.3f", layer, o.size,
                   exposure, double(o.yawDegrees), double(o.pitchDegrees), double(o.roughnessDegrees));
     return text;
 }

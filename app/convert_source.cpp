@@ -2,6 +2,7 @@
 // footprint through a mip pyramid of the input (convert.hpp has the direction conventions).
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <numbers>
 #include <stdexcept>
 
@@ -228,9 +229,9 @@ private:
     float distance_;
 };
 
-// Copies the square cell (col, row) (row 0 at the top of the file) of side `side`, turned
-// by 180 degrees when `turned`.
-FloatImage cutFace(const FloatImage& image, int col, int row, int side, bool turned)
+// Copies the square of side `side` whose top-left pixel is (left, top) (top from the top
+// of the file), turned by 180 degrees when `turned`.
+FloatImage cutFace(const FloatImage& image, int left, int top, int side, bool turned)
 {
     FloatImage face;
     face.width = face.height = side;
@@ -239,7 +240,7 @@ FloatImage cutFace(const FloatImage& image, int col, int row, int side, bool tur
     for (int y = 0; y < side; ++y)          // face rows bottom-up, as FloatImage keeps them
         for (int x = 0; x < side; ++x) {
             const int cx = turned ? side - 1 - x : x, cyDown = turned ? y : side - 1 - y;
-            const int sx = col * side + cx, sy = image.height - 1 - (row * side + cyDown);
+            const int sx = left + cx, sy = image.height - 1 - (top + cyDown);
             const glm::vec3 c = image.at(sx, sy);
             float* p = &face.rgb[(std::size_t(y) * side + x) * 3];
             p[0] = c.r, p[1] = c.g, p[2] = c.b;
@@ -271,26 +272,36 @@ std::array<FloatImage, 6> facesFromLayout(const FloatImage& image, PanoramaLayou
         bool turned;
     };
     std::array<Cell, 6> cells{};  // in kFaceNames order: +X, -X, +Y, -Y, +Z, -Z
-    int side = 0;
+    int across = 0, down = 0;
     switch (layout) {
     case PanoramaLayout::CrossHorizontal:  //    +Y / -X +Z +X -Z / -Y
-        side = image.width / 4, cells = {{{2, 1, false}, {0, 1, false}, {1, 0, false}, {1, 2, false}, {1, 1, false}, {3, 1, false}}};
+        across = 4, down = 3, cells = {{{2, 1, false}, {0, 1, false}, {1, 0, false}, {1, 2, false}, {1, 1, false}, {3, 1, false}}};
         break;
     case PanoramaLayout::CrossVertical:  // +Y / -X +Z +X / -Y / -Z turned 180 degrees
-        side = image.width / 3, cells = {{{2, 1, false}, {0, 1, false}, {1, 0, false}, {1, 2, false}, {1, 1, false}, {1, 3, true}}};
+        across = 3, down = 4, cells = {{{2, 1, false}, {0, 1, false}, {1, 0, false}, {1, 2, false}, {1, 1, false}, {1, 3, true}}};
         break;
     case PanoramaLayout::StripHorizontal:
-        side = image.height;
+        across = 6, down = 1;
         for (int i = 0; i < 6; ++i) cells[std::size_t(i)] = {i, 0, false};
         break;
     case PanoramaLayout::StripVertical:
-        side = image.width;
+        across = 1, down = 6;
         for (int i = 0; i < 6; ++i) cells[std::size_t(i)] = {0, i, false};
         break;
     default: throw std::invalid_argument("facesFromLayout: not a cross or a strip");
     }
+    // A picture a pixel or two off its shape (layoutFits: a resize rounded its sides) has
+    // cells of a fractional side: each starts where that puts it, rounded, and all are of
+    // the whole side that fits both ways, so none reaches outside the picture (start at
+    // most (n-1)/n of the side plus a half, plus at most 1/n of it). An exact shape is cut
+    // at multiples of its side, as it always was.
+    const int side = std::min(image.width / across, image.height / down);
+    if (side < 1) throw std::invalid_argument("facesFromLayout: the picture is smaller than the layout's cells");
+    const auto start = [](int cell, int length, int cells) { return int((std::int64_t(2 * cell) * length + cells) / (2 * cells)); };
     std::array<FloatImage, 6> faces;
-    for (std::size_t i = 0; i < 6; ++i) faces[i] = cutFace(image, cells[i].col, cells[i].row, side, cells[i].turned);
+    for (std::size_t i = 0; i < 6; ++i)
+        faces[i] = cutFace(image, start(cells[i].col, image.width, across), start(cells[i].row, image.height, down), side,
+                           cells[i].turned);
     return faces;
 }
 
@@ -304,19 +315,66 @@ std::string layoutName(PanoramaLayout layout)
     case PanoramaLayout::StripVertical: return "cube strip 1:6";
     case PanoramaLayout::Faces: return "six cube faces";
     case PanoramaLayout::MirrorBall: return "mirror ball";
+    case PanoramaLayout::Cross: return "cube cross";
+    case PanoramaLayout::Strip: return "cube strip";
     default: return "auto";
     }
 }
 
+std::string layoutAspect(PanoramaLayout layout)
+{
+    switch (layout) {
+    case PanoramaLayout::Equirect: return "2:1";
+    case PanoramaLayout::CrossHorizontal: return "4:3";
+    case PanoramaLayout::CrossVertical: return "3:4";
+    case PanoramaLayout::StripHorizontal: return "6:1";
+    case PanoramaLayout::StripVertical: return "1:6";
+    case PanoramaLayout::MirrorBall: return "1:1";
+    case PanoramaLayout::Cross: return "4:3 or 3:4";
+    case PanoramaLayout::Strip: return "6:1 or 1:6";
+    default: return "any shape";
+    }
+}
+
+namespace {
+
+// The single-picture layouts, in the order a shape is tried, with their cells across and
+// down and how far (a share of the cell side, at least a pixel) the two sides may differ.
+struct Shape {
+    PanoramaLayout layout;
+    int across, down;
+    double slack;
+};
+constexpr std::array<Shape, 6> kShapeRules{{
+    {PanoramaLayout::Equirect, 2, 1, 0.01},
+    {PanoramaLayout::CrossHorizontal, 4, 3, 0.01},
+    {PanoramaLayout::CrossVertical, 3, 4, 0.01},
+    {PanoramaLayout::StripHorizontal, 6, 1, 0.01},
+    {PanoramaLayout::StripVertical, 1, 6, 0.01},
+    {PanoramaLayout::MirrorBall, 1, 1, 0.02},  // cropped to the ball by hand
+}};
+
+}  // namespace
+
+bool layoutFits(PanoramaLayout layout, int width, int height)
+{
+    if (layout == PanoramaLayout::Cross)
+        return layoutFits(PanoramaLayout::CrossHorizontal, width, height) || layoutFits(PanoramaLayout::CrossVertical, width, height);
+    if (layout == PanoramaLayout::Strip)
+        return layoutFits(PanoramaLayout::StripHorizontal, width, height) || layoutFits(PanoramaLayout::StripVertical, width, height);
+    for (const Shape& rule : kShapeRules) {
+        if (rule.layout != layout) continue;
+        if (width < rule.across || height < rule.down) return false;  // not one pixel a cell
+        const double across = double(width) / rule.across, down = double(height) / rule.down;
+        return std::abs(across - down) <= std::max(1.0, rule.slack * std::max(across, down));
+    }
+    return false;
+}
+
 PanoramaLayout layoutFromShape(int width, int height)
 {
-    if (width <= 0 || height <= 0) return PanoramaLayout::Auto;
-    if (std::abs(width - 2 * height) <= std::max(1, height / 100)) return PanoramaLayout::Equirect;
-    if (width % 4 == 0 && width / 4 * 3 == height) return PanoramaLayout::CrossHorizontal;
-    if (width % 3 == 0 && width / 3 * 4 == height) return PanoramaLayout::CrossVertical;
-    if (width == 6 * height) return PanoramaLayout::StripHorizontal;
-    if (height == 6 * width) return PanoramaLayout::StripVertical;
-    if (std::abs(width - height) <= std::max(1, std::max(width, height) / 50)) return PanoramaLayout::MirrorBall;
+    for (const Shape& rule : kShapeRules)
+        if (layoutFits(rule.layout, width, height)) return rule.layout;
     return PanoramaLayout::Auto;
 }
 

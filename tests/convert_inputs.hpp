@@ -2,6 +2,7 @@
 // direction, laid out as the conversions expect, built with the tests' own layout tables.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <functional>
 
@@ -25,6 +26,13 @@ inline void put(FloatImage& image, int x, int yDown, glm::vec3 c)
 {
     float* p = &image.rgb[(std::size_t(image.height - 1 - yDown) * image.width + x) * 3];
     p[0] = c.r, p[1] = c.g, p[2] = c.b;
+}
+
+// Every sample of `image` set to `value` (NaN, infinity, 0: a map that carries nothing).
+inline FloatImage filled(FloatImage image, float value)
+{
+    for (float& v : image.rgb) v = value;
+    return image;
 }
 
 using Radiance = std::function<glm::vec3(glm::vec3 d)>;
@@ -89,6 +97,30 @@ inline FloatImage layoutOf(const Radiance& world, PanoramaLayout layout, int sid
                     world(cubeFaceDirection(f, {(float(fx) + 0.5f) / float(side), (float(fy) + 0.5f) / float(side)})));
             }
     }
+    return image;
+}
+
+// The same layout drawn at any width x height, a pixel or two off its shape as a resize
+// rounds it: cells of a fractional side (width / across by height / down), each pixel the
+// face its centre falls in, at its place in that face.
+inline FloatImage layoutOfSize(const Radiance& world, PanoramaLayout layout, int width, int height)
+{
+    const glm::ivec2 cells = cellsAcross(layout);
+    const glm::vec2 side(float(width) / float(cells.x), float(height) / float(cells.y));
+    FloatImage image = blankImage(width, height);
+    const auto table = cellsOf(layout);
+    for (int yDown = 0; yDown < height; ++yDown)
+        for (int x = 0; x < width; ++x) {
+            const glm::vec2 at = (glm::vec2(float(x), float(yDown)) + 0.5f) / side;
+            const glm::ivec2 cell(std::min(int(at.x), cells.x - 1), std::min(int(at.y), cells.y - 1));
+            for (int f = 0; f < 6; ++f) {
+                const Cell c = table[std::size_t(f)];
+                if (c.col != cell.x || c.row != cell.y) continue;
+                glm::vec2 st = at - glm::vec2(cell);
+                if (c.turned) st = 1.0f - st;
+                put(image, x, yDown, world(cubeFaceDirection(f, st)));
+            }
+        }
     return image;
 }
 

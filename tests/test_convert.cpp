@@ -202,4 +202,34 @@ TEST(ConvertLayouts, ShapesAreRecognised)
     EXPECT_EQ(layoutFromShape(3000, 1000), PanoramaLayout::Auto);
 }
 
+// A pixel or two of rounding still fits (a resize; the decoder reduces a 5994x999 strip
+// by 2 to 2997x500, rounding up); more than that is another shape.
+TEST(ConvertLayouts, ShapesWithinAPixelOfRoundingAreRecognised)
+{
+    EXPECT_EQ(layoutFromShape(2997, 500), PanoramaLayout::StripHorizontal);
+    EXPECT_EQ(layoutFromShape(500, 2997), PanoramaLayout::StripVertical);
+    EXPECT_EQ(layoutFromShape(1025, 768), PanoramaLayout::CrossHorizontal);
+    EXPECT_EQ(layoutFromShape(1024, 766), PanoramaLayout::CrossHorizontal);
+    EXPECT_EQ(layoutFromShape(767, 1024), PanoramaLayout::CrossVertical);
+    EXPECT_EQ(layoutFromShape(4097, 2048), PanoramaLayout::Equirect);
+    EXPECT_EQ(layoutFromShape(1024, 760), PanoramaLayout::Auto);  // 2.7 pixels of a 256 side off: no
+    EXPECT_EQ(layoutFromShape(1560, 256), PanoramaLayout::Auto);
+    // Cut from such a picture (drawn as a resize rounds it), the faces still land where the
+    // formula says, each cut inside its own cell: faces of 95 from a cross of 383 x 287.
+    for (const auto& [layout, size] : {std::pair{PanoramaLayout::CrossHorizontal, glm::ivec2(383, 287)},
+                                       std::pair{PanoramaLayout::CrossVertical, glm::ivec2(289, 383)},
+                                       std::pair{PanoramaLayout::StripHorizontal, glm::ivec2(575, 96)},
+                                       std::pair{PanoramaLayout::StripVertical, glm::ivec2(95, 575)}}) {
+        const FloatImage image = layoutOfSize(directionColour, layout, size.x, size.y);
+        ASSERT_EQ(layoutFromShape(image.width, image.height), layout) << layoutName(layout);
+        const auto faces = facesFromLayout(image, layout);
+        EXPECT_EQ(faces[0].width, 95) << layoutName(layout);
+        const auto world = cubeEnvironment(faces);
+        EXPECT_LT(worstTexelError(renderSharpMap(*world, small()), 0.9f), 1.0f) << layoutName(layout);
+    }
+    // Drawn at an exact shape, layoutOfSize is the tests' own layout table.
+    EXPECT_EQ(layoutOfSize(directionColour, PanoramaLayout::CrossVertical, 48, 64).rgb,
+              layoutOf(directionColour, PanoramaLayout::CrossVertical, 16).rgb);
+}
+
 }  // namespace

@@ -121,7 +121,7 @@ TEST_F(ConvertCommand, UnreadableAndHugeFilesAreRefused)
 
 TEST_F(ConvertCommand, BallCircleOutsideThePhoto)
 {
-    writeFloatImage(at("ball.exr"), blankImage(100, 80));
+    writeFloatImage(at("ball.exr"), filled(blankImage(100, 80), 0.5f));
     const Result r = convert(at("ball.exr") + " --ball 30,40,45 --output " + at("out"));
     EXPECT_EQ(r.status, 2);
     ASSERT_EQ(r.err.size(), 1u);
@@ -131,7 +131,7 @@ TEST_F(ConvertCommand, BallCircleOutsideThePhoto)
 
 TEST_F(ConvertCommand, BallDistanceInsideTheBallIsRefused)
 {
-    writeFloatImage(at("ball.exr"), blankImage(64, 64));
+    writeFloatImage(at("ball.exr"), filled(blankImage(64, 64), 0.5f));
     const Result r = convert(at("ball.exr") + " --ball-distance 0.5 --output " + at("out"));
     EXPECT_EQ(r.status, 2);
     ASSERT_EQ(r.err.size(), 1u);
@@ -150,6 +150,126 @@ TEST_F(ConvertCommand, NonFiniteAndNegativeValuesAreCounted)
     EXPECT_EQ(r.status, 0);
     ASSERT_EQ(r.err.size(), 1u);
     EXPECT_NE(r.err[0].find("bad.exr: 3 pixels were NaN, infinite or negative"), std::string::npos) << r.err[0];
+}
+
+// A 'sun' of 3e38 (finite, near the float's largest) in an EXR: a white highlight in a
+// sky that keeps its colour, at an exposure in --exposure's range; no line on stderr.
+TEST_F(ConvertCommand, FiniteExtremesAreAHighlightNotBlack)
+{
+    writeFloatImage(at("sun.exr"), equirectOf(
+                                       [](glm::vec3 d) {
+                                           if (d.z > 0.999f) return glm::vec3(3e38f);
+                                           return d.y > 0 ? glm::vec3(0.4f, 0.6f, 1.0f) : glm::vec3(0.3f, 0.25f, 0.2f);
+                                       },
+                                       256));
+    const Result r = convert(at("sun.exr") + " --size 64 --output " + at("out"));
+    ASSERT_EQ(r.status, 0) << (r.err.empty() ? "" : r.err[0]);
+    EXPECT_TRUE(r.err.empty()) << r.err[0];
+    ASSERT_EQ(r.out.size(), 1u);
+    const auto exposure = r.out[0].find("exposure ");
+    ASSERT_NE(exposure, std::string::npos) << r.out[0];
+    const double ev = std::strtod(r.out[0].c_str() + exposure + 9, nullptr);
+    EXPECT_TRUE(std::isfinite(ev) && ev >= -30.0 && ev <= 30.0) << r.out[0];
+    const Image sharp = decodeImageFile(at("out/sun.png"));
+    EXPECT_EQ(sharp.pixel(32, 32)[0], 255);  // the sun
+    EXPECT_GT(sharp.pixel(32, 56)[2], 60);   // the sky (rows bottom-up), not black
+    EXPECT_GT(sharp.pixel(32, 56)[2], sharp.pixel(32, 56)[0]);
+}
+
+// A map that carries nothing is one line naming the file (exit status 2), not black maps:
+// every pixel NaN or infinite, every pixel 0, or 0 once its NaN are set to 0; six faces
+// are black only when all six are.
+TEST_F(ConvertCommand, MapsThatCarryNothingAreOneLine)
+{
+    FloatImage mixed = filled(blankImage(64, 32), std::nanf(""));
+    std::fill(mixed.rgb.begin(), mixed.rgb.begin() + 96 * 3, INFINITY);
+    writeFloatImage(at("nan.exr"), mixed);
+    writeFloatImage(at("black.exr"), blankImage(64, 32));
+    FloatImage holes = blankImage(64, 32);
+    holes.rgb[0] = holes.rgb[7] = std::nanf("");
+    writeFloatImage(at("holes.exr"), holes);
+    Image blackPng(64, 32);
+    for (int y = 0; y < 32; ++y)
+        for (int x = 0; x < 64; ++x) blackPng.pixel(x, y)[0] = blackPng.pixel(x, y)[1] = blackPng.pixel(x, y)[2] = 0, blackPng.pixel(x, y)[3] = 255;
+    writeImage(at("black.png"), blackPng);
+    for (int f = 0; f < 6; ++f) writeFloatImage(at(std::string("c_") + kFaceNames[std::size_t(f)] + ".exr"), blankImage(8, 8));
+    const std::vector<std::pair<std::string, std::string>> cases{
+        {at("nan.exr"), "nan.exr: every pixel is NaN, infinite or negative"},
+        {at("black.exr"), "black.exr: the picture is black everywhere"},
+        {at("holes.exr"), "holes.exr: the picture is black everywhere once its 2 NaN, infinite or negative pixels are set to 0"},
+        {at("black.png"), "black.png: the picture is black everywhere"},
+        {"'" + at("c_{face}.exr") + "'", "c_{face}.exr: all six faces are black everywhere"},
+    };
+    for (const auto& [input, line] : cases) {
+        const Result r = convert(input + " --size 32 --output " + at("out"));
+        EXPECT_EQ(r.status, 2) << input;
+        ASSERT_EQ(r.err.size(), 1u) << input;
+        EXPECT_NE(r.err[0].find(line), std::string::npos) << r.err[0];
+        EXPECT_TRUE(r.out.empty()) << input;
+    }
+    // One black face of six is a world (a dark floor).
+    writeFloatImage(at("c_px.exr"), filled(blankImage(8, 8), 0.5f));
+    EXPECT_EQ(convert("'" + at("c_{face}.exr") + "' --size 32 --output " + at("out")).status, 0);
+}
+
+// A layout asked for must fit the picture's shape (the same rule, and the same pixel or
+// two of rounding, as the layout found from the shape): one line naming the file, its
+// size, the layout asked for, the shape it needs and the layout that fits.
+TEST_F(ConvertCommand, NamedLayoutMustFitThePicture)
+{
+    writeFloatImage(at("sky.exr"), sunnyPanorama(128));                                          // 128x64
+    writeFloatImage(at("cross.exr"), layoutOf(directionColour, PanoramaLayout::CrossHorizontal, 16));  // 64x48
+    writeFloatImage(at("odd.exr"), blankImage(96, 40));
+    struct Case {
+        std::string file, layout, size, needs, fits;
+    };
+    const std::vector<Case> cases{
+        {"sky.exr", "cross", "128x64", "needs 4:3 or 3:4", "fits equirectangular 2:1 (--layout equirect or auto)"},
+        {"sky.exr", "strip", "128x64", "needs 6:1 or 1:6", "fits equirectangular 2:1"},
+        {"sky.exr", "ball", "128x64", "needs 1:1", "fits equirectangular 2:1"},
+        {"cross.exr", "strip", "64x48", "needs 6:1 or 1:6", "fits cube cross 4:3 (--layout cross or auto)"},
+        {"cross.exr", "equirect", "64x48", "needs 2:1", "fits cube cross 4:3"},
+        {"odd.exr", "cross", "96x40", "needs 4:3 or 3:4", "fits no layout"},
+    };
+    for (const Case& c : cases) {
+        const Result r = convert(at(c.file) + " --layout " + c.layout + " --size 32 --output " + at("out"));
+        EXPECT_EQ(r.status, 2) << c.file << " --layout " << c.layout;
+        ASSERT_EQ(r.err.size(), 1u) << c.file << " --layout " << c.layout;
+        for (const std::string& part : {c.file + ": " + c.size, "--layout " + c.layout, c.needs, c.fits})
+            EXPECT_NE(r.err[0].find(part), std::string::npos) << part << " in: " << r.err[0];
+        EXPECT_TRUE(r.out.empty()) << r.out[0];
+    }
+    // --ball is a mirror ball's circle: it does not go with another layout.
+    const Result ball = convert(at("sky.exr") + " --layout equirect --ball 64,32,30 --size 32 --output " + at("out"));
+    EXPECT_EQ(ball.status, 2);
+    ASSERT_EQ(ball.err.size(), 1u);
+    EXPECT_NE(ball.err[0].find("--ball"), std::string::npos) << ball.err[0];
+    // What fits is converted as asked, a pixel of rounding included (a 6:1 strip 33 high
+    // and a column short, as a resize rounds it).
+    const Result cross = convert(at("cross.exr") + " --layout cross --size 32 --output " + at("out"));
+    ASSERT_EQ(cross.status, 0) << (cross.err.empty() ? "" : cross.err[0]);
+    EXPECT_NE(cross.out[0].find("cube cross 4:3 64x48"), std::string::npos) << cross.out[0];
+    writeFloatImage(at("strip.exr"), layoutOfSize(directionColour, PanoramaLayout::StripHorizontal, 197, 33));
+    for (const char* layout : {"strip", "auto"}) {
+        const Result strip = convert(at("strip.exr") + " --layout " + layout + " --size 32 --output " + at("out"));
+        ASSERT_EQ(strip.status, 0) << (strip.err.empty() ? "" : strip.err[0]);
+        EXPECT_NE(strip.out[0].find("cube strip 6:1 197x33"), std::string::npos) << strip.out[0];
+    }
+}
+
+// --size stops at what the show can use: its decoder reduces every map to 4096 pixels on
+// the longer side, so a larger one is only slower (8192: ~56 s and 2.2 GB here) for nothing.
+TEST_F(ConvertCommand, SizeIsWhatTheShowCanUse)
+{
+    writeFloatImage(at("sky.exr"), sunnyPanorama(64));
+    for (const char* size : {"4097", "100000", "8"}) {
+        const Result r = convert(at("sky.exr") + " --size " + size + " --output " + at("out"));
+        EXPECT_EQ(r.status, 2) << size;
+        ASSERT_EQ(r.err.size(), 1u) << size;
+        EXPECT_NE(r.err[0].find(std::string("--size ") + size + ": expected 16 to 4096"), std::string::npos) << r.err[0];
+        EXPECT_FALSE(fs::exists(at("out/sky.png"))) << size;
+    }
+    EXPECT_EQ(convert(at("sky.exr") + " --size 16 --output " + at("out")).status, 0);
 }
 
 }  // namespace

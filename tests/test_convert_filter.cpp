@@ -159,6 +159,65 @@ TEST(ConvertExposure, AutoFromTheLogAverage)
     EXPECT_NEAR(ev, std::log2(0.18f / 2.0f), 0.05f);
 }
 
+// Texels near the float's largest value, infinite or NaN: the exposure comes from sums in
+// double that cannot overflow, skips what is not finite, and stays in the range --exposure
+// takes (a map of 10^30 everywhere asks for -102 EV).
+TEST(ConvertExposure, AutoFromExtremesIsFiniteAndInRange)
+{
+    LinearMap map;
+    map.size = 64;
+    map.texels.assign(std::size_t(64) * 64, glm::vec3(0.5f));
+    for (int x = 28; x < 36; ++x) map.at(x, 32) = glm::vec3(3.4e38f);  // 3.4e38 weighted sums overflow a float
+    const float sunny = autoExposureEV(map);
+    EXPECT_TRUE(std::isfinite(sunny)) << sunny;
+    EXPECT_GT(sunny, -10.0f);  // eight texels of a sun move the log average, not to -inf
+    EXPECT_LT(sunny, std::log2(0.18f / 0.5f));
+    for (int x = 28; x < 36; ++x) map.at(x, 32) = glm::vec3(INFINITY, std::nanf(""), 1.0f);
+    EXPECT_NEAR(autoExposureEV(map), std::log2(0.18f / 0.5f), 1e-3f);  // what is not finite is not counted
+    map.texels.assign(map.texels.size(), glm::vec3(1e30f));
+    EXPECT_EQ(autoExposureEV(map), -30.0f);
+    map.texels.assign(map.texels.size(), glm::vec3(0.0f));
+    EXPECT_NEAR(autoExposureEV(map), std::log2(0.18f / 1e-4f), 1e-3f);
+}
+
+// A 3e38 sun in a panorama, read as convert reads HDR (sanitizeHdr): the pyramid's and the
+// footprints' sums stay finite, so the sky keeps its colour and the sun is white.
+TEST(ConvertExposure, FiniteExtremesMakeAHighlightNotBlack)
+{
+    FloatImage image = equirectOf(
+        [](glm::vec3 d) { return d.z > 0.999f ? glm::vec3(3e38f) : glm::vec3(0.4f, 0.6f, 1.0f); }, 512);
+    EXPECT_EQ(sanitizeHdr(image), 0);  // finite and not negative: nothing replaced
+    const auto world = equirectEnvironment(std::move(image));
+    const LinearMap sharp = renderSharpMap(*world, options(64));
+    const LinearMap rough = renderRoughMap(*world, options(64));
+    for (const LinearMap* map : {&sharp, &rough})
+        for (const glm::vec3& c : map->texels) ASSERT_TRUE(std::isfinite(c.r) && std::isfinite(c.g) && std::isfinite(c.b));
+    const float ev = autoExposureEV(sharp);
+    ASSERT_TRUE(std::isfinite(ev));
+    const Image picture = encodeMap(sharp, true, ev);
+    EXPECT_EQ(picture.pixel(32, 32)[0], 255);  // the sun
+    EXPECT_GT(picture.pixel(32, 56)[2], 60);    // the sky above it, not black
+    EXPECT_GT(picture.pixel(32, 56)[2], picture.pixel(32, 56)[0]);
+    const Image blurred = encodeMap(rough, true, ev);
+    EXPECT_EQ(blurred.pixel(32, 32)[0], 255);
+}
+
+// The curve saturates at 1 from x = 7.24 on: infinity is white, NaN black, never NaN out.
+TEST(ConvertExposure, ToneCurveOfExtremes)
+{
+    EXPECT_EQ(toneCurve(INFINITY), 1.0f);
+    EXPECT_EQ(toneCurve(3e38f), 1.0f);
+    EXPECT_EQ(toneCurve(8.0f), 1.0f);
+    EXPECT_EQ(toneCurve(std::nanf("")), 0.0f);
+    EXPECT_EQ(toneCurve(-INFINITY), 0.0f);
+    LinearMap map;
+    map.size = 1;
+    map.texels = {glm::vec3(1e30f, INFINITY, 0.18f)};
+    const Image hdr = encodeMap(map, true, 30.0f);  // 10^30 x 2^30 overflows a float: still white
+    EXPECT_EQ(hdr.pixel(0, 0)[0], 255);
+    EXPECT_EQ(hdr.pixel(0, 0)[1], 255);
+}
+
 TEST(ConvertExposure, ToneCurveAndLdr)
 {
     EXPECT_EQ(toneCurve(0.0f), 0.0f);

@@ -2,6 +2,7 @@
 // first run, from the texture cache on the next, and a bad one still leaves a picture.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <map>
@@ -92,6 +93,33 @@ TEST_F(PanoramaSetting, BadPanoramaLeavesAPicture)
     EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
     EXPECT_NE(err.find("hall.hdr"), std::string::npos) << err;
     EXPECT_NE(err.find("2:1"), std::string::npos) << err;
+    EXPECT_GT(litShare(), 0.1);
+}
+
+// The same hostile values through the settings: a 3e38 'sun' is a highlight in a lit
+// world (not black maps at -inf EV), and a panorama whose every pixel is NaN is one line
+// naming it, with the built-in map shown, not a black object.
+TEST_F(PanoramaSetting, FiniteExtremesAreNotBlack)
+{
+    writeFloatImage(dir / "hall.exr", equirectOf(
+                                          [](glm::vec3 d) {
+                                              if (d.z > 0.999f) return glm::vec3(3e38f);
+                                              return glm::vec3(d.y > 0 ? 3.0f : 0.4f, 1.0f, 0.5f);
+                                          },
+                                          256));
+    std::string err;
+    ASSERT_EQ(render("[[environments]]\nname = \"hall\"\npanorama = \"hall.exr\"\n", err), 0) << err;
+    EXPECT_TRUE(err.empty()) << err;
+    EXPECT_GT(litShare(), 0.1);
+}
+
+TEST_F(PanoramaSetting, PanoramaThatCarriesNothingLeavesAPicture)
+{
+    writeFloatImage(dir / "hall.exr", filled(blankImage(128, 64), std::nanf("")));
+    std::string err;
+    EXPECT_EQ(render("[[environments]]\nname = \"hall\"\npanorama = \"hall.exr\"\n", err), 3) << err;
+    EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
+    EXPECT_NE(err.find("hall.exr: every pixel is NaN, infinite or negative"), std::string::npos) << err;
     EXPECT_GT(litShare(), 0.1);
 }
 
