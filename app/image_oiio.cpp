@@ -320,6 +320,14 @@ Image decodeChecked(const std::string& name, OIIO::ImageInput& input)
                                 spec.nchannels);
         buffer = OIIO::ImageBufAlgo::resize(buffer, "box", 0.0f, reduced);
     }
+    if (spec.format.is_floating_point()) {  // NaN and inf would be encoded as black, with no word
+        const auto stats = OIIO::ImageBufAlgo::computePixelStats(buffer);
+        const auto pixels = OIIO::imagesize_t(buffer.spec().width) * OIIO::imagesize_t(buffer.spec().height);
+        bool nothing = true;
+        for (int c = 0; c < std::min(3, buffer.nchannels()) && nothing; ++c)
+            nothing = stats.nancount[std::size_t(c)] + stats.infcount[std::size_t(c)] == pixels;
+        if (nothing) throw InputError(name + ": every pixel is NaN or infinite; there is no picture in it (re-export it)");
+    }
     return toImage(buffer);
 }
 

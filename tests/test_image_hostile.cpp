@@ -12,6 +12,8 @@
 #include <OpenImageIO/imageio.h>
 #include <fcntl.h>
 #include <gtest/gtest.h>
+
+#include <limits>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -221,6 +223,26 @@ TEST_F(HostileImages, TruncatedJpegAndPngAreReported)
         EXPECT_NE(error.find(path.string()), std::string::npos) << error;
         EXPECT_NE(error.find("truncated"), std::string::npos) << error;
     }
+}
+
+// A float map whose every pixel is NaN or infinite is refused in one line naming it (it was
+// encoded as black, a black object and no word); one with some NaN still loads.
+TEST_F(HostileImages, AnAllNanMapIsRefusedNotBlack)
+{
+    const auto writeExr = [&](const std::string& name, float first) {
+        const fs::path path = dir / name;
+        std::vector<float> pixels(16 * 8 * 3, std::numeric_limits<float>::quiet_NaN());
+        pixels[0] = pixels[1] = pixels[2] = first;
+        auto out = OIIO::ImageOutput::create(path.string());
+        EXPECT_TRUE(out && out->open(path.string(), OIIO::ImageSpec(16, 8, 3, OIIO::TypeDesc::FLOAT)));
+        out->write_image(OIIO::TypeDesc::FLOAT, pixels.data());
+        out->close();
+        return path;
+    };
+    const fs::path nan = writeExr("nan.exr", std::numeric_limits<float>::infinity());
+    const std::string error = errorOf(nan);
+    EXPECT_NE(error.find(nan.string() + ": every pixel is NaN or infinite"), std::string::npos) << error;
+    EXPECT_EQ(errorOf(writeExr("some.exr", 0.5f)), "(no error)");
 }
 
 class Cache : public HostileImages {
