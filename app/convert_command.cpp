@@ -303,6 +303,12 @@ int runConvert(const ConvertRequest& request)
         for (const auto& input : r.inputs) jobs.push_back({input});
     }
     const bool toFile = fs::path(r.output).extension() == ".png";
+    // Another picture's name is not a folder to make (maps/out.jpg became a folder of that name).
+    if (const std::string ext = fs::path(r.output).extension().string();
+        !toFile && !fs::is_directory(r.output) &&
+        (ext == ".jpg" || ext == ".jpeg" || ext == ".exr" || ext == ".hdr" || ext == ".tif" || ext == ".tiff" ||
+         ext == ".bmp" || ext == ".tga" || ext == ".webp" || ext == ".ppm" || ext == ".gif"))
+        throw InputError("--output " + r.output + ": the maps are PNG files; name a .png or a folder");
     if (toFile && jobs.size() > 1) throw InputError("--output " + r.output + ": several inputs need a folder, not one .png");
     for (const auto& job : jobs) {
         const auto start = std::chrono::steady_clock::now();

@@ -118,7 +118,7 @@ void checkReadable(const fs::path& path)
     const int fd = open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);  // NONBLOCK: a FIFO must not hang us
     if (fd < 0) {
         const int error = errno;
-        if (error == ENOENT) throw InputError(name + ": no such file (check the path in the settings)");
+        if (error == ENOENT) throw InputError(name + ": no such file (check the path)");
         if (error == EACCES)
             throw InputError("cannot read " + name + ": permission denied; let the kiosk's user read it "
                              "(chmod a+r, or add the user to the file's group)");
@@ -127,7 +127,7 @@ void checkReadable(const fs::path& path)
     struct stat info {};
     const bool regular = fstat(fd, &info) == 0 && S_ISREG(info.st_mode);
     close(fd);
-    if (!regular) throw InputError(name + ": not a file (check the path in the settings)");
+    if (!regular) throw InputError(name + ": not a file (check the path)");
 }
 
 // The output's folder exists and the file can be created: else say why (errno).

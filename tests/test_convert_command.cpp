@@ -119,6 +119,24 @@ TEST_F(ConvertCommand, UnreadableAndHugeFilesAreRefused)
     }
 }
 
+// An --output that names another kind of picture is refused, not made a folder of that name;
+// a missing input says so without pointing at settings there are none of.
+TEST_F(ConvertCommand, OutputAndMissingInputSayWhatToDo)
+{
+    writeFloatImage(at("sky.exr"), sunnyPanorama(128));
+    const Result jpeg = convert(at("sky.exr") + " --output " + at("maps/out.jpg"));
+    EXPECT_EQ(jpeg.status, 2);
+    ASSERT_EQ(jpeg.err.size(), 1u);
+    EXPECT_NE(jpeg.err[0].find("--output " + at("maps/out.jpg") + ": the maps are PNG files; name a .png or a folder"),
+              std::string::npos) << jpeg.err[0];
+    EXPECT_FALSE(fs::exists(at("maps/out.jpg")));
+    const Result missing = convert(at("nothere.png") + " --output " + at("out"));
+    EXPECT_EQ(missing.status, 2);
+    ASSERT_EQ(missing.err.size(), 1u);
+    EXPECT_NE(missing.err[0].find(at("nothere.png") + ": no such file (check the path)"), std::string::npos) << missing.err[0];
+    EXPECT_EQ(missing.err[0].find("settings"), std::string::npos) << missing.err[0];
+}
+
 TEST_F(ConvertCommand, BallCircleOutsideThePhoto)
 {
     writeFloatImage(at("ball.exr"), filled(blankImage(100, 80), 0.5f));
