@@ -3,6 +3,8 @@
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <iostream>
 
 #include <sys/socket.h>
@@ -25,6 +27,34 @@ std::string controlSocketPath(const std::string& setting)
     const std::string first(runtime, std::strcspn(runtime, ":"));
     return first + "/control";
 }
+
+namespace {
+
+// "pid N (spheremap run --config ...)" for each show (`spheremap run`, or no command)
+// running on this machine: one running without the socket asked for is told apart from no
+// show at all.
+std::string runningShows()
+{
+    std::string shows;
+    std::error_code error;
+    for (const auto& entry : std::filesystem::directory_iterator("/proc", error)) {
+        const std::string pid = entry.path().filename().string();
+        if (pid.find_first_not_of("0123456789") != std::string::npos || pid == std::to_string(getpid())) continue;
+        std::ifstream comm(entry.path() / "comm");
+        std::string name;
+        if (!std::getline(comm, name) || name != "spheremap") continue;
+        std::ifstream cmdline(entry.path() / "cmdline");
+        std::vector<std::string> args;
+        for (std::string arg; std::getline(cmdline, arg, '\0');) args.push_back(arg);
+        if (args.size() > 1 && args[1] != "run" && args[1].rfind("--", 0) != 0) continue;  // not a show
+        std::string text = "spheremap";
+        for (std::size_t i = 1; i < args.size() && i < 8; ++i) text += " " + args[i];
+        shows += (shows.empty() ? "" : ", ") + ("pid " + pid + " (" + text + (args.size() > 8 ? " ...)" : ")"));
+    }
+    return shows;
+}
+
+}  // namespace
 
 int runControlClient(const std::string& socketPath, const std::vector<std::string>& words)
 {
@@ -54,7 +84,10 @@ int runControlClient(const std::string& socketPath, const std::vector<std::strin
     if (connect(fd.get(), reinterpret_cast<const sockaddr*>(&address), sizeof address) != 0) {
         const int error = errno;
         const std::string what = std::string("ctl: cannot connect to ") + socketPath + ": " + std::strerror(error);
-        if (error == ENOENT || error == ECONNREFUSED)
+        if (const std::string shows = (error == ENOENT || error == ECONNREFUSED) ? runningShows() : ""; !shows.empty())
+            logError(what + "; spheremap is running (" + shows + ") but does not listen there: start it with " +
+                     "--control-socket " + socketPath + ", or set [control] socket in its settings");
+        else if (error == ENOENT || error == ECONNREFUSED)
             logError(what + " (is spheremap running? the service listens on " + kDefaultControlSocket +
                      "; --socket PATH for another)");
         else if (error == EACCES || error == EPERM)

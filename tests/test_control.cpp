@@ -667,12 +667,16 @@ TEST(Control, TheCtlCommandPrintsTheReplyAndExitsByIt)
     EXPECT_EQ(unknown.out, "");
     EXPECT_EQ(usage.status, 2);
     EXPECT_EQ(usage.errLines().size(), 1u) << usage.err;
-    // No show there: one line naming the socket and what to do.
+    // No show there: one line naming the socket and what to do. (Or, where another test's
+    // `spheremap run` is up at the same time, that it runs without this socket: see
+    // TheCtlCommandNamesAShowThatDoesNotListen.)
     EXPECT_EQ(missing.status, 1);
-    EXPECT_EQ(missing.errLines(), (std::vector<std::string>{
-                                      "spheremap: ctl: cannot connect to " + (kiosk.dir / "absent").string() +
-                                      ": No such file or directory (is spheremap running? the service listens on "
-                                      "/run/spheremap/control; --socket PATH for another)"}));
+    ASSERT_EQ(missing.errLines().size(), 1u) << missing.err;
+    const std::string cannot = "spheremap: ctl: cannot connect to " + (kiosk.dir / "absent").string() + ": No such file or directory";
+    if (missing.err.find("spheremap is running (pid ") == std::string::npos) {
+        EXPECT_EQ(missing.errLines()[0], cannot + " (is spheremap running? the service listens on /run/spheremap/control; "
+                                                  "--socket PATH for another)");
+    }
     const BinaryRun tooLong = ctl("--socket /" + std::string(200, 'x') + " status");
     EXPECT_EQ(tooLong.status, 2);
     EXPECT_EQ(tooLong.errLines().size(), 1u) << tooLong.err;
@@ -681,4 +685,39 @@ TEST(Control, TheCtlCommandPrintsTheReplyAndExitsByIt)
     EXPECT_EQ(refused.errLines().size(), 1u) << refused.err;
     EXPECT_EQ(refused.err.rfind("spheremap: ctl: cannot connect to " + (kiosk.dir / "not-a-socket").string() + ": ", 0), 0u)
         << refused.err;
+}
+
+// A show that runs without the socket asked for (started by hand, no --control-socket) is
+// named, with what to do: ctl used to ask "is spheremap running?" while it ran. The show
+// here waits for a DRM card that no machine has, so it runs until it is stopped.
+TEST(Control, TheCtlCommandNamesAShowThatDoesNotListen)
+{
+    namespace fs = std::filesystem;
+    const fs::path dir = fs::temp_directory_path() / ("spheremap-ctl-show-" + std::to_string(getpid()));
+    fs::create_directories(dir);
+    const pid_t show = fork();
+    if (show == 0) {
+        execl(SPHEREMAP_BINARY, "spheremap", "run", "--display", "kms", "--card", "99", "--control-socket", "none",
+              static_cast<char*>(nullptr));
+        _exit(127);
+    }
+    ASSERT_GT(show, 0);
+    // Until the child is the show (exec done: /proc says spheremap).
+    for (int i = 0; i < 500; ++i) {
+        std::ifstream comm("/proc/" + std::to_string(show) + "/comm");
+        std::string name;
+        if (std::getline(comm, name) && name == "spheremap") break;
+        usleep(10000);
+    }
+    const std::string socket = (dir / "absent").string();
+    const BinaryRun r = runBinary("ctl --socket " + socket + " status", dir);
+    kill(show, SIGTERM);
+    waitpid(show, nullptr, 0);
+    EXPECT_EQ(r.status, 1);
+    ASSERT_EQ(r.errLines().size(), 1u) << r.err;
+    EXPECT_NE(r.err.find("spheremap is running (pid " + std::to_string(show) + " (spheremap run --display kms --card 99"),
+              std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("start it with --control-socket " + socket + ", or set [control] socket in its settings"),
+              std::string::npos) << r.err;
+    fs::remove_all(dir);
 }
