@@ -70,6 +70,7 @@ add_library(spheremap_app STATIC
   app/cache_entry.cpp
   app/whole_file.cpp
   app/screenshots.cpp
+  app/usage_error.cpp
   app/cache_sweep.cpp
   app/mesh_cache.cpp
   app/mesh_cache_bench.cpp

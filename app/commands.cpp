@@ -19,6 +19,7 @@
 #include "mesh_cache.hpp"
 #include "reload.hpp"
 #include "screenshots.hpp"
+#include "usage_error.hpp"
 #include "session.hpp"
 
 namespace spheremap {
@@ -287,7 +288,10 @@ int runCommandLine(int argc, char** argv, const Platform& platform)
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
         if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version: to stdout, status 0
-        logError(usageLine(e.what()) + " (spheremap --help lists the commands and options)");
+        std::string command;
+        for (const CLI::App* sub : app.get_subcommands()) command = sub->get_name();
+        const std::vector<std::string> args(argv + 1, argv + argc);
+        logError(usageLine(usageErrorText(e, args, command)) + " (spheremap --help lists the commands and options)");
         return 2;  // a usage error, whatever CLI11's own code for it
     }
     try {

@@ -1,6 +1,7 @@
 // Bad input through the real binary: each case prints one clear line naming the file or
 // key, and the picture falls back to something built in, never black.
 #include <fstream>
+#include <map>
 
 #include "headless.hpp"
 #include "run_binary.hpp"
@@ -168,6 +169,26 @@ TEST_F(BadInput, BadFlagsAreRefusedInOneLine)
     const Result huge = render("", "16384x16384");
     EXPECT_EQ(huge.status, 2);
     expectOneLine(huge, {"--size", "16384x16384", "8192"});
+}
+
+// The parser's mistakes in our words, naming what was typed (CLI11 said "The following
+// arguments were not expected: red --colour", "Value many not in range 1 to 10000000").
+TEST_F(BadInput, CommandLineMistakesNameWhatWasTyped)
+{
+    const std::string help = " (spheremap --help lists the commands and options)";
+    const std::map<std::string, std::string> said = {
+        {"render --colour red", "spheremap: --colour: no such option for spheremap render" + help},
+        {"render --frames many", "spheremap: --frames many: expected a number from 1 to 10000000" + help},
+        {"render --frames", "spheremap: --frames: expected a value after it" + help},
+        {"frobnicate", "spheremap: frobnicate: no such command" + help},
+        {"run extra words", "spheremap: extra: spheremap run takes no such argument" + help},
+        {"convert", "spheremap: spheremap convert needs inputs" + help},
+    };
+    for (const auto& [args, line] : said) {
+        const Result r = runBinary(args, dir);
+        EXPECT_EQ(r.status, 2) << args;
+        EXPECT_EQ(r.errLines(), std::vector<std::string>{line}) << args;
+    }
 }
 
 // render with the kiosk display is refused at once, card or no card (it used to wait for
