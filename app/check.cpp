@@ -9,8 +9,14 @@
 
 namespace spheremap {
 
-int runCheck(const std::filesystem::path& config, const OpenInputs& openInputs, std::ostream& out)
+int runCheck(const std::filesystem::path& config, bool configGiven, const OpenInputs& openInputs, std::ostream& out)
 {
+    std::error_code ignored;
+    if (!configGiven && !std::filesystem::exists(config, ignored)) {
+        out << config.string() << ": no settings file here (the spheremap package installs it); check --config FILE "
+            << "checks another\n";
+        return 1;
+    }
     std::vector<std::string> problems;
     Settings settings;
     try {

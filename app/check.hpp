@@ -16,6 +16,7 @@ inline const std::filesystem::path kServiceSettingsFile = "/etc/spheremap.toml";
 // same confined decoder the kiosk uses); the mesh loads; the keymap's evdev keys are on
 // some input device here, and its GPIO chip and lines exist and can be claimed (through
 // `openInputs`, the kiosk's own openers; terminal keys are not checked). Lines go to `out`.
-int runCheck(const std::filesystem::path& config, const OpenInputs& openInputs, std::ostream& out);
+// `configGiven`: named with --config (else the service's file, which may not be there).
+int runCheck(const std::filesystem::path& config, bool configGiven, const OpenInputs& openInputs, std::ostream& out);
 
 }  // namespace spheremap

@@ -228,3 +228,14 @@ TEST_F(Operate, CheckReadsPanoramasAsTheShowDoes)
     EXPECT_EQ(lines[0].rfind("environment 'hall': ", 0), 0u) << lines[0];
     EXPECT_NE(lines[0].find("broken.png"), std::string::npos) << lines[0];
 }
+
+// check with no --config reads the service's file; where there is none it says so, not
+// "check the path given to --config", which nobody gave.
+TEST_F(Operate, CheckWithoutConfigOnAMachineWithoutTheFile)
+{
+    if (fs::exists("/etc/spheremap.toml")) SPHEREMAP_SKIP("/etc/spheremap.toml is here: the package is installed");
+    const Result r = spheremap("check");
+    EXPECT_EQ(r.status, 1);
+    EXPECT_EQ(linesOf(r.out), (std::vector<std::string>{"/etc/spheremap.toml: no settings file here (the spheremap "
+                                                          "package installs it); check --config FILE checks another"}));
+}
