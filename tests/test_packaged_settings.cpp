@@ -5,17 +5,22 @@
 // for the search (the assets folder and the four default environments in it).
 #include <gtest/gtest.h>
 
+#include <cctype>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <set>
 #include <sstream>
 #include <string>
 
 #include <toml++/toml.h>
+#include <unistd.h>
 
 #include "errors.hpp"
 #include "scene.hpp"
 #include "settings.hpp"
+#include "show.hpp"
 
 namespace spheremap {
 namespace {
@@ -84,7 +89,7 @@ TEST(PackagedSettings, SetsEveryKeyTheReaderKnows)
     toml::table probed = root;
     probed.insert_or_assign(kProbe, 1);
     EXPECT_EQ(keysOf(root), knownKeys(probed, ""));
-    for (const char* name : {"scene", "kms", "input", "evdev", "gpio", "schedule", "control"}) {
+    for (const char* name : {"scene", "kms", "input", "evdev", "gpio", "schedule", "control", "cache"}) {
         const toml::table* table = root[name].as_table();
         ASSERT_NE(table, nullptr) << "no [" << name << "] table";
         toml::table copy = root;
@@ -105,6 +110,113 @@ TEST(PackagedSettings, SetsEveryKeyTheReaderKnows)
                 for (const char* key : {"panorama", "exposure", "yaw", "pitch", "roughness"}) known.erase(key);
             EXPECT_EQ(keysOf(*table), known) << prefix;
         }
+    }
+}
+
+// The man page's section on a table: from its .SH line to the next .SH.
+std::string manSection(const std::string& page, const std::string& heading)
+{
+    const auto start = page.find("\n.SH " + heading + "\n");
+    if (start == std::string::npos) return {};
+    const auto end = page.find("\n.SH ", start + 1);
+    return page.substr(start, end == std::string::npos ? std::string::npos : end - start);
+}
+
+// Whether a .B or .BR line of `section` names `key` as a word of its own.
+bool namesKey(const std::string& section, const std::string& key)
+{
+    std::istringstream lines(section);
+    for (std::string line; std::getline(lines, line);) {
+        if (line.rfind(".B", 0) != 0) continue;
+        for (std::size_t at = line.find(key); at != std::string::npos; at = line.find(key, at + 1)) {
+            const char before = at > 0 ? line[at - 1] : ' ', after = at + key.size() < line.size() ? line[at + key.size()] : ' ';
+            if ((before == ' ' || before == '"') && (after == ' ' || after == '"' || after == ',')) return true;
+        }
+    }
+    return false;
+}
+
+// spheremap.toml(5) describes every key the reader knows, in its table's section: a key
+// added to the reader and not to the page fails here (the page had drifted before).
+TEST(PackagedSettings, TheManPageDescribesEveryKeyTheReaderKnows)
+{
+    std::ifstream in(kPackaging / "spheremap.toml.5");
+    const std::string page((std::istreambuf_iterator<char>(in)), {});
+    ASSERT_FALSE(page.empty());
+    toml::table root = parsePackaged();
+    ASSERT_FALSE(root.empty());
+    toml::table probed = root;
+    probed.insert_or_assign(kProbe, 1);
+    const std::set<std::string> top = knownKeys(probed, "");
+    const std::string topSection = manSection(page, "\"TOP LEVEL\"");
+    ASSERT_FALSE(topSection.empty()) << "no TOP LEVEL section";
+    for (const std::string& key : top) {
+        if (root[key].is_table() || root[key].is_array()) continue;  // a table: its own section, below
+        EXPECT_TRUE(namesKey(topSection, key)) << key << " (top level)";
+    }
+    for (const char* name : {"scene", "kms", "input", "evdev", "gpio", "schedule", "control", "cache"}) {
+        toml::table copy = root;
+        copy[name].as_table()->insert_or_assign(kProbe, 1);
+        const std::string section = manSection(page, "[" + std::string(name) + "]");
+        ASSERT_FALSE(section.empty()) << "no [" << name << "] section";
+        for (const std::string& key : knownKeys(copy, std::string(name) + "."))
+            EXPECT_TRUE(namesKey(section, key)) << name << "." << key;
+    }
+    for (const char* name : {"environments", "buttons"}) {
+        toml::table copy = root;
+        copy[name].as_array()->get(0)->as_table()->insert_or_assign(kProbe, 1);
+        const std::string section = manSection(page, "[[" + std::string(name) + "]]");
+        ASSERT_FALSE(section.empty()) << "no [[" << name << "]] section";
+        for (const std::string& key : knownKeys(copy, std::string(name) + "[0]."))
+            EXPECT_TRUE(namesKey(section, key)) << name << "." << key;
+    }
+}
+
+std::string readText(const fs::path& path)
+{
+    std::ifstream in(path);
+    return {std::istreambuf_iterator<char>(in), {}};
+}
+
+// spheremap(1) names every long option each command's --help lists ("\-\-render\-scale"
+// in roff): a flag added to the command line and not to the page fails here.
+TEST(PackagedManPages, NameEveryOptionOfEveryCommand)
+{
+    const std::string page = readText(kPackaging / "spheremap.1");
+    ASSERT_FALSE(page.empty());
+    const fs::path out = fs::temp_directory_path() / ("spheremap-help-" + std::to_string(getpid()));
+    for (const char* command : {"run", "render", "check", "convert", "ctl", "probe", "bake", "bench"}) {
+        ASSERT_EQ(std::system((std::string(SPHEREMAP_BINARY) + " " + command + " --help >" + out.string()).c_str()), 0) << command;
+        const std::string help = readText(out);
+        std::set<std::string> flags;
+        for (std::size_t at = help.find("--"); at != std::string::npos; at = help.find("--", at + 2)) {
+            std::size_t end = at + 2;
+            while (end < help.size() && (std::islower(static_cast<unsigned char>(help[end])) || help[end] == '-')) ++end;
+            if (end > at + 2) flags.insert(help.substr(at, end - at));
+        }
+        EXPECT_FALSE(flags.empty()) << command;
+        for (const std::string& flag : flags) {
+            if (flag == "--help") continue;
+            std::string roff;
+            for (const char c : flag) roff += c == '-' ? std::string("\\-") : std::string(1, c);
+            EXPECT_NE(page.find(roff), std::string::npos) << command << " " << flag << " is not in spheremap.1";
+        }
+    }
+    fs::remove(out);
+}
+
+// Both pages name every action a button, --script or ctl can take.
+TEST(PackagedManPages, NameEveryAction)
+{
+    const std::string commands = readText(kPackaging / "spheremap.1"), settings = readText(kPackaging / "spheremap.toml.5");
+    const std::string actions = manSection(commands, "ACTIONS"), buttons = manSection(settings, "[[buttons]]");
+    ASSERT_FALSE(actions.empty());
+    ASSERT_FALSE(buttons.empty());
+    std::istringstream names(actionNames());
+    for (std::string name; std::getline(names, name, ',');) {
+        name = name.substr(name.find_first_not_of(' '));
+        EXPECT_NE(actions.find(name), std::string::npos) << name << " is not in spheremap.1's ACTIONS";
+        EXPECT_NE(buttons.find(name), std::string::npos) << name << " is not in spheremap.toml.5's [[buttons]]";
     }
 }
 
