@@ -202,21 +202,27 @@ TEST_F(BadInput, RenderOnTheKioskDisplayIsRefusedAtOnce)
 }
 
 // A full disk: the frame is not written, and render says so in one line and fails (it
-// used to exit 0 and leave a truncated PNG). A tmpfs of one 4 KB page in a mount namespace of the
-// test's own stands in for the full disk.
+// used to exit 0 and leave a truncated PNG). A tmpfs of one 4 KB page, in a mount namespace
+// of the test's own, is the full disk; where no namespace may mount one (a build root's
+// chroot), a file-size limit of 4 KB is: the same failed write, as EFBIG.
 TEST_F(BadInput, AFullDiskIsAnErrorAndLeavesNoFile)
 {
     const fs::path full = dir / "full";
     fs::create_directories(full);
-    const auto inFullDisk = [&](const std::string& command) {
+    const auto inTmpfs = [&](const std::string& command) {
         return runProgram("unshare", "--map-root-user --mount sh -c 'mount -t tmpfs -o size=4k tmpfs " + full.string() +
-                                         " || exit 99; exec " + command + "'", dir);
+                                         " || exit 99; exec " + command + "' 2>/dev/null", dir);
     };
-    if (inFullDisk("true").status != 0) SPHEREMAP_SKIP("cannot mount a small tmpfs here (unshare --map-root-user --mount)");
+    const bool tmpfs = inTmpfs("true").status == 0;
+    const auto inFullDisk = [&](const std::string& command) {
+        if (tmpfs) return inTmpfs(command);
+        // SIGXFSZ ignored (and so across exec): the write past the limit fails instead.
+        return runProgram("sh", "-c 'trap \"\" XFSZ; ulimit -f 8; exec " + command + "'", dir);
+    };
     const Result r = inFullDisk(std::string(SPHEREMAP_BINARY) + " render --strict --display surfaceless --size 640x480 --assets " +
                                 SPHEREMAP_SOURCE_ASSETS + " --output " + (full / "frame.png").string());
     EXPECT_EQ(r.status, 2) << r.err;
-    expectOneLine(r, {(full / "frame.png").string(), "No space left on device"});
+    expectOneLine(r, {(full / "frame.png").string(), tmpfs ? "No space left on device" : "File too large"});
     const Result listing = inFullDisk("ls -A " + full.string());
     EXPECT_EQ(listing.out, "") << "left in the full disk";
 }
