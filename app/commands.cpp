@@ -19,8 +19,8 @@
 #include "mesh_cache.hpp"
 #include "reload.hpp"
 #include "screenshots.hpp"
-#include "usage_error.hpp"
 #include "session.hpp"
+#include "usage_error.hpp"
 
 namespace spheremap {
 
