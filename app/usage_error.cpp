@@ -44,8 +44,13 @@ std::string usageErrorText(const CLI::ParseError& error, const std::vector<std::
         const auto [name, rest] = nameAndRest(text);
         const std::string value = "Value ", range = " not in range ";
         if (const auto at = rest.find(range); startsWith(rest, value) && at != std::string::npos) {
-            return name + " " + rest.substr(value.size(), at - value.size()) + ": expected a number from " +
-                   rest.substr(at + range.size());
+            // CLI11 2.3 (Debian 12) says "1 to 10", 2.4 (Debian 13) "[1 - 10]".
+            std::string bounds = rest.substr(at + range.size());
+            if (bounds.size() > 2 && bounds.front() == '[' && bounds.back() == ']') {
+                bounds = bounds.substr(1, bounds.size() - 2);
+                if (const auto dash = bounds.find(" - "); dash != std::string::npos) bounds.replace(dash, 3, " to ");
+            }
+            return name + " " + rest.substr(value.size(), at - value.size()) + ": expected a number from " + bounds;
         }
         return text;
     }

@@ -4,6 +4,7 @@
 #include <map>
 
 #include "headless.hpp"
+#include "usage_error.hpp"
 #include "run_binary.hpp"
 
 using namespace spheremap;
@@ -188,6 +189,17 @@ TEST_F(BadInput, CommandLineMistakesNameWhatWasTyped)
         const Result r = runBinary(args, dir);
         EXPECT_EQ(r.status, 2) << args;
         EXPECT_EQ(r.errLines(), std::vector<std::string>{line}) << args;
+    }
+}
+
+// CLI11's range message as each Debian's CLI11 words it: 2.3 (Debian 12) and 2.4 (Debian 13).
+TEST(UsageErrorText, RangesInEitherCli11sWords)
+{
+    for (const char* range : {"1 to 10000000", "[1 - 10000000]"}) {
+        const CLI::ValidationError error("--frames", std::string("Value many not in range ") + range);
+        EXPECT_EQ(usageErrorText(error, {"render", "--frames", "many"}, "render"),
+                  "--frames many: expected a number from 1 to 10000000")
+            << range;
     }
 }
 
