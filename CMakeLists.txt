@@ -27,6 +27,7 @@ if(SPHEREMAP_FUZZ)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+include(GNUInstallDirs)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(EGL REQUIRED IMPORTED_TARGET egl)
 find_package(glm REQUIRED)
@@ -37,7 +38,7 @@ find_package(tomlplusplus REQUIRED)
 find_package(tinyobjloader REQUIRED)
 find_package(TinyGLTF REQUIRED)
 find_package(Threads REQUIRED)
-# XXH3 for cache keys and checksums, inlined from the header (app/content_hash.hpp): nothing to link.
+# XXH3 for cache keys and checksums, inlined from the header (app/cache/content_hash.hpp): nothing to link.
 find_path(XXHASH_INCLUDE_DIR xxhash.h REQUIRED)
 
 set(HAVE_OSMESA OFF)
@@ -51,73 +52,6 @@ if(NOT SPHEREMAP_OSMESA STREQUAL "OFF")
 endif()
 message(STATUS "OSMesa display: ${HAVE_OSMESA}")
 
-# GLSL sources live in shaders/ as files; the build embeds them so the binary runs anywhere.
-set(SHADERS shaders/object.vert shaders/object.frag shaders/quad.vert shaders/quad.frag)
-list(TRANSFORM SHADERS PREPEND ${CMAKE_SOURCE_DIR}/)
-string(REPLACE ";" "|" SHADER_LIST "${SHADERS}")  # one command-line argument
-add_custom_command(
-  OUTPUT ${CMAKE_BINARY_DIR}/generated/shaders.cpp
-  COMMAND ${CMAKE_COMMAND} -DOUT=${CMAKE_BINARY_DIR}/generated/shaders.cpp
-          "-DSOURCES=${SHADER_LIST}" -P ${CMAKE_SOURCE_DIR}/cmake/embed_shaders.cmake
-  DEPENDS ${SHADERS} ${CMAKE_SOURCE_DIR}/cmake/embed_shaders.cmake
-  VERBATIM
-  COMMENT "Embedding shaders")
-
-# app/: platform-neutral (no DRM, GBM, EGL-platform, GPIO or evdev headers).
-add_library(spheremap_app STATIC
-  app/image.cpp
-  app/texture_cache.cpp
-  app/cache_entry.cpp
-  app/whole_file.cpp
-  app/screenshots.cpp
-  app/usage_error.cpp
-  app/cache_sweep.cpp
-  app/mesh_cache.cpp
-  app/mesh_cache_bench.cpp
-  app/decoder.cpp
-  app/decoder_child.cpp
-  app/decoder_server.cpp
-  app/install_paths.cpp
-  app/mesh.cpp
-  app/mesh_io.cpp
-  app/mesh_obj.cpp
-  app/mesh_gltf.cpp
-  app/mesh_gltf_meshopt.cpp
-  app/mesh_assimp.cpp
-  app/bake.cpp
-  app/worlds.cpp
-  app/show.cpp
-  app/buttons.cpp
-  app/script.cpp
-  app/settings.cpp
-  app/gl_api.cpp
-  app/gl_objects.cpp
-  app/camera.cpp
-  app/renderer.cpp
-  app/program_cache.cpp
-  app/render_scale.cpp
-  app/scene.cpp
-  app/loop.cpp
-  app/schedule.cpp
-  app/control.cpp
-  app/control_socket.cpp
-  app/ctl.cpp
-  app/commands.cpp
-  app/heap_warmup.cpp
-  app/session.cpp
-  app/gallery.cpp
-  app/bench.cpp
-  app/log.cpp
-  app/check.cpp
-  app/reload.cpp
-  app/convert_source.cpp
-  app/convert_map.cpp
-  app/convert_command.cpp
-  app/convert_bench.cpp
-  app/convert_panorama.cpp
-  ${CMAKE_BINARY_DIR}/generated/shaders.cpp)
-target_include_directories(spheremap_app PUBLIC app)
-target_include_directories(spheremap_app SYSTEM PRIVATE ${XXHASH_INCLUDE_DIR})
 # spheremap --version: the project's version and, built from a git checkout, `git describe`
 # (taken when CMake configures).
 set(SPHEREMAP_VERSION_TEXT "${PROJECT_VERSION}")
@@ -131,29 +65,13 @@ if(GIT_FOUND AND EXISTS "${CMAKE_SOURCE_DIR}/.git")
   endif()
 endif()
 message(STATUS "spheremap --version: ${SPHEREMAP_VERSION_TEXT}")
-set_property(SOURCE app/commands.cpp APPEND PROPERTY COMPILE_DEFINITIONS SPHEREMAP_VERSION="${SPHEREMAP_VERSION_TEXT}")
-# The child decoder's system-call filter (app/decoder.hpp).
+# The decoder child's system-call filter (app/decode/decoder.hpp).
 pkg_check_modules(SECCOMP REQUIRED IMPORTED_TARGET libseccomp)
-# Model formats beyond OBJ and glTF, and glTF's meshopt compression (app/mesh_assimp.cpp).
+# Model formats beyond OBJ and glTF, and glTF's meshopt compression (app/mesh/mesh_assimp.cpp).
 find_package(assimp REQUIRED)
 find_package(meshoptimizer REQUIRED)
 find_package(nlohmann_json REQUIRED)
-# libtinygltf before assimp, always: assimp's libdraco exports a tinygltf of its own, of
-# another layout, and the first library loaded wins (tests/test_mesh_formats.cpp checks).
-target_link_libraries(spheremap_app PUBLIC TinyGLTF::TinyGLTF)
-target_link_libraries(spheremap_app PUBLIC
-  PkgConfig::SECCOMP glm::glm tomlplusplus::tomlplusplus CLI11::CLI11
-  tinyobjloader::tinyobjloader TinyGLTF::TinyGLTF Threads::Threads ${CMAKE_DL_LIBS}
-  assimp::assimp meshoptimizer::meshoptimizer nlohmann_json::nlohmann_json)
-
-# OpenImageIO lives in a module loaded on first use (app/image_codec.hpp says why).
-include(GNUInstallDirs)
-add_library(spheremap_oiio MODULE app/image_oiio.cpp)
-set_target_properties(spheremap_oiio PROPERTIES PREFIX "lib")
-target_include_directories(spheremap_oiio PRIVATE app)
-target_link_libraries(spheremap_oiio PRIVATE PkgConfig::OIIO glm::glm)
-
-# The binary finds its module and assets relative to its own folder (app/install_paths.hpp);
+# The binary finds its module and assets relative to its own folder (app/core/install_paths.hpp);
 # build-tree paths are compiled in only for developer builds (the Debian package passes
 # -DSPHEREMAP_DEV_PATHS=OFF), and a Release binary holds no path of this machine.
 if(CMAKE_BUILD_TYPE MATCHES "^(Release|None)$")
@@ -179,7 +97,6 @@ set(SPHEREMAP_PATH_DEFINITIONS
 set(SPHEREMAP_STAGED_BINDIR ${CMAKE_BINARY_DIR}/bin)
 get_filename_component(SPHEREMAP_STAGED_MODULE_DIR "${SPHEREMAP_STAGED_BINDIR}/${SPHEREMAP_MODULE_FROM_BINDIR}" ABSOLUTE)
 get_filename_component(SPHEREMAP_STAGED_ASSETS "${SPHEREMAP_STAGED_BINDIR}/${SPHEREMAP_ASSETS_FROM_BINDIR}" ABSOLUTE)
-set_target_properties(spheremap_oiio PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${SPHEREMAP_STAGED_MODULE_DIR})
 get_filename_component(staged_share "${SPHEREMAP_STAGED_ASSETS}" DIRECTORY)
 file(MAKE_DIRECTORY ${staged_share})
 file(CREATE_LINK ${CMAKE_SOURCE_DIR}/assets ${SPHEREMAP_STAGED_ASSETS} SYMBOLIC)
@@ -190,10 +107,9 @@ if(SPHEREMAP_DEV_PATHS)
     SPHEREMAP_DEV_SOURCE_ASSETS="${CMAKE_SOURCE_DIR}/assets")
 endif()
 message(STATUS "Build-tree paths in the binary (SPHEREMAP_DEV_PATHS): ${SPHEREMAP_DEV_PATHS}")
-set_property(SOURCE app/install_paths.cpp APPEND PROPERTY COMPILE_DEFINITIONS ${SPHEREMAP_PATH_DEFINITIONS})
-add_dependencies(spheremap_app spheremap_oiio)
+add_subdirectory(app)
 
-# platform/: one small file per backend behind app/display.hpp.
+# platform/: one small file per backend behind app/render/display.hpp.
 pkg_check_modules(DRM REQUIRED IMPORTED_TARGET libdrm)
 pkg_check_modules(GBM REQUIRED IMPORTED_TARGET gbm)
 pkg_check_modules(UDEV REQUIRED IMPORTED_TARGET libudev)
@@ -227,7 +143,7 @@ add_library(spheremap_platform STATIC
   platform/input_terminal.cpp
   platform/inputs.cpp)
 target_include_directories(spheremap_platform PUBLIC platform)
-target_link_libraries(spheremap_platform PUBLIC spheremap_app PkgConfig::EGL PkgConfig::DRM PkgConfig::GBM PkgConfig::UDEV
+target_link_libraries(spheremap_platform PUBLIC spheremap_settings PRIVATE spheremap_core spheremap_render PUBLIC PkgConfig::EGL PkgConfig::DRM PkgConfig::GBM PkgConfig::UDEV
   PkgConfig::EVDEV PkgConfig::GPIOD)
 if(HAVE_OSMESA)
   target_sources(spheremap_platform PRIVATE platform/display_osmesa.cpp)
@@ -238,7 +154,12 @@ if(HAVE_OSMESA)
 endif()
 
 add_executable(spheremap app/main.cpp)
-target_link_libraries(spheremap PRIVATE spheremap_platform)
+target_link_libraries(spheremap PRIVATE spheremap_cli spheremap_platform)
+# For the tests and fuzz targets, which reach into every module.
+add_library(spheremap_all_modules INTERFACE)
+target_link_libraries(spheremap_all_modules INTERFACE spheremap_cli spheremap_platform spheremap_tools spheremap_kiosk
+  spheremap_stage spheremap_settings spheremap_control spheremap_show spheremap_render spheremap_decode
+  spheremap_world spheremap_cache spheremap_mesh spheremap_image spheremap_core)
 # In bin/ (see the staged layout above); build/spheremap is a link to it, for people.
 set_target_properties(spheremap PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${SPHEREMAP_STAGED_BINDIR})
 add_custom_command(TARGET spheremap POST_BUILD

@@ -37,7 +37,7 @@ void onFatalSignal(int signal)
     raise(signal);  // die of it as we would have
 }
 
-// Not SIGHUP: that is a reload (the main loop reads it; app/loop.hpp holdReloadSignal).
+// Not SIGHUP: that is a reload (the main loop reads it; app/kiosk/loop.hpp holdReloadSignal).
 constexpr int kFatalSignals[] = {SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGABRT, SIGTERM, SIGINT};
 
 // The VT to take: stdin if it is one (systemd's TTYPath=/StandardInput=tty), else /dev/tty.

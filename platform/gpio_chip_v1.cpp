@@ -1,5 +1,5 @@
 // gpio_chip.hpp on libgpiod 1.x (Debian 12: 1.6.3, on the kernel's GPIO uAPI v1, which has
-// no debounce: buttons are debounced in app/buttons.cpp for both APIs).
+// no debounce: buttons are debounced in app/show/buttons.cpp for both APIs).
 #include <cerrno>
 
 #include <fcntl.h>

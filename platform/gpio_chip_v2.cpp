@@ -1,7 +1,7 @@
 // gpio_chip.hpp on libgpiod 2.x (Debian 13: 2.2). Each watched line is its own request, so a
 // busy or failing line is told apart from the others and gets its own fd, as with 1.x.
 // Debounce: the v2 uAPI can debounce in the kernel (gpiod_line_settings_set_debounce_period_us),
-// but 1.x cannot, so it is not used: buttons are debounced in app/buttons.cpp (stabilisation,
+// but 1.x cannot, so it is not used: buttons are debounced in app/show/buttons.cpp (stabilisation,
 // per button) on both APIs, and a second filter in the kernel would only add its delay.
 #include <cerrno>
 #include <memory>

@@ -1,4 +1,4 @@
-// The input sources behind app/input.hpp: evdev keys (keyboards, keypads, gpio-keys),
+// The input sources behind app/show/input.hpp: evdev keys (keyboards, keypads, gpio-keys),
 // GPIO lines read directly (libgpiod), and the terminal on stdin. Choosing which to open
 // is the caller's business; each factory opens one and says what it found.
 #pragma once

@@ -1,5 +1,5 @@
 #version 100
-// Per-fragment sphere mapping (docs/platform-notes.md, Formula conventions, app/sphere_map.hpp is the CPU twin).
+// Per-fragment sphere mapping (docs/platform-notes.md, Formula conventions, app/world/sphere_map.hpp is the CPU twin).
 // Built twice: plain (one fetch), and with ROUGHNESS defined, where a mask mapped
 // through the mesh UVs mixes the sharp and the blurred layer per pixel.
 #if defined(GL_FRAGMENT_PRECISION_HIGH) && !defined(FORCE_MEDIUMP)

@@ -5,7 +5,7 @@ include(GoogleTest)
 # (unit: pure CPU; render: needs the headless EGL display; vm: boots a virtual machine).
 function(spheremap_test name label)
   add_executable(${name} ${ARGN})
-  target_link_libraries(${name} PRIVATE spheremap_platform GTest::gtest_main)
+  target_link_libraries(${name} PRIVATE spheremap_all_modules GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   # The tests' own code (not the app's, which they link) is built for compile time: -O1
   # with line tables compiles about a third faster than -O2 -g, and that is most of a
@@ -79,6 +79,10 @@ add_dependencies(test_operate spheremap)
 spheremap_test(test_render_scale unit test_render_scale.cpp)
 spheremap_test(test_render_scale_gl render test_render_scale_gl.cpp)
 spheremap_test(test_schedule unit test_schedule.cpp)
+# The modules' layers: compiles a probe with the image module's include directories.
+spheremap_test(test_layering unit test_layering.cpp)
+target_compile_definitions(test_layering PRIVATE SPHEREMAP_CXX="${CMAKE_CXX_COMPILER}"
+  "SPHEREMAP_IMAGE_MODULE_INCLUDES=\"$<JOIN:$<TARGET_PROPERTY:spheremap_image,INCLUDE_DIRECTORIES>,:>\"")
 spheremap_test(test_control render test_control.cpp)
 add_dependencies(test_control spheremap)  # the ctl test runs the binary
 # run()'s messages to systemd ($NOTIFY_SOCKET) and its journal lines; ctl is the binary.

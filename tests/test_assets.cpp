@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include "bake.hpp"
+#include "decoder.hpp"
 
 using namespace spheremap;
 

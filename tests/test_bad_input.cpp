@@ -3,6 +3,7 @@
 #include <fstream>
 #include <map>
 
+#include "decoder.hpp"
 #include "headless.hpp"
 #include "usage_error.hpp"
 #include "run_binary.hpp"

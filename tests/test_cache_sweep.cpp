@@ -13,7 +13,7 @@
 #include "cache_entry.hpp"
 #include "cache_sweep.hpp"
 #include "headless.hpp"
-#include "scene.hpp"
+#include "stage.hpp"
 #include "texture_cache.hpp"
 
 using namespace spheremap;

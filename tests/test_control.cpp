@@ -32,7 +32,7 @@
 #include "headless.hpp"
 #include "loop.hpp"
 #include "run_binary.hpp"
-#include "scene.hpp"
+#include "stage.hpp"
 
 using namespace spheremap;
 using namespace spheremap::testing;

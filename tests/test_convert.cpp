@@ -1,5 +1,5 @@
 // spheremap convert's conventions: every input layout, its colours encoding their own
-// direction, lands texel by texel where app/sphere_map.hpp's formula and its inverse say.
+// direction, lands texel by texel where app/world/sphere_map.hpp's formula and its inverse say.
 #include <gtest/gtest.h>
 
 #include <cmath>

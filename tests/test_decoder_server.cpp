@@ -1,4 +1,4 @@
-// The decoder server (app/decoder_server.hpp): one process loads the image module and starts
+// The decoder server (app/decode/decoder_server.hpp): one process loads the image module and starts
 // every decoder child as a copy of itself, each the show's own child. Through the real
 // binary; test_decoder.cpp's misbehaviours go through it too.
 #include <chrono>

@@ -19,7 +19,7 @@
 #include "decoder.hpp"
 #include "headless.hpp"
 #include "loop.hpp"
-#include "scene.hpp"
+#include "stage.hpp"
 
 using namespace spheremap;
 using namespace spheremap::testing;

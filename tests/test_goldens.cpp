@@ -3,6 +3,7 @@
 // renderer.txt), fuzzy otherwise (docs/platform-notes.md, Headless Mesa). `./dev.sh goldens` regenerates them.
 #include <fstream>
 
+#include "decoder.hpp"
 #include "displays.hpp"
 #include "gallery.hpp"
 #include "headless.hpp"

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include "decoder.hpp"
 #include "image.hpp"
 #include "skip.hpp"
 

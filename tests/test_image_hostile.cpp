@@ -18,6 +18,7 @@
 #include <unistd.h>
 #include <zlib.h>
 
+#include "decoder.hpp"
 #include "image.hpp"
 #include "image_codec.hpp"
 #include "texture_cache.hpp"

@@ -21,7 +21,7 @@
 #include "display.hpp"
 #include "headless.hpp"
 #include "loop.hpp"
-#include "scene.hpp"
+#include "stage.hpp"
 
 using namespace spheremap;
 using namespace spheremap::testing;

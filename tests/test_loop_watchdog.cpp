@@ -13,7 +13,7 @@
 #include "headless.hpp"
 #include "loop.hpp"
 #include "notify_socket.hpp"
-#include "scene.hpp"
+#include "stage.hpp"
 #include "service_notify.hpp"
 #include "waiting_timer.hpp"
 

@@ -1,4 +1,4 @@
-// The decoded-mesh cache (app/mesh_cache.hpp): a mesh comes back bit for bit; a second
+// The decoded-mesh cache (app/cache/mesh_cache.hpp): a mesh comes back bit for bit; a second
 // load starts no decoder (counted through the decode seam, and shown with a child that
 // would crash); a replaced file is decoded again; a damaged or planted entry (truncated,
 // one byte flipped, a huge claimed size, a lying but checksummed index, a FIFO, a folder,

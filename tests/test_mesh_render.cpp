@@ -5,6 +5,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "decoder.hpp"
 #include "headless.hpp"
 #include "run_binary.hpp"
 

@@ -18,7 +18,7 @@
 #include <unistd.h>
 
 #include "errors.hpp"
-#include "scene.hpp"
+#include "stage.hpp"
 #include "settings.hpp"
 #include "show.hpp"
 

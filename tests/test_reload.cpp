@@ -13,7 +13,7 @@
 #include "headless.hpp"
 #include "loop.hpp"
 #include "reload.hpp"
-#include "scene.hpp"
+#include "stage.hpp"
 #include "session.hpp"
 
 using namespace spheremap;

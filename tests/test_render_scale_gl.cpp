@@ -9,7 +9,7 @@
 
 #include "headless.hpp"
 #include "program_cache.hpp"
-#include "scene.hpp"
+#include "stage.hpp"
 
 namespace spheremap {
 namespace {

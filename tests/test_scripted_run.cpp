@@ -7,7 +7,7 @@
 
 #include "headless.hpp"
 #include "loop.hpp"
-#include "scene.hpp"
+#include "stage.hpp"
 
 using namespace spheremap;
 using namespace spheremap::testing;

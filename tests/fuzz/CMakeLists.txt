@@ -19,7 +19,7 @@ function(spheremap_fuzzer name)
   else()
     add_executable(${name} ${ARGN} ${SPHEREMAP_FUZZ_DIR}/replay_main.cpp)
   endif()
-  target_link_libraries(${name} PRIVATE spheremap_app)
+  target_link_libraries(${name} PRIVATE spheremap_all_modules)
   add_test(NAME fuzz_replay_${name}
            COMMAND ${name} -runs=0 ${SPHEREMAP_FUZZ_DIR}/corpus/${name} ${SPHEREMAP_FUZZ_DIR}/regressions/${name})
   set_tests_properties(fuzz_replay_${name} PROPERTIES LABELS unit)
@@ -36,7 +36,7 @@ spheremap_fuzzer(fuzz_script fuzz_script.cpp)
 spheremap_fuzzer(fuzz_cache_entry fuzz_cache_entry.cpp)
 spheremap_fuzzer(fuzz_mesh_cache_entry fuzz_mesh_cache_entry.cpp)
 # The image header check lives in the OpenImageIO module: its source is compiled in.
-spheremap_fuzzer(fuzz_image_header fuzz_image_header.cpp ${PROJECT_SOURCE_DIR}/app/image_oiio.cpp)
+spheremap_fuzzer(fuzz_image_header fuzz_image_header.cpp ${PROJECT_SOURCE_DIR}/app/image/image_oiio.cpp)
 target_link_libraries(fuzz_image_header PRIVATE PkgConfig::OIIO)
 
 # The list scripts/fuzz runs: written when the project is configured, after every

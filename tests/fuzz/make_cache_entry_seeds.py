@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Writes the seeds in corpus/fuzz_cache_entry/: texture-cache entries laid out as
-app/texture_cache.cpp writes them (magic "SMRGBA03", key length, key, width, height, XXH3-64
+app/cache/texture_cache.cpp writes them (magic "SMRGBA03", key length, key, width, height, XXH3-64
 checksum of the pixels, then width * height RGBA bytes, little-endian): a good 4x2 entry,
 a 1x1 one with an empty key, and damaged ones (a header claiming 4096x4096 over a few
 bytes, a wrong checksum, a truncated entry). Run from anywhere:
@@ -12,7 +12,7 @@ import xxhash
 here = os.path.join(os.path.dirname(os.path.abspath(__file__)), "corpus", "fuzz_cache_entry")
 
 
-def xxh3(data):  # app/content_hash.hpp's contentHash
+def xxh3(data):  # app/cache/content_hash.hpp's contentHash
     return xxhash.xxh3_64_intdigest(data)
 
 

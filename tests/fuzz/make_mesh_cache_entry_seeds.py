@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Writes the seeds in corpus/fuzz_mesh_cache_entry/: mesh-cache entries laid out as
-app/mesh_cache.cpp writes them (magic "SMMESH02", key length, key, vertex count, index
+app/cache/mesh_cache.cpp writes them (magic "SMMESH02", key length, key, vertex count, index
 count, flags, XXH3-64 checksum of the vertex then index bytes, then the vertices as 8 floats
 each and the indices as 32-bit words, little-endian): a good closed tetrahedron, an open
 triangle with an empty key, and damaged ones (counts claiming 2^40 vertices over a few
@@ -13,7 +13,7 @@ import xxhash
 here = os.path.join(os.path.dirname(os.path.abspath(__file__)), "corpus", "fuzz_mesh_cache_entry")
 
 
-def xxh3(data):  # app/content_hash.hpp's contentHash
+def xxh3(data):  # app/cache/content_hash.hpp's contentHash
     return xxhash.xxh3_64_intdigest(data)
 
 

@@ -1,5 +1,5 @@
 // The GPIO button path of spheremap on its own, for the arm64 VM test (gpio_test.py):
-// platform/input_gpio.cpp reads edges of one line, app/buttons.cpp debounces them into
+// platform/input_gpio.cpp reads edges of one line, app/show/buttons.cpp debounces them into
 // actions, the way spheremap's loop does (poll the source's fds, nextDeadline() as the
 // timeout). Built static for arm64, so the guest needs no libraries.
 //

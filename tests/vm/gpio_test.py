@@ -33,7 +33,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 # power button is an ACPI GED event). With -kernel and no firmware it makes no difference.
 MACHINE = ["-machine", "virt,acpi=off", "-cpu", "cortex-a57", "-accel", "tcg,thread=multi",
            "-smp", "2", "-m", "512", "-display", "none"]
-SOURCES = ["tests/vm/gpio_button.cpp", "platform/input_gpio.cpp", "app/buttons.cpp", "app/show.cpp"]
+SOURCES = ["tests/vm/gpio_button.cpp", "platform/input_gpio.cpp", "app/show/buttons.cpp", "app/show/show.cpp"]
 # platform/gpio_chip.hpp's implementation for the libgpiod API version, as CMake picks it.
 GPIO_CHIP_SOURCES = {1: "platform/gpio_chip_v1.cpp", 2: "platform/gpio_chip_v2.cpp"}
 DEBIAN_MIRROR = "http://deb.debian.org/debian"  # what the host's apt uses
@@ -126,13 +126,14 @@ def cross_build(source, cache, gpiod):
     sources = SOURCES + [GPIO_CHIP_SOURCES[int(version.group(1))]]
     out = os.path.join(cache, f"gpio-button-arm64-v{version.group(1)}")
     inputs = ([os.path.join(source, s) for s in sources] + [library] +
-              glob.glob(os.path.join(source, "app/*.hpp")) + glob.glob(os.path.join(source, "platform/*.hpp")))
+              glob.glob(os.path.join(source, "app/*/*.hpp")) + glob.glob(os.path.join(source, "platform/*.hpp")))
     if os.path.exists(out) and os.path.getmtime(out) >= max(os.path.getmtime(p) for p in inputs):
         print(f"vm: {os.path.basename(out)} is up to date")
         return out
     # The arm64 package's own gpiod.h: the host's /usr/include would bring the host's libc headers.
     command = [cxx, "-std=c++20", "-O2", "-Wall", "-Wextra", "-static",
-               "-I", os.path.join(source, "app"), "-I", os.path.join(source, "platform"),
+               *[a for m in ("core", "show") for a in ("-I", os.path.join(source, "app", m))],
+               "-I", os.path.join(source, "platform"),
                "-I", os.path.join(gpiod, "usr/include"),
                *[os.path.join(source, s) for s in sources], library, "-o", out + ".tmp"]
     t = time.monotonic()

@@ -1,0 +1,329 @@
+#include "commands.hpp"
+
+#include <chrono>
+#include <iostream>
+
+#include <CLI/CLI.hpp>
+
+#include "bake.hpp"
+#include "bench.hpp"
+#include "check.hpp"
+#include "convert_command.hpp"
+#include "control_socket.hpp"
+#include "ctl.hpp"
+#include "decoder.hpp"
+#include "decoder_child.hpp"
+#include "decoder_server.hpp"
+#include "gallery.hpp"
+#include "log.hpp"
+#include "loop.hpp"
+#include "mesh_cache.hpp"
+#include "reload.hpp"
+#include "screenshots.hpp"
+#include "session.hpp"
+#include "usage_error.hpp"
+
+namespace spheremap {
+
+namespace {
+
+void addSceneOptions(CLI::App& command, Overrides& o)
+{
+    // No existence check here: a kiosk whose settings file is missing must still show
+    // something, so that is reported in one line and the built-in settings are used.
+    command.add_option("-c,--config", o.config, "Settings file (TOML); flags win over it");
+    command.add_option("--display", o.display, "Display backend: auto, kms, surfaceless, osmesa");
+    command.add_option("--rotation", o.rotation, "Turn the picture clockwise: 0, 90, 180, 270");
+    command.add_option("--size", o.size, "Offscreen size WIDTHxHEIGHT (default 1280x720)");
+    command.add_option("--mesh", o.mesh, "sphere, torus, torus-knot, or a model file: .obj, .gltf, .glb, .fbx, .dae, .stl, .ply, .3ds");
+    command.add_option("--environment", o.environment, "Environment to start with: name or index");
+    command.add_option("--roughness", o.roughness, "Start with roughness on (true/false)");
+    command.add_option("--camera", o.camera, "perspective or orthographic");
+    command.add_option("--speed", o.speed, "Rotation in degrees per second; 0 = still");
+    command.add_option("--tilt", o.tilt, "Tilt of the object towards the camera, degrees");
+    command.add_option("--fov", o.fov, "Vertical field of view, degrees");
+    command.add_option("--fps", o.fps, "Frames per second of the fixed timestep");
+    command.add_option("--assets", o.assets, "Folder with the default maps");
+    command.add_option("--render-scale", o.renderScale, "Draw at a fraction of the size (0.25-1), auto, or WIDTHxHEIGHT");
+}
+
+struct RenderOptions {
+    long frames = 1;
+    std::optional<double> seconds;
+    std::string output = "spheremap-out/frame.png";
+    std::vector<std::string> script;
+    std::optional<std::string> gallery;
+    long galleryFrame = 0;
+    bool strict = false;
+};
+
+// Headless frames through the real loop: scripted actions fire as buttons will.
+int render(const Overrides& overrides, const RenderOptions& r, const OpenDisplay& openDisplay)
+{
+    WarningLog log;
+    Settings settings = resolveSettings(overrides, log.warn());
+    if (settings.display == "auto") settings.display = "surfaceless";  // render is headless by nature
+    // Refused before a display is opened: kms would wait for a card that may never come.
+    if (settings.display == "kms")
+        throw InputError("render draws offscreen, and --display kms shows on a screen (render with --display "
+                         "surfaceless or osmesa; spheremap run shows on the screen)");
+    const auto script = parseScript(r.script, settings.fps);  // refuse a bad script before any work
+    Session session(settings, openDisplay, log.warn(), overrides.environment);
+    if (!session.offscreen) throw InputError("render needs an offscreen display (--display surfaceless)");
+    std::cout << "renderer: " << session.stage->renderer().describe() << "\n";
+    if (r.gallery) {
+        for (const auto& path : renderGallery(session, *r.gallery, r.galleryFrame)) std::cout << path << "\n";
+        return r.strict && log.count > 0 ? 3 : 0;
+    }
+    LoopOptions options;
+    options.fps = settings.fps;
+    options.maxFrames = r.seconds ? std::max(1L, std::lround(*r.seconds * settings.fps)) : r.frames;
+    options.script = script;
+    Show show(session.stage->environmentCount(), settings.rotationSpeed,
+              ShowState{session.startEnvironment, settings.startRoughness, false, 0.0});
+    Loop loop(*session.display, *session.stage, show, options);
+    const bool everyFrame = r.output.find("{frame}") != std::string::npos;
+    loop.onFrameDone([&](long frame, const ShowState& state) {
+        if (!everyFrame && frame != options.maxFrames - 1) return;
+        std::string path = r.output;
+        for (auto at = path.find("{frame}"); everyFrame && at != std::string::npos; at = path.find("{frame}", at))
+            path.replace(at, 7, std::to_string(frame));
+        writeImage(path, readPixels(*session.gl, session.size()));
+        std::cout << "frame " << frame << ": " << session.stage->environmentName(state.environment)
+                  << ", roughness " << (state.roughness ? "on" : "off") << " -> " << path << "\n";
+    });
+    loop.run();
+    return r.strict && log.count > 0 ? 3 : 0;
+}
+
+// The kiosk's main job. With no display to show on, it renders every state headless and
+// says where the pictures are.
+int run(const Overrides& overrides, const std::string& outputFolder, const Platform& platform)
+{
+    holdReloadSignal();  // from here on SIGHUP is a reload, even before the loop runs
+    WarningLog log;
+    Settings settings = resolveSettings(overrides, log.warn());
+    // The first frame does not wait for a model's decoder: the loop swaps it in.
+    Session session(settings, platform.openDisplay, log.warn(), overrides.environment, {}, Arrival::MayFollow);
+    if (session.offscreen) {
+        std::cout << "No display to show on (display '" << session.display->name()
+                  << "' is offscreen): rendering every environment headless.\n";
+        const auto paths = renderGallery(session, outputFolder, 0);
+        for (const auto& path : paths) std::cout << "  " << path << "\n";
+        std::cout << "Pictures of every environment, roughness off and on, are in "
+                  << std::filesystem::absolute(outputFolder).lexically_normal().string() << "\n";
+        return 0;
+    }
+    Show show(session.stage->environmentCount(), settings.rotationSpeed,
+              ShowState{session.startEnvironment, settings.startRoughness, false, 0.0});
+    LoopOptions options;
+    options.fixedTimestep = false;
+    options.drawOnlyChanges = true;  // a still show costs nothing
+    options.fps = settings.fps;
+    options.statsInterval = settings.kms.statsInterval;
+    options.attractAfter = settings.input.attractAfter;
+    options.attractInterval = settings.input.attractInterval;
+    options.schedule = settings.schedule;
+    Loop loop(*session.display, *session.stage, show, options, settings.input.buttons);
+    const auto inputs = platform.openInputs(settings, log.warn());
+    for (const auto& input : inputs) loop.addSource(*input);
+    const auto notify = [&](const std::string& message) {
+        if (platform.notify) platform.notify(message);
+    };
+    // READY=1 with the first STATUS= (the first frame is on screen, or the display is off
+    // or waiting for a connector), then STATUS= on each change (Loop::onStatusLine).
+    bool ready = false;
+    loop.onStatusLine([&](const std::string& line) {
+        notify((ready ? "STATUS=" : "READY=1\nSTATUS=") + line);
+        ready = true;
+    });
+    loop.onReload([&] {
+        notify("RELOADING=1");
+        reloadShow(overrides, settings, *session.stage, show);
+        notify("READY=1");
+    });
+    // The control socket (spheremap ctl); one that cannot be made is reported, and the
+    // show goes on without it.
+    std::unique_ptr<ControlSocket> control;
+    if (const std::string path = controlSocketPath(settings.controlSocket); !path.empty()) try {
+            control = std::make_unique<ControlSocket>(path, log.warn());
+            loop.addControl(*control);
+            logInfo("control socket " + path);
+        } catch (const InputError& e) {
+            log.warn()(std::string(e.what()) + "; running without a control socket");
+        }
+    loop.onLastWarning([&] { return log.last; });
+    // Screenshot: the next frame's pixels, read before it is shown, written beside the loop.
+    Screenshots screenshots(settings.input.screenshots, log.warn());
+    loop.onScreenshotPath([&](const std::string& requested) { return screenshots.request(requested).string(); });
+    loop.addWatch([&] { return screenshots.fd(); }, [&] { screenshots.finished(); });
+    loop.onAction([&](Action action, long) {
+        if (action == Action::Screenshot && !screenshots.wanted()) screenshots.request("");
+        if (action == Action::Reload) return;  // reloadShow logged what it did
+        const ShowState& state = show.state();  // one line per action: the kiosk's journal
+        logNotice(std::string(actionName(action)) + ": environment " + session.stage->environmentName(state.environment) +
+                  ", roughness " + (state.roughness ? "on" : "off") + (state.paused ? ", paused" : ""));
+    });
+    loop.onFrameDone([&](long, const ShowState&) {
+        if (screenshots.wanted()) screenshots.write(readPixels(*session.gl, session.size()));
+    });
+    loop.run();
+    notify("STOPPING=1");  // the display and the socket are closed next
+    return 0;
+}
+
+int bake(const std::string& folder)
+{
+    for (const BakedAsset& asset : bakeDefaultAssets()) {
+        const auto path = std::filesystem::path(folder) / asset.fileName;
+        writeImage(path, asset.image);
+        std::cout << path.string() << "\n";
+    }
+    return 0;
+}
+
+}  // namespace
+
+namespace {
+
+// CLI11's messages can run over several lines; ours are one line each.
+std::string usageLine(std::string text)
+{
+    for (char& c : text)
+        if (c == '\n' || c == '\r') c = ' ';
+    while (!text.empty() && text.back() == ' ') text.pop_back();
+    return text;
+}
+
+// What was typed after a flag, for messages: "--seconds nan" should say "nan".
+const char* argvValue(int argc, char** argv, const char* flag)
+{
+    const std::string prefix = std::string(flag) + "=";
+    for (int i = 1; i < argc; ++i) {
+        if (argv[i] == std::string(flag) && i + 1 < argc) return argv[i + 1];
+        if (std::string(argv[i]).rfind(prefix, 0) == 0) return argv[i] + prefix.size();
+    }
+    return "";
+}
+
+}  // namespace
+
+int runCommandLine(int argc, char** argv, const Platform& platform)
+{
+    // The child decoder (decoder.hpp): hidden, and outside CLI11 so it stays small.
+    if (argc >= 2 && std::string_view(argv[1]) == "decode-child") return runDecoderChild(argc, argv);
+    if (argc >= 2 && std::string_view(argv[1]) == "decode-server") return runDecoderServer(argc, argv);
+    useChildDecoder(platform.self);
+    const OpenDisplay& openDisplay = platform.openDisplay;
+    CLI::App app{"spheremap: a sphere-mapped object for kiosk displays"};
+    app.require_subcommand(0, 1);
+    Overrides overrides;
+    app.set_version_flag("--version", std::string("spheremap ") + SPHEREMAP_VERSION);
+
+    std::string runOutput = "spheremap-out";
+    CLI::App* runCommand = app.add_subcommand("run", "Show the turning object (the default command)");
+    addSceneOptions(*runCommand, overrides);
+    runCommand->add_option("--output-dir", runOutput, "Where the headless pictures go when there is no display");
+    runCommand->add_option("--card", overrides.card, "DRM card: /dev/dri/cardN, cardN, N or a driver name");
+    runCommand->add_option("--connector", overrides.connector, "Connector by name, e.g. HDMI-A-1 (default: first connected)");
+    runCommand->add_option("--mode", overrides.mode, "Mode WIDTHxHEIGHT[@HZ] (default: the preferred one)");
+    runCommand->add_option("--samples", overrides.samples, "Multisampling when offered; 0 = off (default 4)");
+    runCommand->add_option("--stats-interval", overrides.statsInterval, "Print frame pacing every N seconds");
+    runCommand->add_option("--attract-after", overrides.attractAfter, "Cycle environments after N seconds with no press");
+    runCommand->add_option("--control-socket", overrides.controlSocket, "Listen for spheremap ctl here (none: no socket)");
+
+    std::string ctlSocket = kDefaultControlSocket;
+    std::vector<std::string> ctlWords;
+    CLI::App* ctlCommand = app.add_subcommand("ctl", "Send a command to the running show: next, environment NAME, status, ...");
+    ctlCommand->add_option("--socket", ctlSocket, "The show's control socket");
+    ctlCommand->add_option("command", ctlWords, "The command and its argument (docs/control.md)")->required();
+    ctlCommand->positionals_at_end();
+
+    bool probeJson = false;
+    CLI::App* probeCommand = app.add_subcommand("probe", "List DRM cards, connectors and modes, and the display auto picks");
+    probeCommand->add_flag("--json", probeJson, "As JSON");
+
+    RenderOptions r;
+    CLI::App* renderCommand = app.add_subcommand("render", "Render frames headless to PNG");
+    addSceneOptions(*renderCommand, overrides);
+    renderCommand->add_option("--frames", r.frames, "Frames to render (fixed timestep)")->check(CLI::Range(1L, 10000000L));
+    renderCommand->add_option("--seconds", r.seconds, "Time to render instead of --frames (up to 1 day)");
+    renderCommand->add_option("-o,--output", r.output, "PNG path; with {frame} in it, every frame is written");
+    renderCommand->add_option("--script", r.script, "Timed actions, e.g. 10:NextEnvironment,1.5s:ToggleRoughness");
+    renderCommand->add_option("--gallery", r.gallery, "Write every environment, roughness off and on, to this folder");
+    renderCommand->add_option("--frame", r.galleryFrame, "The frame whose angle the gallery shows")->check(CLI::Range(0L, 10000000L));
+    renderCommand->add_flag("--strict", r.strict, "Exit with status 3 if anything fell back to a built-in");
+
+    std::string bakeOutput = "assets";
+    CLI::App* bakeCommand = app.add_subcommand("bake", "Regenerate the default assets (deterministic)");
+    bakeCommand->add_option("-o,--output", bakeOutput, "Folder to write them to");
+    std::string testPanoramaPath;  // the generated HDR panorama instead (app/tools/convert_bench.cpp)
+    bakeCommand->add_option("--test-panorama", testPanoramaPath, "Write the generated 2048x1024 HDR test panorama to this .hdr, .exr or .png (a tone-mapped 512x256 preview) instead");
+
+    ConvertRequest convertRequest;  // app/tools/convert_command.cpp
+    CLI::App* convertCommand = app.add_subcommand("convert", "Panorama, HDR, cube faces or mirror-ball photo to a sphere map and its rough layer");
+    addConvertOptions(*convertCommand, convertRequest);
+
+    BenchOptions b;
+    CLI::App* benchCommand = app.add_subcommand("bench", "Print frame time, first-frame time and peak RSS");
+    addSceneOptions(*benchCommand, overrides);
+    benchCommand->add_option("--frames", b.frames, "Frames per case")->check(CLI::Range(3, 100000));
+    benchCommand->add_flag("--compare", b.compare, "Also print each case's ratio to the textured quad of its size");
+    benchCommand->add_flag("--steps", b.steps, "Also print the start-up steps of the clear and scene cases");
+    CLI::App* benchCase = app.add_subcommand("bench-case", "One benchmark case (bench runs these)");
+    benchCase->group("");  // internal: hidden from --help
+    addSceneOptions(*benchCase, overrides);
+    benchCase->add_option("case", b.caseName, "clear, quad, scene or mesh")->required();
+    benchCase->add_option("--frames", b.frames, "Frames");
+
+    std::filesystem::path meshCacheBenchFile;
+    CLI::App* meshCacheBench = app.add_subcommand("bench-mesh-cache", "Time a model file's first load against its load from the mesh cache");
+    meshCacheBench->group("");  // a developer's measurement: hidden from --help
+    meshCacheBench->add_option("file", meshCacheBenchFile, "Model file")->required();
+
+    std::filesystem::path checkConfig = kServiceSettingsFile;
+    CLI::App* checkCommand = app.add_subcommand("check", "Report every problem in a settings file and the files it names; exit 0 or 1");
+    checkCommand->add_option("-c,--config", checkConfig, "Settings file (default: " + kServiceSettingsFile.string() + ")");
+
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::ParseError& e) {
+        if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version: to stdout, status 0
+        std::string command;
+        for (const CLI::App* sub : app.get_subcommands()) command = sub->get_name();
+        const std::vector<std::string> args(argv + 1, argv + argc);
+        logError(usageLine(usageErrorText(e, args, command)) + " (spheremap --help lists the commands and options)");
+        return 2;  // a usage error, whatever CLI11's own code for it
+    }
+    try {
+        if (r.seconds && !(*r.seconds > 0.0 && *r.seconds <= 86400.0))  // written so NaN fails too
+            throw InputError("--seconds " + std::string(argvValue(argc, argv, "--seconds")) +
+                             ": expected a number of seconds above 0 and at most 86400");
+        if (*renderCommand) return render(overrides, r, openDisplay);
+        if (*bakeCommand && !testPanoramaPath.empty()) return writeTestPanorama(testPanoramaPath, 2048, 1024), 0;
+        if (*bakeCommand) return bake(bakeOutput);
+        if (*checkCommand) return runCheck(checkConfig, checkCommand->count("--config") > 0, platform.openInputs, std::cout);
+        if (*convertCommand) return runConvert(convertRequest);
+        if (*ctlCommand) return runControlClient(ctlSocket, ctlWords);
+        if (*probeCommand) {
+            std::cout << platform.probe(probeJson);
+            return 0;
+        }
+        if (*benchCommand) {
+            // Each case gets bench's own flags: everything after the subcommand name.
+            for (int i = 2; i < argc; ++i) b.forwarded.emplace_back(argv[i]);
+            return bench(platform.self, b);
+        }
+        if (*benchCase) return benchOneCase(overrides, b, openDisplay);
+        if (*meshCacheBench) return benchMeshCache(meshCacheBenchFile);
+        return run(overrides, runOutput, platform);
+    } catch (const InputError& e) {
+        logError(e.what());
+        return 2;
+    } catch (const std::exception& e) {
+        logError(e.what());
+        return 1;
+    }
+}
+
+}  // namespace spheremap

@@ -1,0 +1,36 @@
+// The commands (run, render, bake, bench) and the command line that picks one.
+#pragma once
+
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <string>
+
+#include <glm/glm.hpp>
+
+#include "display.hpp"
+#include "errors.hpp"
+#include "input.hpp"
+
+namespace spheremap {
+
+struct Settings;
+
+// What only platform/ can do; main() fills it in, so app/ never sees a platform header.
+struct Platform {
+    OpenDisplay openDisplay;
+    std::function<std::string(bool json)> probe;  // the displays found, for people or as JSON
+    OpenInputs openInputs;
+    // One sd_notify message to systemd ("STATUS=...", "RELOADING=1", "READY=1"); may be empty.
+    std::function<void(const std::string& message)> notify;
+    // The spheremap binary, re-executed for the decoder (decoder.hpp) and the bench's cases;
+    // only main() knows it is that binary. Empty: images and models are decoded in this
+    // process and `bench` refuses (a test that calls runCommandLine is not spheremap, and
+    // re-executing it would run the tests again).
+    std::filesystem::path self;
+};
+
+// Parses argv and runs the chosen command; returns the process exit status.
+int runCommandLine(int argc, char** argv, const Platform& platform);
+
+}  // namespace spheremap
