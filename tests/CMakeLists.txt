@@ -91,7 +91,10 @@ add_test(NAME packaging_unit COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/packaging/un
 set_tests_properties(packaging_unit PROPERTIES LABELS packaging SKIP_RETURN_CODE 77)
 add_test(NAME packaging_postrm COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/packaging/postrm_test.sh ${CMAKE_SOURCE_DIR})
 set_tests_properties(packaging_postrm PROPERTIES LABELS unit)
-# spheremap-kiosk on pretend machines (stand-ins for systemctl and id).
+# The postinst and spheremap-kiosk on pretend machines (stand-ins for systemctl and
+# deb-systemd-helper): a desktop is left alone, a kiosk gets the show (issue 21).
+add_test(NAME packaging_postinst COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/packaging/postinst_test.sh ${CMAKE_SOURCE_DIR})
+set_tests_properties(packaging_postinst PROPERTIES LABELS unit)
 add_test(NAME packaging_kiosk COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/packaging/kiosk_test.sh ${CMAKE_SOURCE_DIR})
 set_tests_properties(packaging_kiosk PROPERTIES LABELS unit)
 add_test(NAME packaging_install_deps COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/packaging/install_deps_test.sh ${CMAKE_SOURCE_DIR})

@@ -366,6 +366,9 @@ def main():
         # (READY=1) five minutes, not systemd's default 90 s.
         agent.out("mkdir -p /etc/systemd/system/spheremap.service.d && "
                   "printf '[Service]\\nWatchdogSec=30\\nTimeoutStartSec=300\\n' > /etc/systemd/system/spheremap.service.d/tcg.conf")
+        # A kiosk: Debian's default target is graphical.target, where the package leaves the
+        # screen alone (debian/spheremap.postinst) and the show would not start.
+        agent.out("systemctl set-default multi-user.target")
         agent.out("mount -o ro /dev/vdb /mnt && cp /mnt/spheremap.toml /etc/spheremap.toml && "
                   "DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends "
                   "-o Dpkg::Options::=--force-confold " + " ".join(f"/mnt/{os.path.basename(d)}" for d in debs + depends), 600)
