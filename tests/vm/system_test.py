@@ -366,13 +366,21 @@ def main():
         # (READY=1) five minutes, not systemd's default 90 s.
         agent.out("mkdir -p /etc/systemd/system/spheremap.service.d && "
                   "printf '[Service]\\nWatchdogSec=30\\nTimeoutStartSec=300\\n' > /etc/systemd/system/spheremap.service.d/tcg.conf")
-        # A kiosk: Debian's default target is graphical.target, where the package leaves the
-        # screen alone (debian/spheremap.postinst) and the show would not start.
-        agent.out("systemctl set-default multi-user.target")
-        agent.out("mount -o ro /dev/vdb /mnt && cp /mnt/spheremap.toml /etc/spheremap.toml && "
-                  "DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends "
-                  "-o Dpkg::Options::=--force-confold " + " ".join(f"/mnt/{os.path.basename(d)}" for d in debs + depends), 600)
+        installed = agent.out("mount -o ro /dev/vdb /mnt && cp /mnt/spheremap.toml /etc/spheremap.toml && "
+                              "DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends "
+                              "-o Dpkg::Options::=--force-confold " +
+                              " ".join(f"/mnt/{os.path.basename(d)}" for d in debs + depends), 600)
         print(f"vm: apt-get install {' '.join(map(os.path.basename, debs))}: {time.monotonic() - t:.0f} s")
+        # Debian's default target is graphical.target: a first install there leaves the
+        # screen alone and says how to make the machine a kiosk (debian/spheremap.postinst).
+        said = [line for line in installed.splitlines() if line.startswith("spheremap: not started")]
+        states = agent.sh("systemctl is-enabled spheremap; systemctl is-active spheremap", check=False)[1].split()
+        if not said or "graphical.target" not in said[0] or "spheremap-kiosk enable" not in said[0] or \
+                states[:2] != ["disabled", "inactive"]:
+            raise Failure(f"installed on a graphical default target: expected the show disabled and stopped and one "
+                          f"line saying why; got {states[:2]} and {said or 'no such line'}")
+        print(f"vm: on graphical.target the package said: {said[0]}")
+        print("vm: spheremap-kiosk enable: " + agent.out("spheremap-kiosk enable").strip().replace("\n", "; "))
 
         if args.standin:
             state = system.wait_unit("spheremap", 120)
