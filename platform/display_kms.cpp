@@ -54,28 +54,17 @@ public:
     bool offscreen() const override { return false; }
     void present() override;
     bool readyForFrame() const override { return connected_ && window_ && !window_->pending(); }
-    std::vector<int> pollFds() const override
+    // Flips and hotplug events as they come. While waiting for a display, its timer
+    // re-probes (without udev) and feeds the watchdog. While showing, completed flips feed
+    // it (onFlip), and so does the idle timer, but only with no flip outstanding: a still
+    // picture or a dark screen draws nothing and is not hung; a flip that never completes
+    // still starves the watchdog.
+    void attach(Reactor& reactor) override
     {
-        std::vector<int> fds{output_.fd()};
-        if (hotplug_.active()) fds.push_back(hotplug_.fd());
-        return fds;
-    }
-    void handleReadable(int fd) override;
-    // While waiting for a display: its timer re-probes (without udev) and feeds the
-    // watchdog. While showing, completed flips feed it (onFlip), and so does the idle
-    // timer, but only with no flip outstanding: a still picture or a dark screen draws
-    // nothing and is not hung; a flip that never completes still starves the watchdog.
-    Deadline nextDeadline() const override { return waiting_.running() ? waiting_.next() : idle_.next(); }
-    void handleDeadline() override
-    {
-        const auto now = std::chrono::steady_clock::now();
-        if (waiting_.running()) {
-            if (waiting_.tick(now)) reprobe();
-        } else if (window_ && window_->pending()) {
-            idle_.start(now);
-        } else {
-            idle_.tick(now);
-        }
+        reactor.watchReadable([this] { return output_.fd(); }, [this](int) { handleFlips(); });
+        reactor.watchReadable([this] { return hotplug_.active() ? hotplug_.fd() : -1; }, [this](int) { handleHotplug(); });
+        reactor.timer([this]() -> Reactor::Deadline { return waiting_.running() ? waiting_.next() : idle_.next(); },
+                      [this] { handleTimer(); });
     }
     std::string stats() const override { return pacing_.describe(); }
     bool renderScaleApplied() const override { return planeScales_; }
@@ -94,6 +83,9 @@ private:
     static void onFlip(int fd, unsigned sequence, unsigned seconds, unsigned microseconds, void* data);
     void useMode(const drmModeModeInfo& mode);
     glm::ivec2 bufferSize(const drmModeModeInfo& mode);
+    void handleFlips();
+    void handleHotplug();
+    void handleTimer();
     void reprobe();
     void blank();
 
@@ -261,17 +253,30 @@ void KmsDisplay::onFlip(int, unsigned, unsigned seconds, unsigned microseconds, 
     self->notifier_.alive();  // frames are flipping: we are not hung
 }
 
-void KmsDisplay::handleReadable(int fd)
+void KmsDisplay::handleFlips()
 {
-    if (fd == output_.fd()) {
-        drmEventContext events{};
-        events.version = 2;
-        events.page_flip_handler = onFlip;
-        drmHandleEvent(fd, &events);
-        blank();  // an off that waited for this flip
-        return;
+    drmEventContext events{};
+    events.version = 2;
+    events.page_flip_handler = onFlip;
+    drmHandleEvent(output_.fd(), &events);
+    blank();  // an off that waited for this flip
+}
+
+void KmsDisplay::handleHotplug()
+{
+    if (hotplug_.receive() == DrmHotplug::Event::Hotplug) reprobe();
+}
+
+void KmsDisplay::handleTimer()
+{
+    const auto now = std::chrono::steady_clock::now();
+    if (waiting_.running()) {
+        if (waiting_.tick(now)) reprobe();
+    } else if (window_ && window_->pending()) {
+        idle_.start(now);
+    } else {
+        idle_.tick(now);
     }
-    if (fd == hotplug_.fd() && hotplug_.receive() == DrmHotplug::Event::Hotplug) reprobe();
 }
 
 void KmsDisplay::reprobe()

@@ -41,15 +41,17 @@ BringUp bringUp(fake::Kms& kms, int frames = 3, const KmsSettings& settings = {}
         std::unique_ptr<Display> display;
         try {
             display = openKmsDisplay(settings, note, false);
+            Reactor reactor;  // the loop's: the fake card's fd is always readable, so a turn takes the flip
+            display->attach(reactor);
             run.opened = true;
             run.size = display->size();
             run.scaleApplied = display->renderScaleApplied();
             for (int frame = 0; frame < frames; ++frame) {
-                if (!display->readyForFrame()) display->handleReadable(display->pollFds().at(0));
+                if (!display->readyForFrame()) reactor.turn(false);
                 display->present();
                 ++run.presented;
             }
-            if (!display->readyForFrame()) display->handleReadable(display->pollFds().at(0));
+            if (!display->readyForFrame()) reactor.turn(false);
         } catch (const std::exception& e) {
             run.error = e.what();
         }

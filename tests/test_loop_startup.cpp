@@ -309,11 +309,12 @@ public:
         pending_ = true;
     }
     bool readyForFrame() const override { return !pending_; }
-    std::vector<int> pollFds() const override { return {timer_}; }
-    void handleReadable(int) override
+    void attach(Reactor& reactor) override
     {
-        std::uint64_t expirations = 0;
-        if (read(timer_, &expirations, sizeof expirations) == sizeof expirations) pending_ = false;
+        reactor.watchReadable([this] { return timer_; }, [this](int) {
+            std::uint64_t expirations = 0;
+            if (read(timer_, &expirations, sizeof expirations) == sizeof expirations) pending_ = false;
+        });
     }
 
 private:

@@ -47,19 +47,18 @@ public:
         if (flips_ == Flips::Complete) eventfd_write(events_, 1);
     }
     bool readyForFrame() const override { return flips_ != Flips::NoCable && !pending_; }
-    std::vector<int> pollFds() const override { return {events_}; }
-    void handleReadable(int) override
+    void attach(Reactor& reactor) override
     {
-        eventfd_t count = 0;
-        eventfd_read(events_, &count);
-        pending_ = false;
-        notifier_.alive();  // a flip completed
-    }
-    Deadline nextDeadline() const override { return waiting_.next(); }
-    void handleDeadline() override
-    {
-        ++deadlines;
-        waiting_.tick(std::chrono::steady_clock::now());
+        reactor.watchReadable([this] { return events_; }, [this](int) {
+            eventfd_t count = 0;
+            eventfd_read(events_, &count);
+            pending_ = false;
+            notifier_.alive();  // a flip completed
+        });
+        reactor.timer([this] { return waiting_.next(); }, [this] {
+            ++deadlines;
+            waiting_.tick(std::chrono::steady_clock::now());
+        });
     }
     std::string stats() const override
     {

@@ -156,7 +156,7 @@ int run(const Overrides& overrides, const std::string& outputFolder, const Platf
     // Screenshot: the next frame's pixels, read before it is shown, written beside the loop.
     Screenshots screenshots(settings.input.screenshots, log.warn());
     loop.onScreenshotPath([&](const std::string& requested) { return screenshots.request(requested).string(); });
-    loop.addWatch([&] { return screenshots.fd(); }, [&] { screenshots.finished(); });
+    loop.reactor().watchReadable([&] { return screenshots.fd(); }, [&](int) { screenshots.finished(); });
     loop.onAction([&](Action action, long) {
         if (action == Action::Screenshot && !screenshots.wanted()) screenshots.request("");
         if (action == Action::Reload) return;  // reloadShow logged what it did

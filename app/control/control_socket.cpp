@@ -101,6 +101,12 @@ ControlSocket::~ControlSocket()
     if (stat(path_.c_str(), &now) == 0 && now.st_ino == inode_) unlink(path_.c_str());
 }
 
+void ControlSocket::attach(Reactor& reactor)
+{
+    reactor.watch([this] { return pollFds(); }, [this](const pollfd& ready) { handle(ready); });
+    reactor.timer([this] { return nextDeadline(); }, [this] { handleDeadline(Clock::now()); });
+}
+
 std::vector<pollfd> ControlSocket::pollFds() const
 {
     std::vector<pollfd> fds{{listener_.get(), POLLIN, 0}};

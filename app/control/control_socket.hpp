@@ -1,8 +1,8 @@
 // The control socket's server side: a Unix stream socket (mode 0660), the peers it lets
 // in (same uid, root, or the socket's group, checked with SO_PEERCRED), and the bounds
 // that keep a bad client from stalling the show: a line length limit, a client limit,
-// a deadline for each line and a cap on unread replies. Everything is non-blocking; the loop
-// polls pollFds() with its other sources and passes each complete line to the handler.
+// a deadline for each line and a cap on unread replies. Everything is non-blocking; it
+// registers with the loop's reactor and passes each complete line to the handler.
 #pragma once
 
 #include <chrono>
@@ -17,6 +17,7 @@
 
 #include "errors.hpp"
 #include "fd_io.hpp"
+#include "reactor.hpp"
 
 namespace spheremap {
 
@@ -50,6 +51,9 @@ public:
     const std::filesystem::path& path() const { return path_; }
     std::size_t clientCount() const { return clients_.size(); }
 
+    // Registers the listener, the clients and their line deadlines with the loop's reactor.
+    void attach(Reactor& reactor);
+    // What attach() registers (tests drive them directly).
     std::vector<pollfd> pollFds() const;
     void handle(const pollfd& ready);
     // The nearest line deadline; handleDeadline() closes the clients past theirs (with

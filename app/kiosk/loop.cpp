@@ -17,9 +17,17 @@ namespace spheremap {
 
 namespace {
 
+double steadySeconds()
+{
+    using namespace std::chrono;
+    return duration<double>(steady_clock::now().time_since_epoch()).count();
+}
+
+}  // namespace
+
 // SIGINT, SIGTERM and SIGHUP (reload) arrive as a readable fd, so shutdown and reload
 // are poll events; the old mask comes back when the loop ends.
-class SignalFd {
+class Loop::SignalFd {
 public:
     SignalFd()
     {
@@ -44,14 +52,6 @@ private:
     sigset_t previous_{};
 };
 
-double steadySeconds()
-{
-    using namespace std::chrono;
-    return duration<double>(steady_clock::now().time_since_epoch()).count();
-}
-
-}  // namespace
-
 void holdReloadSignal()
 {
     sigset_t set;
@@ -65,12 +65,81 @@ Loop::Loop(Display& display, Stage& stage, Show& show, LoopOptions options, std:
       attract_(options_.attractAfter, options_.attractInterval), power_(options_.schedule),
       note_([](const std::string& line) { logNotice(line); })
 {
+    // In this order each turn: a signal, the display, the stage's jobs, the timers, then
+    // what is added later (inputs, the control socket, other watches).
+    reactor_.watchReadable([this] { return signals_ ? signals_->fd() : -1; }, [this](int) { handleSignal(); });
+    display_.attach(reactor_);
+    // A model still being decoded: its worker's fd.
+    reactor_.watchReadable([this] { return stage_.pendingMeshFd(); },
+                           [this](int) { changed_ = stage_.takePendingMesh() || changed_; });
+    // The preload's worker wakes the loop when its read is in, for the step in run() (only
+    // when quiet: a frame comes first, and a done job's fd stays readable).
+    reactor_.watchReadable([this] { return quiet_ ? stage_.preloadFd() : -1; }, [](int) {});
+    // The show's own timers, in its clock; the work is done in run()'s turn.
+    reactor_.timer([this] { return fromLoopSeconds(buttons_.nextDeadline()); });
+    reactor_.timer([this] { return fromLoopSeconds(attract_.nextDeadline()); });
+    reactor_.timer([this] {
+        return options_.statsInterval > 0 ? fromLoopSeconds(nextStats_) : std::nullopt;
+    });
+    // The schedule's next change in wall time, looked at every minute at the least, so a
+    // clock set by NTP after boot is noticed.
+    reactor_.timer([this]() -> Reactor::Deadline {
+        const double wall = wallNow();
+        std::optional<double> in = power_.nextChange(wall);
+        if (in) *in -= wall;
+        if (options_.schedule.enabled) in = std::min(in.value_or(60.0), 60.0);
+        if (!in) return std::nullopt;
+        return Reactor::Clock::now() + std::chrono::duration_cast<Reactor::Clock::duration>(
+                                           std::chrono::duration<double>(std::max(*in, 0.0)));
+    });
+}
+
+Loop::~Loop() = default;
+
+void Loop::addSource(InputSource& source)
+{
+    reactor_.watch(
+        [&source] {
+            std::vector<pollfd> fds;
+            for (const int fd : source.pollFds()) fds.push_back({fd, POLLIN, 0});
+            return fds;
+        },
+        [this, &source](const pollfd& ready) {
+            if (ready.revents & (POLLIN | POLLHUP | POLLERR)) source.handleReadable(ready.fd, loopSeconds(), edges_);
+        });
 }
 
 void Loop::addControl(ControlSocket& control)
 {
-    control_ = &control;
     control.onLine([this](const std::string& line) { return this->control(line); });
+    control.attach(reactor_);
+}
+
+double Loop::loopSeconds() const
+{
+    return options_.fixedTimestep ? double(frames_) / options_.fps : steadySeconds() - started_;
+}
+
+// A deadline in the show's clock, as steady time: as far from now as it is from the show's now.
+Reactor::Deadline Loop::fromLoopSeconds(std::optional<double> deadline) const
+{
+    if (!deadline) return std::nullopt;
+    const double in = std::clamp(*deadline - loopSeconds(), 0.0, 86400.0);
+    return Reactor::Clock::now() + std::chrono::duration_cast<Reactor::Clock::duration>(std::chrono::duration<double>(in));
+}
+
+void Loop::handleSignal()
+{
+    // Take the signal off the fd: left pending, it would be delivered (and kill us) the
+    // moment the old mask comes back, before the displays clean up.
+    signalfd_siginfo info{};
+    [[maybe_unused]] const auto bytes = read(signals_->fd(), &info, sizeof info);
+    if (info.ssi_signo == SIGHUP && onReload_) {
+        apply(Action::Reload, frames_);
+    } else {
+        stoppedBySignal_ = true;
+        stop_ = true;
+    }
 }
 
 double Loop::wallNow() const
@@ -123,34 +192,6 @@ void Loop::updatePower()
     note_(std::string("display ") + (on ? "on" : "off") + " (" + power_.reason(wall) + ")");
 }
 
-// A frame to draw: don't block. Otherwise until the nearest timer: the loop's own (in
-// its clock), the display's and the control socket's (steady time), the schedule's (wall
-// time, looked at every minute at the least, so a clock set by NTP after boot is noticed).
-int Loop::timeoutMs(double now, double nextStats) const
-{
-    if (frameWanted()) return 0;
-    int timeout = -1;
-    auto within = [&](double seconds) {
-        const int ms = int(std::ceil(std::clamp(seconds, 0.0, 86400.0) * 1000.0));
-        timeout = timeout < 0 ? ms : std::min(timeout, ms);
-    };
-    auto until = [&](std::optional<double> deadline) {
-        if (deadline) within(*deadline - now);
-    };
-    auto untilSteady = [&](std::optional<std::chrono::steady_clock::time_point> deadline) {
-        if (deadline) within(std::chrono::duration<double>(*deadline - std::chrono::steady_clock::now()).count());
-    };
-    untilSteady(display_.nextDeadline());
-    if (control_) untilSteady(control_->nextDeadline());
-    until(buttons_.nextDeadline());
-    until(attract_.nextDeadline());
-    if (options_.statsInterval > 0) until(nextStats);
-    const double wall = wallNow();
-    if (const auto change = power_.nextChange(wall)) within(*change - wall);
-    if (options_.schedule.enabled) within(60.0);
-    return timeout;
-}
-
 void Loop::publishStatus()
 {
     if (!statusLine_) return;
@@ -170,6 +211,9 @@ std::string Loop::environmentReply() const
 
 std::string Loop::control(const std::string& line)
 {
+    // STATUS= first, so what happened before a command (a cable pulled) is said before its
+    // reply goes out, and a client that acts on the reply finds it said.
+    publishStatus();
     const ParsedControl parsed = parseControlLine(line);
     if (!parsed.request) return parsed.error;
     using Kind = ControlRequest::Kind;
@@ -254,16 +298,16 @@ KioskStatus Loop::status() const
 
 long Loop::run()
 {
-    const SignalFd signals;
+    signals_ = std::make_unique<SignalFd>();
+    struct SignalsBack {  // the old mask, however run() ends
+        std::unique_ptr<SignalFd>& signals;
+        ~SignalsBack() { signals.reset(); }
+    } signalsBack{signals_};
     started_ = steadySeconds();
-    const double start = started_;
-    auto clock = [&](long frame) { return options_.fixedTimestep ? double(frame) / options_.fps : steadySeconds() - start; };
     frames_ = 0;
     preloading_ = true;
-    double nextStats = options_.statsInterval;
-    std::vector<pollfd> fds;
-    std::vector<InputSource*> owners;  // the source of each input fd
-    std::vector<std::pair<std::size_t, Watch*>> watched;  // a watch's fd: its place in fds
+    stop_ = false;
+    nextStats_ = options_.statsInterval;
     updatePower();  // the schedule may say off from the start
     while (options_.maxFrames < 0 || frames_ < options_.maxFrames) {
         // Waiting for a flip, or idle: the environments not yet loaded are read on a
@@ -271,62 +315,17 @@ long Loop::run()
         // later switch shows at once and no frame waits for a file (a switch to one not yet
         // in keeps the picture on screen until it is).
         const bool idle = display_.readyForFrame() && !frameWanted();
-        const bool quiet = !display_.readyForFrame() || idle;
-        if (preloading_ && quiet) preloading_ = stage_.preloadStep();
+        quiet_ = !display_.readyForFrame() || idle;
+        if (preloading_ && quiet_) preloading_ = stage_.preloadStep();
         if (stage_.takeArrival()) changed_ = true;  // what a frame stood in for is in
-        fds.assign(1, pollfd{signals.fd(), POLLIN, 0});
-        for (const int fd : display_.pollFds()) fds.push_back({fd, POLLIN, 0});
-        const std::size_t firstInput = fds.size();
-        owners.clear();
-        for (InputSource* source : sources_)
-            for (const int fd : source->pollFds()) {
-                fds.push_back({fd, POLLIN, 0});
-                owners.push_back(source);
-            }
-        const std::size_t firstControl = fds.size();
-        if (control_)
-            for (const pollfd& fd : control_->pollFds()) fds.push_back(fd);
-        const std::size_t meshAt = fds.size();  // a model still being decoded: its worker's fd
-        if (const int fd = stage_.pendingMeshFd(); fd >= 0) fds.push_back({fd, POLLIN, 0});
-        const std::size_t preloadAt = fds.size();
-        // The preload's worker wakes the loop when its read is in, for the step above
-        // (only when quiet: a frame comes first, and a done job's fd stays readable).
-        if (const int fd = stage_.preloadFd(); fd >= 0 && quiet) fds.push_back({fd, POLLIN, 0});
-        watched.clear();
-        for (Watch& watch : watches_)
-            if (const int fd = watch.fd(); fd >= 0) {
-                watched.emplace_back(fds.size(), &watch);
-                fds.push_back({fd, POLLIN, 0});
-            }
 
-        const int timeout = timeoutMs(clock(frames_), nextStats);
-        const int ready = poll(fds.data(), nfds_t(fds.size()), timeout);
-        if (ready < 0 && errno != EINTR) throw std::runtime_error(std::string("poll failed: ") + std::strerror(errno));
-        if (fds[0].revents & POLLIN) {
-            // Take the signal off the fd: left pending, it would be delivered (and kill
-            // us) the moment the old mask comes back, before the displays clean up.
-            signalfd_siginfo info{};
-            [[maybe_unused]] const auto bytes = read(signals.fd(), &info, sizeof info);
-            if (info.ssi_signo == SIGHUP && onReload_) {
-                apply(Action::Reload, frames_);
-            } else {
-                stoppedBySignal_ = true;
-                break;
-            }
-        }
-        const double now = clock(frames_);
+        reactor_.turn(!frameWanted());  // a frame to draw: don't wait
+        if (stop_) break;
+        const double now = loopSeconds();
         // Frames skipped while still: resuming turns from here, not by the whole pause.
         if (options_.drawOnlyChanges && show_.still()) lastTime_ = now;
-        // The display is called for its own deadline only: a wake-up for attract mode
-        // or stats says nothing about whether its flips are completing.
-        if (const auto deadline = display_.nextDeadline(); deadline && std::chrono::steady_clock::now() >= *deadline)
-            display_.handleDeadline();
-        for (std::size_t i = 1; i < firstInput; ++i)
-            if (fds[i].revents & POLLIN) display_.handleReadable(fds[i].fd);
-        std::vector<ButtonEdge> edges;
-        for (std::size_t i = firstInput; i < firstControl; ++i)
-            if (fds[i].revents & (POLLIN | POLLHUP | POLLERR)) owners[i - firstInput]->handleReadable(fds[i].fd, now, edges);
-        for (const ButtonEdge& edge : edges) buttons_.edge(edge);
+        for (const ButtonEdge& edge : edges_) buttons_.edge(edge);
+        edges_.clear();
         for (const Action action : buttons_.advance(now)) {
             if (power_.press(wallNow())) {  // a dark screen: the press only wakes it
                 updatePower();
@@ -336,20 +335,9 @@ long Loop::run()
         }
         for (int steps = attract_.advance(now, buttons_.lastPress().value_or(0.0)); steps > 0; --steps)
             apply(Action::NextEnvironment, frames_);
-        // STATUS= first, so what happened before a command (a cable pulled) is said before
-        // its reply goes out, and a client that acts on the reply finds it said.
-        if (meshAt > firstControl) publishStatus();
-        for (std::size_t i = firstControl; i < meshAt; ++i)
-            if (fds[i].revents) control_->handle(fds[i]);
-        if (meshAt < preloadAt && (fds[meshAt].revents & POLLIN) && stage_.takePendingMesh()) changed_ = true;
-        for (const auto& [at, watch] : watched)
-            if (fds[at].revents) watch->ready();
-        if (const auto deadline = control_ ? control_->nextDeadline() : std::nullopt;
-            deadline && std::chrono::steady_clock::now() >= *deadline)
-            control_->handleDeadline(std::chrono::steady_clock::now());
-        if (options_.statsInterval > 0 && now >= nextStats) {
+        if (options_.statsInterval > 0 && now >= nextStats_) {
             if (const auto line = display_.stats(); !line.empty()) logInfo(line);
-            nextStats += options_.statsInterval;
+            nextStats_ += options_.statsInterval;
         }
         updatePower();
 

@@ -1,11 +1,14 @@
-// The one loop: poll() over the display's descriptors, the input sources, the control
-// socket and a signal fd; it turns edges and control lines into actions, and readiness
-// into frames. Every timer (debounce, hold, attract mode, stats, the display's re-probe,
-// the power schedule, the control socket's idle clients) is a poll timeout. Nothing
-// else sleeps. With drawOnlyChanges, a still show with nothing happening draws nothing.
+// The one loop: a reactor (reactor.hpp) with which the display, the input sources, the
+// control socket, the stage's background jobs, a signal fd and any other watch register;
+// the loop turns edges and control lines into actions, and readiness into frames. Every
+// timer (debounce, hold, attract mode, stats, the display's re-probe, the power schedule,
+// the control socket's idle clients) is a deadline on the steady clock that bounds the
+// reactor's wait. Nothing else sleeps. With drawOnlyChanges, a still show with nothing
+// happening draws nothing.
 #pragma once
 
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -15,10 +18,11 @@
 #include "control_socket.hpp"
 #include "display.hpp"
 #include "input.hpp"
-#include "stage.hpp"
+#include "reactor.hpp"
 #include "schedule.hpp"
 #include "script.hpp"
 #include "show.hpp"
+#include "stage.hpp"
 
 namespace spheremap {
 
@@ -54,13 +58,15 @@ public:
     using ScreenshotPath = std::function<std::string(const std::string& requested)>;
 
     Loop(Display& display, Stage& stage, Show& show, LoopOptions options, std::vector<ButtonConfig> buttons = {});
+    ~Loop();
 
-    void addSource(InputSource& source) { sources_.push_back(&source); }
-    // The loop answers the socket's lines (control.hpp) and polls it with the rest.
+    // Its edges become button presses.
+    void addSource(InputSource& source);
+    // The loop answers the socket's lines (control.hpp); the socket registers itself.
     void addControl(ControlSocket& control);
-    // Work done beside the loop (a screenshot being written): while `fd()` gives one (>= 0)
-    // it is polled with the rest, and `ready` runs on this thread once it is readable.
-    void addWatch(std::function<int()> fd, std::function<void()> ready) { watches_.push_back({std::move(fd), std::move(ready)}); }
+    // The reactor, for work done beside the loop (a screenshot being written) to register
+    // with: its handlers run on this thread.
+    Reactor& reactor() { return reactor_; }
     void onFrameDone(FrameDone callback) { frameDone_ = std::move(callback); }
     void onAction(OnAction callback) { onAction_ = std::move(callback); }
     // Action::Reload (SIGHUP, a button, `ctl reload`): re-read the settings and apply
@@ -85,13 +91,15 @@ public:
     KioskStatus status() const;
 
 private:
+    double loopSeconds() const;  // the show's clock: frame / fps, or steady time since run()
+    Reactor::Deadline fromLoopSeconds(std::optional<double> deadline) const;
+    void handleSignal();
     void apply(Action action, long frame);
     void drawFrame(long frame, double now);
     bool frameWanted() const;
     void updatePower();
     void publishStatus();
     double wallNow() const;
-    int timeoutMs(double now, double nextStats) const;
     std::string environmentReply() const;
 
     Display& display_;
@@ -101,13 +109,10 @@ private:
     Buttons buttons_;
     AttractMode attract_;
     DisplayPower power_;
-    std::vector<InputSource*> sources_;
-    struct Watch {
-        std::function<int()> fd;
-        std::function<void()> ready;
-    };
-    std::vector<Watch> watches_;
-    ControlSocket* control_ = nullptr;
+    Reactor reactor_;
+    class SignalFd;
+    std::unique_ptr<SignalFd> signals_;  // while run() runs
+    std::vector<ButtonEdge> edges_;      // what the sources read this turn
     FrameDone frameDone_;
     OnAction onAction_;
     std::function<void()> onReload_;
@@ -119,10 +124,13 @@ private:
     std::size_t nextScripted_ = 0;
     double lastTime_ = 0.0;
     double started_ = 0.0;  // steady seconds at run()
+    double nextStats_ = 0.0;
     long frames_ = 0;
     bool changed_ = true;   // something to show that is not on screen yet
     bool poweredOn_ = true;
     bool preloading_ = true;  // environments not yet loaded remain (a reload can add some)
+    bool quiet_ = false;      // no frame to draw this turn: the preload may wake the loop
+    bool stop_ = false;
     bool stoppedBySignal_ = false;
 };
 

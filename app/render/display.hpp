@@ -1,8 +1,7 @@
 // What the app needs of a display: a current GLES2 context, its size, a way to show a
-// frame, and the file descriptors the main loop must watch. Backends live in platform/.
+// frame, and what it watches in the main loop. Backends live in platform/.
 #pragma once
 
-#include <chrono>
 #include <functional>
 #include <memory>
 #include <optional>
@@ -13,6 +12,7 @@
 
 #include "errors.hpp"
 #include "gl_api.hpp"
+#include "reactor.hpp"
 
 namespace spheremap {
 
@@ -32,16 +32,10 @@ public:
     // False while a shown frame is still pending (a flip not yet done), or while there
     // is nothing to show on (the cable is out).
     virtual bool readyForFrame() const { return true; }
-    // File descriptors for the main loop's poll(), and what to do when one is readable.
-    virtual std::vector<int> pollFds() const { return {}; }
-    virtual void handleReadable(int /*fd*/) {}
-    // The display's own timer: when it next needs the loop's attention with nothing
-    // readable (none: never), and what to do then (re-probe for a cable, feed the
-    // watchdog while waiting for one). The loop calls handleDeadline() only once this
-    // deadline has passed, never because poll() woke up for some other timer.
-    using Deadline = std::optional<std::chrono::steady_clock::time_point>;
-    virtual Deadline nextDeadline() const { return std::nullopt; }
-    virtual void handleDeadline() {}
+    // Registers what the display watches (its descriptors: flips, hotplug) and its own
+    // timer (re-probing for a cable, feeding the watchdog while waiting for one) with the
+    // loop's reactor, for as long as the reactor runs. Offscreen displays watch nothing.
+    virtual void attach(Reactor& /*reactor*/) {}
     // Frame-pacing figures, one line; empty where there are none.
     virtual std::string stats() const { return {}; }
     // True when size() is already the render scale's size and the display hardware (a

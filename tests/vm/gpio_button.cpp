@@ -1,7 +1,8 @@
 // The GPIO button path of spheremap on its own, for the arm64 VM test (gpio_test.py):
 // platform/input_gpio.cpp reads edges of one line, app/show/buttons.cpp debounces them into
-// actions, the way spheremap's loop does (poll the source's fds, nextDeadline() as the
-// timeout). Built static for arm64, so the guest needs no libraries.
+// actions, on the reactor spheremap's loop runs on (app/core/reactor.hpp: the source's
+// fds watched, the buttons' deadline a timer). Built static for arm64, so the guest needs
+// no libraries.
 //
 //     gpio-button [CHIP [LINE]]      (defaults: gpiochip0, line 3)
 //
@@ -10,12 +11,11 @@
 // release it stops reading for kBusySeconds ("gpio-button: busy"), as spheremap's loop does
 // during a cold decode under a slow CPU: a press made then must still count, once.
 #include <grp.h>
-#include <poll.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cerrno>
-#include <cmath>
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -25,6 +25,7 @@
 
 #include "buttons.hpp"
 #include "inputs.hpp"
+#include "reactor.hpp"
 
 using namespace spheremap;
 
@@ -68,27 +69,32 @@ int main(int argc, char** argv)
         Buttons buttons({config});
         std::printf("gpio-button: ready (%s, line %s)\n", source->name().c_str(), line.c_str());
 
+        Reactor reactor;
+        std::vector<ButtonEdge> edges;
+        reactor.watch(
+            [&] {
+                std::vector<pollfd> fds;
+                for (const int fd : source->pollFds()) fds.push_back({fd, POLLIN, 0});
+                return fds;
+            },
+            [&](const pollfd& ready) { source->handleReadable(ready.fd, now(), edges); });
+        reactor.timer([&]() -> Reactor::Deadline {  // the buttons' clock is CLOCK_MONOTONIC, as steady_clock is
+            const auto deadline = buttons.nextDeadline();
+            if (!deadline) return std::nullopt;
+            return Reactor::Clock::now() + std::chrono::duration_cast<Reactor::Clock::duration>(
+                                               std::chrono::duration<double>(std::max(0.0, *deadline - now())));
+        });
+
         double pressedAt = 0.0;
         int releases = 0;
         bool wasBusy = false;
         for (;;) {
-            std::vector<pollfd> fds;
-            for (const int fd : source->pollFds()) fds.push_back({fd, POLLIN, 0});
-            if (fds.empty()) {
+            if (source->pollFds().empty()) {
                 std::printf("gpio-button: the line cannot be read any more\n");
                 return 1;
             }
-            int timeout = -1;
-            if (const auto deadline = buttons.nextDeadline())
-                timeout = std::max(0, int(std::ceil((*deadline - now()) * 1000.0)));
-            if (poll(fds.data(), fds.size(), timeout) < 0 && errno != EINTR) {
-                std::printf("gpio-button: poll: %s\n", std::strerror(errno));
-                return 1;
-            }
+            reactor.turn(true);
             const double t = now();
-            std::vector<ButtonEdge> edges;
-            for (const pollfd& p : fds)
-                if (p.revents) source->handleReadable(p.fd, t, edges);
             for (const ButtonEdge& edge : edges) {
                 std::printf("gpio-button: edge %s at %.3f\n", edge.pressed ? "pressed" : "released", edge.time);
                 if (edge.pressed) pressedAt = edge.time;
@@ -99,13 +105,14 @@ int main(int argc, char** argv)
                 std::printf("gpio-button: %.1f ms from the press edge to the action\n", (t - pressedAt) * 1000.0);
             }
             releases += int(std::count_if(edges.begin(), edges.end(), [](const ButtonEdge& e) { return !e.pressed; }));
+            edges.clear();
             if (releases >= 2 && !wasBusy) {
                 wasBusy = true;
                 std::printf("gpio-button: busy for %u s, not reading the line\n", kBusySeconds);
                 sleep(kBusySeconds);
             }
         }
-    } catch (const InputError& e) {
+    } catch (const std::exception& e) {  // InputError: the line cannot be had
         std::printf("gpio-button: %s\n", e.what());
         return 1;
     }

@@ -33,7 +33,8 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 # power button is an ACPI GED event). With -kernel and no firmware it makes no difference.
 MACHINE = ["-machine", "virt,acpi=off", "-cpu", "cortex-a57", "-accel", "tcg,thread=multi",
            "-smp", "2", "-m", "512", "-display", "none"]
-SOURCES = ["tests/vm/gpio_button.cpp", "platform/input_gpio.cpp", "app/show/buttons.cpp", "app/show/show.cpp"]
+SOURCES = ["tests/vm/gpio_button.cpp", "platform/input_gpio.cpp", "app/show/buttons.cpp", "app/show/show.cpp",
+           "app/core/reactor.cpp"]
 # platform/gpio_chip.hpp's implementation for the libgpiod API version, as CMake picks it.
 GPIO_CHIP_SOURCES = {1: "platform/gpio_chip_v1.cpp", 2: "platform/gpio_chip_v2.cpp"}
 DEBIAN_MIRROR = "http://deb.debian.org/debian"  # what the host's apt uses
