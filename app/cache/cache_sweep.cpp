@@ -11,6 +11,8 @@
 
 #include "cache_entry.hpp"
 #include "fd_io.hpp"
+#include "log.hpp"
+#include "texture_cache.hpp"
 
 namespace spheremap {
 
@@ -138,6 +140,48 @@ std::string describeSweep(const CacheSweep& sweep, const fs::path& folder, std::
         line += "; the show's own entries alone take " + sizeText(sweep.inUseBytes) +
                 ", so nothing older is kept: raise [cache] limit_mb to keep more";
     return line;
+}
+
+namespace {
+
+// When the loads that the sweep must not undo begin. A little early: a file's timestamp
+// is the kernel's coarse clock, which can lag the clock read here by a tick.
+std::filesystem::file_time_type loadsBeginNow()
+{
+    return std::filesystem::file_time_type::clock::now() - std::chrono::seconds(2);
+}
+
+}  // namespace
+
+CacheSweeper::CacheSweeper() : loadsBegan_(loadsBeginNow()) {}
+
+void CacheSweeper::restart()
+{
+    job_.reset();
+    done_ = false;
+    loadsBegan_ = loadsBeginNow();
+}
+
+bool CacheSweeper::step(std::uintmax_t limitBytes)
+{
+    if (done_) return false;
+    const std::filesystem::path folder = textureCacheFolder();
+    if (!job_) {
+        if (folder.empty()) {  // no cache ("off"): nothing to keep small
+            done_ = true;
+            return false;
+        }
+        job_ = std::make_unique<BackgroundJob<CacheSweep>>(
+            [folder, limitBytes, since = loadsBegan_] { return sweepCache(folder, limitBytes, since); });
+        return true;
+    }
+    if (!job_->done()) return true;
+    const CacheSweep sweep = job_->take();
+    job_.reset();
+    if (const std::string line = describeSweep(sweep, folder, limitBytes); !line.empty()) logInfo(line);
+    size_ = Size{sweep.keptBytes, limitBytes};
+    done_ = true;
+    return false;
 }
 
 }  // namespace spheremap

@@ -13,7 +13,11 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <memory>
+#include <optional>
 #include <string>
+
+#include "background_job.hpp"
 
 namespace spheremap {
 
@@ -31,5 +35,31 @@ CacheSweep sweepCache(const std::filesystem::path& folder, std::uintmax_t limitB
 
 // One line for the log, or "" when the sweep removed nothing and the cache fits.
 std::string describeSweep(const CacheSweep& sweep, const std::filesystem::path& folder, std::uintmax_t limitBytes);
+
+// The show's sweep: once what it loads is in, one sweep of the texture cache's folder on
+// a worker, keeping what was used since the loads began; again after each restart() (a
+// reload). Its line is logged on the caller's thread.
+class CacheSweeper {
+public:
+    CacheSweeper();
+    // Begins the sweep, or takes its result: true while it is still to do or running.
+    bool step(std::uintmax_t limitBytes);
+    int fd() const { return job_ ? job_->fd() : -1; }  // readable once the running sweep ends
+    bool done() const { return done_; }                 // swept since the start or the last restart()
+    // New content is being loaded: sweep again once it is in. A sweep running ends by itself.
+    void restart();
+    // The cache's size and limit as the last sweep left them; empty before the first
+    // sweep ends, or with no cache.
+    struct Size {
+        std::uintmax_t bytes = 0, limitBytes = 0;  // limit 0: none
+    };
+    std::optional<Size> size() const { return size_; }
+
+private:
+    std::unique_ptr<BackgroundJob<CacheSweep>> job_;
+    bool done_ = false;
+    std::optional<Size> size_;
+    std::filesystem::file_time_type loadsBegan_;  // entries used since then are the show's: kept
+};
 
 }  // namespace spheremap

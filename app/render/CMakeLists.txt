@@ -12,6 +12,6 @@ add_custom_command(
   VERBATIM
   COMMENT "Embedding shaders")
 
-spheremap_module(render camera.cpp gl_api.cpp gl_objects.cpp program_cache.cpp render_scale.cpp renderer.cpp
+spheremap_module(render camera.cpp gl_api.cpp gl_objects.cpp program_cache.cpp render_scale.cpp renderer.cpp scaled_target.cpp
   ${CMAKE_BINARY_DIR}/generated/shaders.cpp)
 target_link_libraries(spheremap_render PUBLIC spheremap_core spheremap_image spheremap_mesh PRIVATE spheremap_cache)
