@@ -12,7 +12,8 @@ virt board (TCG) with a virtio-gpu display and the pl061 GPIO. On that system it
 - the restarted show sweeps its cache: an entry of an older format planted before goes;
 - systemctl stop gives tty1 back to the getty; apt remove leaves no process, the getty returns.
 
-Packages: --deb PATH... or, by default, `<source>/dev.sh package arm64` and dist/*_arm64.deb.
+Packages: --deb PATH..., or $SPHEREMAP_ARM64_DEBS (paths, space-separated), or by default
+`<source>/dev.sh package arm64` and dist/*_arm64.deb.
 --standin installs a package of our own whose unit runs Debian's kmscube instead (the
 harness alone: install, tty1, picture, stop, remove). Exit status 0 pass, 1 fail, 77 skip
 (under CI=true a skip is a failure). Cache and run folder: $HOME/.cache/spheremap-vm-system-*
@@ -68,11 +69,19 @@ def machine(root, payload, qga):
 
 
 def packages(args):
-    """The .debs to install: --deb, else what `dev.sh package arm64` makes."""
+    """The .debs to install: --deb, else $SPHEREMAP_ARM64_DEBS (CI builds the package once,
+    in a stage of its own), else what `dev.sh package arm64` makes."""
     if args.standin:
         return []
     if args.deb:
         return [os.path.abspath(d) for d in args.deb]
+    if os.environ.get("SPHEREMAP_ARM64_DEBS"):
+        debs = [os.path.abspath(d) for d in os.environ["SPHEREMAP_ARM64_DEBS"].split()]
+        missing = [d for d in debs if not os.path.isfile(d)]
+        if missing:
+            raise Failure(f"$SPHEREMAP_ARM64_DEBS names {' '.join(missing)}, which is not a file")
+        print(f"vm: the arm64 package given: {', '.join(map(os.path.basename, debs))}")
+        return debs
     t = time.monotonic()
     r = subprocess.run([os.path.join(args.source, "dev.sh"), "package", "arm64"], cwd=args.source,
                        capture_output=True, text=True)
