@@ -143,7 +143,7 @@ add_library(spheremap_platform STATIC
   platform/input_terminal.cpp
   platform/inputs.cpp)
 target_include_directories(spheremap_platform PUBLIC platform)
-target_link_libraries(spheremap_platform PUBLIC spheremap_settings PRIVATE spheremap_core spheremap_render PUBLIC PkgConfig::EGL PkgConfig::DRM PkgConfig::GBM PkgConfig::UDEV
+target_link_libraries(spheremap_platform PUBLIC spheremap_core spheremap_settings PRIVATE spheremap_render PUBLIC PkgConfig::EGL PkgConfig::DRM PkgConfig::GBM PkgConfig::UDEV
   PkgConfig::EVDEV PkgConfig::GPIOD)
 if(HAVE_OSMESA)
   target_sources(spheremap_platform PRIVATE platform/display_osmesa.cpp)

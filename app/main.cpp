@@ -7,10 +7,9 @@
 int main(int argc, char** argv)
 {
     spheremap::ServiceNotifier notifier;
-    const auto notify = [&notifier](const std::string& message) { notifier.forward(message); };
     // /proc/self/exe, not a path: it stays this binary's file even when a package upgrade
     // replaces /usr/bin/spheremap under a running show, so a decoder always speaks its protocol.
     return spheremap::runCommandLine(
         argc, argv,
-        {spheremap::openDisplay, spheremap::probeDisplays, spheremap::openInputSources, notify, "/proc/self/exe"});
+        {spheremap::openDisplay, spheremap::probeDisplays, spheremap::openInputSources, notifier.manager(), "/proc/self/exe"});
 }

@@ -16,6 +16,7 @@
 #include <unistd.h>
 
 #include "inputs.hpp"
+#include "log.hpp"
 
 namespace spheremap {
 
@@ -200,12 +201,15 @@ private:
         }
         Device device{node, "\"" + std::string(libevdev_get_name(dev) ? libevdev_get_name(dev) : "") + "\" (" + node + ")", fd, dev};
         std::string note;
-        if (!hasAnyKey(dev)) note = "; it has none of the configured keys";
+        bool problem = false;  // read as configured is news for the journal (info), not a problem
+        if (!hasAnyKey(dev)) note = "; it has none of the configured keys", problem = true;
         if (settings_.grab) {
             const int rc = libevdev_grab(dev, LIBEVDEV_GRAB);
             note += rc == 0 ? ", grabbed" : std::string("; cannot grab it (") + std::strerror(-rc) + "), so other readers see its keys too";
+            problem = problem || rc != 0;
         }
-        say("evdev: reading " + device.label + note);
+        if (problem) say("evdev: reading " + device.label + note);
+        else logInfo("evdev: reading " + device.label + note);
         devices_.push_back(device);
         return Opened::yes;
     }

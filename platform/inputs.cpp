@@ -1,18 +1,11 @@
 // Which input sources to open, from the keymap: in one place, like the display choice.
 #include "inputs.hpp"
-#include "log.hpp"
 #include "settings.hpp"
 
 namespace spheremap {
 
-std::vector<std::unique_ptr<InputSource>> openInputSources(const Settings& settings, const Warn& problem)
+std::vector<std::unique_ptr<InputSource>> openInputSources(const Settings& settings, const Warn& warn)
 {
-    // The sources say everything through one Warn, also later (hotplug); a device found
-    // and read as configured is news, not a problem: the journal gets it at info.
-    const Warn warn = [problem](const std::string& line) {
-        if (line.rfind("evdev: reading ", 0) == 0 && line.find("; ") == std::string::npos) logInfo(line);
-        else problem(line);
-    };
     std::vector<std::string> keys, lines;
     std::vector<char> terminalKeys;
     for (const ButtonConfig& button : settings.input.buttons) {

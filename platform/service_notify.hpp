@@ -6,6 +6,8 @@
 #include <chrono>
 #include <string>
 
+#include "service_manager.hpp"
+
 namespace spheremap {
 
 class ServiceNotifier {
@@ -21,14 +23,15 @@ public:
     // Around a reload: RELOADING=1 with the time (systemd 253's Type=notify-reload wants
     // MONOTONIC_USEC=; older ones ignore it), then ready() once the new settings show.
     void reloading();
+    void reloaded() { send("READY=1"); }
+    void stopping() { send("STOPPING=1"); }
     // Any other message of the protocol.
     void send(const std::string& message) const;
-    // A message from the app (Platform::notify): as it is, but RELOADING=1 goes as
-    // reloading() sends it.
-    void forward(const std::string& message)
+    // What the app tells, through this notifier (Platform::service).
+    ServiceManager manager()
     {
-        if (message == "RELOADING=1") reloading();
-        else send(message);
+        return {[this](const std::string& s) { ready(s); }, [this](const std::string& s) { status(s); },
+                [this] { reloading(); }, [this] { reloaded(); }, [this] { stopping(); }};
     }
     // Pings the watchdog if half its interval has passed since the last ping.
     void alive();

@@ -94,12 +94,12 @@ int runSpheremap(std::vector<std::string> args, const Platform& platform)
     return runCommandLine(int(argv.size()), argv.data(), platform);
 }
 
-// A platform with no inputs and no probe: `openDisplay` and `notify` as given, and
+// A platform with no inputs and no probe: `openDisplay` and `service` as given, and
 // `self` the binary re-executed as the decoder (empty: decoded in this process).
-Platform testPlatform(OpenDisplay openDisplay, std::function<void(const std::string&)> notify, std::filesystem::path self)
+Platform testPlatform(OpenDisplay openDisplay, ServiceManager service, std::filesystem::path self)
 {
     return {std::move(openDisplay), [](bool) { return std::string(); },
-            [](const Settings&, const Warn&) { return std::vector<std::unique_ptr<InputSource>>(); }, std::move(notify),
+            [](const Settings&, const Warn&) { return std::vector<std::unique_ptr<InputSource>>(); }, std::move(service),
             std::move(self)};
 }
 
@@ -168,7 +168,7 @@ TEST(RunNotify, ReadyStatusReloadingWatchdogAndStoppingInOrder)
         ServiceNotifier notifier;  // main()'s
         const Platform platform = testPlatform(
             [&](const Settings&, const Warn&) { return std::make_unique<FakeScreen>(headless); },
-            [&](const std::string& message) { notifier.forward(message); },
+            notifier.manager(),
             SPHEREMAP_BINARY);  // main()'s decoder: the spheremap binary, not this test
         status = runSpheremap({"run", "--config", config.string(), "--control-socket", socket.string()}, platform);
     }

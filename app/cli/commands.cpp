@@ -127,20 +127,21 @@ int run(const Overrides& overrides, const std::string& outputFolder, const Platf
     Loop loop(*session.display, *session.stage, show, options, settings.input.buttons);
     const auto inputs = platform.openInputs(settings, log.warn());
     for (const auto& input : inputs) loop.addSource(*input);
-    const auto notify = [&](const std::string& message) {
-        if (platform.notify) platform.notify(message);
+    const ServiceManager& service = platform.service;
+    const auto tell = [](const auto& what, const auto&... arguments) {
+        if (what) what(arguments...);
     };
-    // READY=1 with the first STATUS= (the first frame is on screen, or the display is off
-    // or waiting for a connector), then STATUS= on each change (Loop::onStatusLine).
+    // Ready with the first status (the first frame is on screen, or the display is off or
+    // waiting for a connector), then the status on each change (Loop::onStatusLine).
     bool ready = false;
     loop.onStatusLine([&](const std::string& line) {
-        notify((ready ? "STATUS=" : "READY=1\nSTATUS=") + line);
+        tell(ready ? service.status : service.ready, line);
         ready = true;
     });
     loop.onReload([&] {
-        notify("RELOADING=1");
+        tell(service.reloading);
         reloadShow(overrides, settings, *session.stage, show);
-        notify("READY=1");
+        tell(service.reloaded);
     });
     // The control socket (spheremap ctl); one that cannot be made is reported, and the
     // show goes on without it.
@@ -168,7 +169,7 @@ int run(const Overrides& overrides, const std::string& outputFolder, const Platf
         if (screenshots.wanted()) screenshots.write(readPixels(*session.gl, session.size()));
     });
     loop.run();
-    notify("STOPPING=1");  // the display and the socket are closed next
+    tell(service.stopping);  // the display and the socket are closed next
     return 0;
 }
 

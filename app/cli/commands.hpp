@@ -11,6 +11,7 @@
 #include "display.hpp"
 #include "errors.hpp"
 #include "input.hpp"
+#include "service_manager.hpp"
 
 namespace spheremap {
 
@@ -21,8 +22,7 @@ struct Platform {
     OpenDisplay openDisplay;
     std::function<std::string(bool json)> probe;  // the displays found, for people or as JSON
     OpenInputs openInputs;
-    // One sd_notify message to systemd ("STATUS=...", "RELOADING=1", "READY=1"); may be empty.
-    std::function<void(const std::string& message)> notify;
+    ServiceManager service;  // what run() tells systemd
     // The spheremap binary, re-executed for the decoder (decoder.hpp) and the bench's cases;
     // only main() knows it is that binary. Empty: images and models are decoded in this
     // process and `bench` refuses (a test that calls runCommandLine is not spheremap, and
