@@ -129,6 +129,7 @@ add_library(spheremap_platform STATIC
   platform/display_kms.cpp
   platform/kms_device.cpp
   platform/kms_card_wait.cpp
+  platform/kms_holders.cpp
   platform/kms_hotplug.cpp
   platform/kms_output.cpp
   platform/kms_window.cpp

@@ -54,6 +54,7 @@ spheremap_test(test_show unit test_show.cpp)
 spheremap_test(test_assets unit test_assets.cpp)
 spheremap_test(test_image unit test_image.cpp)
 spheremap_test(test_kms_select unit test_kms_select.cpp)
+spheremap_test(test_kms_holders unit test_kms_holders.cpp)
 spheremap_test(test_kms_card_wait unit test_kms_card_wait.cpp)
 spheremap_test(test_kms_pacing unit test_kms_pacing.cpp)
 spheremap_test(test_service_notify unit test_service_notify.cpp)
@@ -183,7 +184,7 @@ set(KMS_FAKE_SYMBOLS
   drmModeFreePlaneResources drmModeGetPlane drmModeFreePlane drmModeObjectGetProperties drmModeFreeObjectProperties
   drmModeGetProperty drmModeFreeProperty drmModeCreatePropertyBlob drmModeDestroyPropertyBlob drmModeAddFB2 drmModeRmFB
   drmModeSetCrtc drmModePageFlip drmModeAtomicAlloc drmModeAtomicFree drmModeAtomicAddProperty drmModeAtomicCommit
-  drmHandleEvent drmModeCreateDumbBuffer drmModeDestroyDumbBuffer
+  drmHandleEvent drmIsMaster drmSetMaster drmModeCreateDumbBuffer drmModeDestroyDumbBuffer
   gbm_create_device gbm_device_destroy gbm_device_get_fd gbm_surface_create gbm_surface_destroy
   gbm_surface_lock_front_buffer gbm_surface_release_buffer gbm_bo_get_handle gbm_bo_get_stride gbm_bo_get_width
   gbm_bo_get_height gbm_bo_get_device gbm_bo_get_user_data gbm_bo_set_user_data

@@ -8,6 +8,7 @@
 // found by LeakSanitizer too (the fake's handles are heap allocations).
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <csignal>
 #include <iostream>
 #include <memory>
@@ -225,6 +226,46 @@ TEST(KmsFaults, ARenderScaleIsAGlPassWhereThePlaneCannotScale)
         EXPECT_EQ(kms.primaryShown.crtcWidth, 1920u);
         expectCleanTeardown(kms);
     }
+}
+
+// Another program is the card's DRM master (a display manager): the first modeset is
+// refused, and instead of failing (and being restarted every 2 s) the display waits, says
+// so in one line, and takes the card once it is let go.
+TEST(KmsFaults, ACardHeldByAnotherProgramIsWaitedForAndTakenOnceFree)
+{
+    fake::Kms kms;
+    kms.heldByAnother = true;
+    testing::internal::CaptureStderr();
+    {
+        std::unique_ptr<Display> display = openKmsDisplay({}, [](const std::string&) {}, false);
+        Reactor reactor;
+        display->attach(reactor);
+        ASSERT_TRUE(display->readyForFrame());
+        display->present();  // refused: not ours
+        EXPECT_FALSE(kms.modeset);
+        EXPECT_FALSE(display->readyForFrame());
+        EXPECT_FALSE(display->status().connected);  // `ctl status`: waiting
+        reactor.turn(false);                       // too early to try again
+        EXPECT_FALSE(display->readyForFrame());
+        kms.heldByAnother = false;  // the display manager stops
+        for (const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+             !display->readyForFrame() && std::chrono::steady_clock::now() < until;)
+            reactor.turn(true);
+        ASSERT_TRUE(display->readyForFrame()) << "the card was never taken once it was free";
+        EXPECT_TRUE(display->needsFrame());
+        display->present();
+        EXPECT_TRUE(kms.modeset);
+        kms.injecting = false;
+        kms.event("teardown");
+        display.reset();
+    }
+    const std::string log = testing::internal::GetCapturedStderr();
+    EXPECT_NE(log.find("kms: /dev/dri/card0 is in use by another program"), std::string::npos) << log;
+    EXPECT_NE(log.find("trying again in 2 s"), std::string::npos) << log;
+    EXPECT_NE(log.find("sudo spheremap-kiosk enable"), std::string::npos) << log;
+    EXPECT_NE(log.find("kms: /dev/dri/card0 is free; showing"), std::string::npos) << log;
+    EXPECT_EQ(log.find("using legacy modesetting"), std::string::npos) << "a held card is no reason to leave atomic:\n" << log;
+    expectCleanTeardown(kms);
 }
 
 TEST(KmsFaults, NoVirtualConsoleLeavesTheTerminalAlone)
