@@ -28,6 +28,24 @@ function(spheremap_test name label)
   gtest_discover_tests(${name} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 120 DISCOVERY_MODE PRE_TEST)
 endfunction()
 
+# The decoder child's misbehaviours, test-only (decoder_misbehaviour.hpp): the product has
+# the seam (app/decode/decoder_faults.hpp) and nothing behind it. spheremap-faulty is the
+# program with them registered, in bin/ beside spheremap so that it finds the module and
+# the assets as spheremap does; never installed.
+add_library(spheremap_test_faults STATIC decoder_misbehaviour.cpp)
+target_include_directories(spheremap_test_faults PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(spheremap_test_faults PUBLIC spheremap_decode PRIVATE spheremap_core)
+add_executable(spheremap-faulty faulty_spheremap_main.cpp)
+target_link_libraries(spheremap-faulty PRIVATE spheremap_cli spheremap_platform spheremap_test_faults)
+set_target_properties(spheremap-faulty PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${SPHEREMAP_STAGED_BINDIR})
+# spheremap_test_uses_faults(NAME): NAME registers the faults in its own process, or runs
+# spheremap-faulty (SPHEREMAP_FAULTY_BINARY), where it needs a decoder child to misbehave.
+function(spheremap_test_uses_faults name)
+  target_link_libraries(${name} PRIVATE spheremap_test_faults)
+  target_compile_definitions(${name} PRIVATE SPHEREMAP_FAULTY_BINARY="$<TARGET_FILE:spheremap-faulty>")
+  add_dependencies(${name} spheremap spheremap-faulty)
+endfunction()
+
 spheremap_test(test_sphere_map unit test_sphere_map.cpp)
 spheremap_test(test_mesh unit test_mesh.cpp)
 spheremap_test(test_heap_warmup unit test_heap_warmup.cpp)
@@ -45,6 +63,7 @@ spheremap_test(test_convert unit test_convert.cpp)
 spheremap_test(test_convert_filter unit test_convert_filter.cpp)
 spheremap_test(test_convert_command unit test_convert_command.cpp)
 spheremap_test(test_convert_settings render test_convert_settings.cpp)
+spheremap_test_uses_faults(test_convert_settings)  # a crashing decoder through spheremap-faulty
 spheremap_test(test_render_formula render test_render_formula.cpp)
 spheremap_test(test_scripted_run render test_scripted_run.cpp)
 spheremap_test(test_goldens render test_goldens.cpp)
@@ -60,10 +79,10 @@ spheremap_test(test_service_notify unit test_service_notify.cpp)
 spheremap_test(test_loop_watchdog render test_loop_watchdog.cpp)
 # The show's first frame with a model still being decoded (the child decoder: the binary).
 spheremap_test(test_loop_startup render test_loop_startup.cpp)
-add_dependencies(test_loop_startup spheremap)
+spheremap_test_uses_faults(test_loop_startup)
 # A switch or a reload to maps still being decoded keeps the picture (the child decoder).
 spheremap_test(test_environment_arrival render test_environment_arrival.cpp)
-add_dependencies(test_environment_arrival spheremap)
+spheremap_test_uses_faults(test_environment_arrival)
 spheremap_test(test_egl_context unit test_egl_context.cpp)
 spheremap_test(test_attract unit test_attract.cpp)
 spheremap_test(test_buttons unit test_buttons.cpp)
@@ -123,15 +142,16 @@ spheremap_test(test_image_hostile unit test_image_hostile.cpp)
 target_link_libraries(test_image_hostile PRIVATE PkgConfig::OIIO ZLIB::ZLIB)
 add_dependencies(test_image_hostile spheremap_oiio)
 
-# The child decoder, with the real binary as the child (crash, spin, sleep, flood).
+# The child decoder, with the real binary as the child, and spheremap-faulty as one that
+# misbehaves (crash, spin, sleep, flood).
 spheremap_test(test_decoder unit test_decoder.cpp)
-add_dependencies(test_decoder spheremap)
+spheremap_test_uses_faults(test_decoder)
 spheremap_test(test_decoder_server unit test_decoder_server.cpp)
-add_dependencies(test_decoder_server spheremap)
+spheremap_test_uses_faults(test_decoder_server)
 
 # The decoded-mesh cache, and the binary restarted with its decoder children crashing.
 spheremap_test(test_mesh_cache unit test_mesh_cache.cpp)
-add_dependencies(test_mesh_cache spheremap)
+spheremap_test_uses_faults(test_mesh_cache)
 
 # The cache kept within its limit, alone and as the show sweeps it.
 spheremap_test(test_cache_sweep unit test_cache_sweep.cpp)

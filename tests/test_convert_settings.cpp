@@ -35,13 +35,16 @@ protected:
     }
     void TearDown() override { fs::remove_all(dir); }
 
-    // Renders one frame with `config`, roughness on; returns the exit status, stderr in `err`.
-    int render(const std::string& config, std::string& err, const std::string& environment = "")
+    // Renders one frame with `config`, roughness on, by `program`; returns the exit status,
+    // stderr in `err`.
+    int render(const std::string& config, std::string& err, const std::string& environment = "",
+               const fs::path& program = SPHEREMAP_BINARY)
     {
         std::ofstream(dir / "config.toml") << config;
-        const BinaryRun r = runBinary("render --display surfaceless --size 96x72 --strict --roughness true --config " +
-                                          (dir / "config.toml").string() + " --output " + (dir / "frame.png").string(),
-                                      dir, environment + " SPHEREMAP_CACHE=" + (dir / "cache").string());
+        const BinaryRun r = runProgram(program,
+                                       "render --display surfaceless --size 96x72 --strict --roughness true --config " +
+                                           (dir / "config.toml").string() + " --output " + (dir / "frame.png").string(),
+                                       dir, environment + " SPHEREMAP_CACHE=" + (dir / "cache").string());
         err = r.err;
         return r.status;
     }
@@ -123,13 +126,13 @@ TEST_F(PanoramaSetting, PanoramaThatCarriesNothingLeavesAPicture)
     EXPECT_GT(litShare(), 0.1);
 }
 
-// The panorama is decoded by the confined child: a decoder that crashes costs one line
-// naming the file, and the built-in map is shown.
+// The panorama is decoded by the confined child: a decoder that crashes (spheremap-faulty's,
+// told to) costs one line naming the file, and the built-in map is shown.
 TEST_F(PanoramaSetting, DecodedAtArmsLength)
 {
     writeFloatImage(dir / "hall.hdr", equirectOf([](glm::vec3 d) { return glm::vec3(d.y > 0 ? 3.0f : 0.4f); }, 64));
     std::string err;
-    EXPECT_EQ(render(kConfig, err, "SPHEREMAP_DECODER_TEST=crash"), 3) << err;
+    EXPECT_EQ(render(kConfig, err, "SPHEREMAP_DECODER_TEST=crash", SPHEREMAP_FAULTY_BINARY), 3) << err;
     EXPECT_NE(err.find("hall.hdr"), std::string::npos) << err;
     EXPECT_GT(litShare(), 0.1);
 }

@@ -1,5 +1,6 @@
-// The child decoder: the real binary as the child, decoding for real and misbehaving on
-// request (crash, CPU spin, sleep past the wall clock, flood of output). Each ends in one
+// The child decoder: the real binary as the child, decoding for real, and spheremap-faulty
+// (the program with the test faults, decoder_misbehaviour.hpp) misbehaving on request
+// (crash, CPU spin, sleep past the wall clock, flood of output). Each ends in one
 // InputError naming the file, and the process that asked survives; through the binary,
 // the show goes on with the built-in picture.
 #include <atomic>
@@ -12,10 +13,13 @@
 
 #include "background_job.hpp"
 #include "decoder.hpp"
+#include "decoder_misbehaviour.hpp"
 #include "headless.hpp"
 #include "run_binary.hpp"
 
 using namespace spheremap;
+using spheremap::testing::DecoderFault;
+using spheremap::testing::ScopedDecoderFault;
 
 namespace {
 
@@ -29,6 +33,7 @@ protected:
         fs::remove_all(dir);
         fs::create_directories(dir);
         setenv("SPHEREMAP_CACHE", "off", 1);
+        spheremap::testing::useTestDecoderFaults();  // this process asks for $SPHEREMAP_DECODER_TEST's fault
         Image image(6, 4);
         for (int y = 0; y < 4; ++y)
             for (int x = 0; x < 6; ++x) {
@@ -45,13 +50,14 @@ protected:
         fs::remove_all(dir);
     }
 
-    // The error a misbehaving child ends in, and how long the parent waited for it.
-    std::string failureOf(Misbehaviour how, const DecoderLimits& limits, double& seconds)
+    // The error a child told to act out `fault` ends in, and how long the parent waited for it.
+    std::string failureOf(DecoderFault fault, const DecoderLimits& limits, double& seconds)
     {
+        const ScopedDecoderFault asked(fault);
         const auto start = std::chrono::steady_clock::now();
         std::string what = "(no error)";
         try {
-            decodeImageInChild(SPHEREMAP_BINARY, picture, limits, how);
+            decodeImageInChild(SPHEREMAP_FAULTY_BINARY, picture, limits);
         } catch (const InputError& e) {
             what = e.what();
         }
@@ -143,7 +149,8 @@ TEST_F(ChildDecoder, AnAbandonedDecodeStopsItsChild)
     const auto start = std::chrono::steady_clock::now();
     std::string what = "(no error)";
     try {
-        decodeMeshInChild(SPHEREMAP_BINARY, dir / "tetra.obj", DecoderLimits{}, Misbehaviour::Sleep, &abandoned);
+        const ScopedDecoderFault sleeping(DecoderFault::Sleep);
+        decodeMeshInChild(SPHEREMAP_FAULTY_BINARY, dir / "tetra.obj", DecoderLimits{}, &abandoned);
     } catch (const InputError& e) {
         what = e.what();
     }
@@ -179,7 +186,7 @@ TEST_F(ChildDecoder, ABadFileIsTheDecodersOwnOneLine)
 TEST_F(ChildDecoder, ACrashIsOneLine)
 {
     double seconds = 0;
-    const std::string what = failureOf(Misbehaviour::Crash, DecoderLimits{}, seconds);
+    const std::string what = failureOf(DecoderFault::Crash, DecoderLimits{}, seconds);
     EXPECT_NE(what.find("crashed (SEGV"), std::string::npos) << what;
 }
 
@@ -189,7 +196,7 @@ TEST_F(ChildDecoder, ACpuSpinIsStoppedByItsCpuLimit)
     limits.cpuSeconds = 1;
     limits.wallSeconds = 20;
     double seconds = 0;
-    const std::string what = failureOf(Misbehaviour::Spin, limits, seconds);
+    const std::string what = failureOf(DecoderFault::Spin, limits, seconds);
     EXPECT_NE(what.find("more than 1 s of CPU"), std::string::npos) << what;
     EXPECT_LT(seconds, 15);
 }
@@ -200,7 +207,8 @@ TEST_F(ChildDecoder, TheCpuLimitCountsTheDecodingNotTheLibrariesLoading)
 {
     DecoderLimits limits;
     limits.cpuSeconds = 2;
-    const Image image = decodeImageInChild(SPHEREMAP_BINARY, picture, limits, Misbehaviour::SlowStart);
+    const ScopedDecoderFault slowStart(DecoderFault::SlowStart);
+    const Image image = decodeImageInChild(SPHEREMAP_FAULTY_BINARY, picture, limits);
     EXPECT_TRUE(image.rgba == decodeImageFile(picture).rgba);
 }
 
@@ -209,7 +217,7 @@ TEST_F(ChildDecoder, ASleepIsStoppedAtTheWallClockLimit)
     DecoderLimits limits;
     limits.wallSeconds = 1;
     double seconds = 0;
-    const std::string what = failureOf(Misbehaviour::Sleep, limits, seconds);
+    const std::string what = failureOf(DecoderFault::Sleep, limits, seconds);
     EXPECT_NE(what.find("made no progress for 1 s"), std::string::npos) << what;
     EXPECT_LT(seconds, 5);
 }
@@ -220,8 +228,9 @@ TEST_F(ChildDecoder, AWorkingChildIsGivenMoreTimeThanTheWindow)
 {
     DecoderLimits limits;
     limits.wallSeconds = 1;  // the child works for 2.5 s
+    const ScopedDecoderFault busy(DecoderFault::Busy);
     const auto start = std::chrono::steady_clock::now();
-    const Image image = decodeImageInChild(SPHEREMAP_BINARY, picture, limits, Misbehaviour::Busy);
+    const Image image = decodeImageInChild(SPHEREMAP_FAULTY_BINARY, picture, limits);
     EXPECT_GE(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 2.5);
     EXPECT_TRUE(image.rgba == decodeImageFile(picture).rgba);
 }
@@ -234,7 +243,7 @@ TEST_F(ChildDecoder, AWorkingChildIsStoppedAfterItsLastWindow)
     limits.wallSeconds = 1;
     limits.wallWindows = 3;
     double seconds = 0;
-    const std::string what = failureOf(Misbehaviour::Spin, limits, seconds);
+    const std::string what = failureOf(DecoderFault::Spin, limits, seconds);
     EXPECT_NE(what.find("did not finish within 3 s"), std::string::npos) << what;
     EXPECT_GE(seconds, 2.9);
     EXPECT_LT(seconds, 10);
@@ -245,7 +254,7 @@ TEST_F(ChildDecoder, AFloodOfOutputIsRefusedAtItsLimit)
     DecoderLimits limits;
     limits.maxOutputBytes = 1 << 20;
     double seconds = 0;
-    const std::string what = failureOf(Misbehaviour::Flood, limits, seconds);
+    const std::string what = failureOf(DecoderFault::Flood, limits, seconds);
     EXPECT_NE(what.find("larger than its limit"), std::string::npos) << what;
     EXPECT_LT(seconds, 5);
 }
@@ -255,7 +264,8 @@ TEST_F(ChildDecoder, TheChildCannotWriteFilesOrUseTheNetwork)
 {
     const fs::path target = dir / "escaped.png";
     try {
-        decodeImageInChild(SPHEREMAP_BINARY, target, DecoderLimits{}, Misbehaviour::Escape);
+        const ScopedDecoderFault escape(DecoderFault::Escape);
+        decodeImageInChild(SPHEREMAP_FAULTY_BINARY, target, DecoderLimits{});
         FAIL() << "no reply";
     } catch (const InputError& e) {
         EXPECT_EQ(std::string(e.what()), target.string() + ": escape: file Operation not permitted, socket Operation not permitted");
@@ -270,10 +280,11 @@ TEST_F(ChildDecoder, TheShowSurvivesCrashingDecoders)
     spheremap::testing::Headless probe("surfaceless", {8, 8});
     SPHEREMAP_REQUIRE(probe);
     const fs::path frame = dir / "frame.ppm";
-    const auto r = spheremap::testing::runBinary("render --display surfaceless --size 96x72 --assets " +
-                                                     std::string(SPHEREMAP_SOURCE_ASSETS) + " --mesh " +
-                                                     (dir / "tetra.obj").string() + " --output " + frame.string() + " --strict",
-                                                 dir, "SPHEREMAP_DECODER_TEST=crash");
+    const auto r = spheremap::testing::runProgram(SPHEREMAP_FAULTY_BINARY,
+                                                  "render --display surfaceless --size 96x72 --assets " +
+                                                      std::string(SPHEREMAP_SOURCE_ASSETS) + " --mesh " +
+                                                      (dir / "tetra.obj").string() + " --output " + frame.string() + " --strict",
+                                                  dir, "SPHEREMAP_DECODER_TEST=crash");
     EXPECT_EQ(r.status, 3) << r.err;
     int lines = 0;
     bool namedMesh = false;
@@ -296,3 +307,4 @@ TEST_F(ChildDecoder, TheShowSurvivesCrashingDecoders)
     for (std::size_t i = 0; i < rgb.size(); i += 3) lit += rgb[i] + rgb[i + 1] + rgb[i + 2] > 120;
     EXPECT_GT(double(lit) / (width * height), 0.1) << "the picture is (nearly) black";
 }
+

@@ -1,6 +1,7 @@
 // The decoder server (app/decode/decoder_server.hpp): one process loads the image module and starts
 // every decoder child as a copy of itself, each the show's own child. Through the real
-// binary; test_decoder.cpp's misbehaviours go through it too.
+// binary, and spheremap-faulty where a child must sleep or the server refuse
+// (decoder_misbehaviour.hpp); test_decoder.cpp's misbehaviours go through it too.
 #include <chrono>
 #include <csignal>
 #include <cstdlib>
@@ -12,11 +13,14 @@
 #include <unistd.h>
 
 #include "decoder.hpp"
+#include "decoder_misbehaviour.hpp"
 #include "decoder_server.hpp"
 #include "headless.hpp"
 #include "run_binary.hpp"
 
 using namespace spheremap;
+using spheremap::testing::DecoderFault;
+using spheremap::testing::ScopedDecoderFault;
 
 namespace {
 
@@ -64,6 +68,7 @@ protected:
         dir = fs::temp_directory_path() / ("spheremap-server-" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
         fs::remove_all(dir);
         fs::create_directories(dir);
+        spheremap::testing::useTestDecoderFaults();  // this process asks for $SPHEREMAP_DECODER_TEST's fault
         for (int i = 0; i < 3; ++i) {
             Image image(5 + i, 3);
             for (int y = 0; y < 3; ++y)
@@ -144,11 +149,12 @@ TEST_F(DecoderServerTest, NothingOutlivesTheShow)
 {
     const pid_t show = fork();
     if (show == 0) {
+        const ScopedDecoderFault sleeping(DecoderFault::Sleep);
         std::thread([&] {
             DecoderLimits limits;
             limits.wallSeconds = 60;
             try {
-                decodeImageInChild(SPHEREMAP_BINARY, pictures[0], limits, Misbehaviour::Sleep);
+                decodeImageInChild(SPHEREMAP_FAULTY_BINARY, pictures[0], limits);
             } catch (...) {
             }
         }).detach();
@@ -229,9 +235,12 @@ TEST_F(DecoderServerTest, AMeshAndAnImageFromOneServer)
 TEST_F(DecoderServerTest, WhereTheServerCannotStartChildrenTheShowDoes)
 {
     DecoderServer& server = decoderServer();
-    const Image refused = decodeImageInChild(SPHEREMAP_BINARY, pictures[0], DecoderLimits{}, Misbehaviour::NoFork);
+    const Image refused = [&] {
+        const ScopedDecoderFault noFork(DecoderFault::NoFork);
+        return decodeImageInChild(SPHEREMAP_FAULTY_BINARY, pictures[0], DecoderLimits{});
+    }();
     EXPECT_TRUE(refused.rgba == expected[0].rgba);
-    const Image next = decodeImageInChild(SPHEREMAP_BINARY, pictures[1], DecoderLimits{});
+    const Image next = decodeImageInChild(SPHEREMAP_FAULTY_BINARY, pictures[1], DecoderLimits{});
     EXPECT_TRUE(next.rgba == expected[1].rgba);
     EXPECT_EQ(serversStartedHere(), 1);
     EXPECT_LT(server.serverPid(), 0) << "the server that refused is still asked";

@@ -1,7 +1,8 @@
 // The show never waits for a map (Arrival::MayFollow): a switch to an environment still
 // being read, or a reload to new maps or a new mask, keeps the picture on screen until
 // they are in, and the loop goes on meanwhile (flips, input, the watchdog's pings).
-// Decoded by the real child decoder, told to work 2.5 s first where a test needs it slow.
+// Decoded by the real child decoder, told to work 2.5 s first where a test needs it slow
+// (spheremap-faulty's children, as $SPHEREMAP_DECODER_TEST asks: decoder_misbehaviour.hpp).
 #include <chrono>
 #include <csignal>
 #include <cstdlib>
@@ -17,6 +18,7 @@
 
 #include "control.hpp"
 #include "decoder.hpp"
+#include "decoder_misbehaviour.hpp"
 #include "headless.hpp"
 #include "loop.hpp"
 #include "stage.hpp"
@@ -55,7 +57,8 @@ protected:
     void SetUp() override
     {
         SPHEREMAP_REQUIRE(headless);
-        if (!childDecoderEnabled()) useChildDecoder(SPHEREMAP_BINARY);
+        spheremap::testing::useTestDecoderFaults();
+        if (!childDecoderEnabled()) useChildDecoder(SPHEREMAP_FAULTY_BINARY);
         setenv("SPHEREMAP_CACHE", "off", 1);  // every map decoded by the child, every time
         settings.assets = SPHEREMAP_SOURCE_ASSETS;
         settings.mesh = "sphere";

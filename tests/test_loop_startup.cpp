@@ -18,6 +18,7 @@
 #include <unistd.h>
 
 #include "decoder.hpp"
+#include "decoder_misbehaviour.hpp"
 #include "display.hpp"
 #include "headless.hpp"
 #include "loop.hpp"
@@ -159,13 +160,15 @@ TEST(LoopStartup, TheFirstFrameShowsTheBuiltInMeshAndTheModelFollowsWithoutAnEmp
     std::filesystem::remove_all(std::filesystem::path(settings.mesh).parent_path());
 }
 
-// With the real child decoder: one that sleeps (past any show's patience) and one that crashes.
+// With the real child decoder: one that sleeps (past any show's patience) and one that crashes,
+// as spheremap-faulty's children do when $SPHEREMAP_DECODER_TEST asks (decoder_misbehaviour.hpp).
 class LoopStartupDecoder : public ::testing::Test {
 protected:
     void SetUp() override
     {
         SPHEREMAP_REQUIRE(headless);
-        if (!childDecoderEnabled()) useChildDecoder(SPHEREMAP_BINARY);  // set once: a sleeping job still reads it
+        spheremap::testing::useTestDecoderFaults();
+        if (!childDecoderEnabled()) useChildDecoder(SPHEREMAP_FAULTY_BINARY);  // set once: a sleeping job still reads it
         knot = referenceCover(headless, "torus-knot");
     }
     // The stage as the show makes it, its mesh decoded by a child told to `misbehave`.

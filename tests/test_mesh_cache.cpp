@@ -15,6 +15,7 @@
 #include <sys/stat.h>
 
 #include "decoder.hpp"
+#include "decoder_misbehaviour.hpp"
 #include "errors.hpp"
 #include "headless.hpp"
 #include "mesh_cache.hpp"
@@ -262,14 +263,16 @@ TEST_F(MeshCache, LoadsFromSeveralThreadsAtOnce)
         EXPECT_EQ(file.path(), entry()) << "a temporary file was left behind";
 }
 
-// The hook: loadNamedMeshAtArmsLength with the real binary as the decoder child.
+// The hook: loadNamedMeshAtArmsLength with the real binary as the decoder child; it is
+// spheremap-faulty (decoder_misbehaviour.hpp), so $SPHEREMAP_DECODER_TEST can make it crash.
 class MeshCacheThroughTheChild : public MeshCache {
 protected:
     void SetUp() override
     {
         MeshCache::SetUp();
         setenv("SPHEREMAP_CACHE", cache.c_str(), 1);
-        useChildDecoder(SPHEREMAP_BINARY);
+        spheremap::testing::useTestDecoderFaults();
+        useChildDecoder(SPHEREMAP_FAULTY_BINARY);
     }
     void TearDown() override
     {
@@ -309,15 +312,16 @@ TEST_F(MeshCacheThroughTheChild, ARefusalIsNotStored)
     EXPECT_FALSE(fs::exists(cachedMeshPath(cache, meshCacheKey(broken))));
 }
 
-// A restart of the binary: the second run's decoder children all crash, yet the model (and
-// the default maps, from the texture cache) are on screen with no warning, --strict exit 0.
+// A restart of the binary (spheremap-faulty): the second run's decoder children all crash,
+// yet the model (and the default maps, from the texture cache) are on screen with no
+// warning, --strict exit 0.
 TEST_F(MeshCacheThroughTheChild, ARestartShowsTheModelFromTheCache)
 {
     spheremap::testing::Headless probe("surfaceless", {8, 8});
     SPHEREMAP_REQUIRE(probe);
     const fs::path err = dir / "err.txt";
     auto render = [&](const std::string& environment, const fs::path& frame) {
-        const std::string command = environment + " SPHEREMAP_CACHE=" + cache.string() + " " SPHEREMAP_BINARY +
+        const std::string command = environment + " SPHEREMAP_CACHE=" + cache.string() + " " SPHEREMAP_FAULTY_BINARY +
                                     " render --display surfaceless --size 96x72 --assets " SPHEREMAP_SOURCE_ASSETS +
                                     " --mesh " + model.string() + " --output " + frame.string() + " --strict >/dev/null 2>" +
                                     err.string();

@@ -17,6 +17,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "decoder_faults.hpp"
 #include "decoder_patience.hpp"
 #include "decoder_protocol.hpp"
 #include "decoder_server.hpp"
@@ -32,24 +33,10 @@ using namespace decoder_protocol;  // the reply's layout
 
 namespace {
 
-const char* misbehaviourName(Misbehaviour m)
-{
-    switch (m) {
-    case Misbehaviour::Crash: return "crash";
-    case Misbehaviour::Spin: return "spin";
-    case Misbehaviour::Sleep: return "sleep";
-    case Misbehaviour::Flood: return "flood";
-    case Misbehaviour::Escape: return "escape";
-    case Misbehaviour::Busy: return "busy";
-    case Misbehaviour::SlowStart: return "slow-start";
-    case Misbehaviour::NoFork: return "no-fork";
-    default: return "none";
-    }
-}
-
 struct DecoderSetting {
     fs::path executable;
     DecoderServer server;
+    const DecoderFaults* faults = nullptr;  // a test build's (decoder_faults.hpp); none in the product
 };
 DecoderSetting& decoderSetting()
 {
@@ -180,13 +167,15 @@ void adviseHugePages(void* data, std::size_t bytes)
 // Runs the child, reads its payload into what `receive` gives for the validated header and
 // returns the header, or throws InputError.
 ReplyHeader runChild(const fs::path& executable, const std::string& kind, const fs::path& file,
-                     const DecoderLimits& limits, Misbehaviour misbehaviour,
+                     const DecoderLimits& limits,
                      const std::function<bool(const ReplyHeader&)>& consistent,
                      const std::function<Destination(const ReplyHeader&)>& receive,
                      const std::atomic<bool>* abandoned = nullptr)
 {
     const std::string name = file.string();
-    Child child(decoderSetting().server, executable, {"spheremap", "decode-child", kind, name, misbehaviourName(misbehaviour),
+    const DecoderFaults* faults = decoderFaults();
+    const std::string fault = faults ? faults->requested() : kNoDecoderFault;
+    Child child(decoderSetting().server, executable, {"spheremap", "decode-child", kind, name, fault,
                              std::to_string(limits.addressSpaceBytes), std::to_string(limits.cpuSeconds),
                              std::to_string(limits.maxOutputBytes)});
     Patience patience(child.pid(), limits.wallSeconds, limits.wallWindows);
@@ -240,13 +229,14 @@ ReplyHeader runChild(const fs::path& executable, const std::string& kind, const 
 void useChildDecoder(const fs::path& executable) { decoderSetting().executable = executable; }
 DecoderServer& decoderServer() { return decoderSetting().server; }
 bool childDecoderEnabled() { return !decoderSetting().executable.empty(); }
+void useDecoderFaults(const DecoderFaults* faults) { decoderSetting().faults = faults; }
+const DecoderFaults* decoderFaults() { return decoderSetting().faults; }
 
-Image decodeImageInChild(const fs::path& executable, const fs::path& file, const DecoderLimits& limits,
-                         Misbehaviour misbehaviour)
+Image decodeImageInChild(const fs::path& executable, const fs::path& file, const DecoderLimits& limits)
 {
     Image image;
     runChild(
-        executable, "image", file, limits, misbehaviour,
+        executable, "image", file, limits,
         [](const ReplyHeader& h) {
             return h.first >= 1 && h.second >= 1 && h.first <= std::uint64_t(kMaxDecodedSide) &&
                    h.second <= std::uint64_t(kMaxDecodedSide) && h.payloadBytes == h.first * h.second * 4;
@@ -261,11 +251,11 @@ Image decodeImageInChild(const fs::path& executable, const fs::path& file, const
 }
 
 Mesh decodeMeshInChild(const fs::path& executable, const fs::path& file, const DecoderLimits& limits,
-                       Misbehaviour misbehaviour, const std::atomic<bool>* abandoned)
+                       const std::atomic<bool>* abandoned)
 {
     Mesh mesh;
     const ReplyHeader header = runChild(
-        executable, "mesh", file, limits, misbehaviour,
+        executable, "mesh", file, limits,
         [](const ReplyHeader& h) {
             return h.first >= 3 && h.second >= 3 && h.first <= (std::uint64_t(1) << 32) && h.second % 3 == 0 &&
                    h.payloadBytes == h.first * sizeof(Vertex) + h.second * sizeof(std::uint32_t);
@@ -292,16 +282,6 @@ Mesh decodeMeshInChild(const fs::path& executable, const fs::path& file, const D
     return mesh;
 }
 
-static Misbehaviour misbehaviourFromEnvironment()
-{
-    const char* value = std::getenv("SPHEREMAP_DECODER_TEST");
-    const std::string how = value ? value : "";
-    for (const Misbehaviour m : {Misbehaviour::Crash, Misbehaviour::Spin, Misbehaviour::Sleep, Misbehaviour::Flood,
-                                 Misbehaviour::Escape, Misbehaviour::Busy, Misbehaviour::SlowStart, Misbehaviour::NoFork})
-        if (how == misbehaviourName(m)) return m;
-    return Misbehaviour::None;
-}
-
 Image loadImage(const fs::path& path)
 {
     checkReadable(path);
@@ -324,7 +304,7 @@ Image loadImage(const fs::path& path)
 Image decodeImageAtArmsLength(const fs::path& file)
 {
     if (!childDecoderEnabled()) return decodeImageFile(file);
-    return decodeImageInChild(decoderSetting().executable, file, DecoderLimits{}, misbehaviourFromEnvironment());
+    return decodeImageInChild(decoderSetting().executable, file, DecoderLimits{});
 }
 
 FloatImage decodeFloatImageAtArmsLength(const fs::path& file)
@@ -332,7 +312,7 @@ FloatImage decodeFloatImageAtArmsLength(const fs::path& file)
     if (!childDecoderEnabled()) return loadFloatImage(file);
     FloatImage image;
     const ReplyHeader header = runChild(
-        decoderSetting().executable, "float-image", file, DecoderLimits{}, misbehaviourFromEnvironment(),
+        decoderSetting().executable, "float-image", file, DecoderLimits{},
         [](const ReplyHeader& h) {
             return h.first >= 1 && h.second >= 1 && h.first <= std::uint64_t(kMaxDecodedSide) &&
                    h.second <= std::uint64_t(kMaxDecodedSide) && h.payloadBytes == h.first * h.second * 3 * sizeof(float);
@@ -379,7 +359,7 @@ Mesh decodeMeshAtArmsLength(const fs::path& file, const std::atomic<bool>* aband
     DecoderLimits limits;
     const auto physical = std::uint64_t(sysconf(_SC_PHYS_PAGES)) * std::uint64_t(sysconf(_SC_PAGESIZE));
     limits.addressSpaceBytes = meshDecoderMemory(modelBytes(file), physical);
-    return decodeMeshInChild(decoderSetting().executable, file, limits, misbehaviourFromEnvironment(), abandoned);
+    return decodeMeshInChild(decoderSetting().executable, file, limits, abandoned);
 }
 
 Mesh loadNamedMeshAtArmsLength(const std::string& nameOrPath, const std::atomic<bool>* abandoned)

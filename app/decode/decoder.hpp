@@ -36,9 +36,8 @@ std::uint64_t meshDecoderMemory(std::uint64_t fileBytes, std::uint64_t physicalB
 // InputError naming the file on failure.
 Image loadImage(const std::filesystem::path& path);
 
-// Decode in a child when enabled. Throw InputError naming the file on any failure.
-// $SPHEREMAP_DECODER_TEST (crash, spin, sleep, flood, escape, busy or slow-start; for tests only) makes the child
-// misbehave instead of decoding, to show what the show does then.
+// Decode in a child when enabled. Throw InputError naming the file on any failure. Only a
+// test build can make the child misbehave instead (decoder_faults.hpp).
 Image decodeImageAtArmsLength(const std::filesystem::path& file);
 // Float RGB (app/world/convert.hpp's panoramas), the same way: loadFloatImage in the child.
 FloatImage decodeFloatImageAtArmsLength(const std::filesystem::path& file);
@@ -49,11 +48,10 @@ Mesh decodeMeshAtArmsLength(const std::filesystem::path& file, const std::atomic
 // cache (mesh_cache.hpp), or is decoded as above and stored there.
 Mesh loadNamedMeshAtArmsLength(const std::string& nameOrPath, const std::atomic<bool>* abandoned = nullptr);
 
-// The same with explicit executable, limits and misbehaviour (for tests).
+// The same with explicit executable and limits (for tests).
 Image decodeImageInChild(const std::filesystem::path& executable, const std::filesystem::path& file,
-                         const DecoderLimits& limits, Misbehaviour misbehaviour = Misbehaviour::None);
+                         const DecoderLimits& limits);
 Mesh decodeMeshInChild(const std::filesystem::path& executable, const std::filesystem::path& file,
-                       const DecoderLimits& limits, Misbehaviour misbehaviour = Misbehaviour::None,
-                       const std::atomic<bool>* abandoned = nullptr);
+                       const DecoderLimits& limits, const std::atomic<bool>* abandoned = nullptr);
 
 }  // namespace spheremap

@@ -1,24 +1,20 @@
-// The decoder child's side (decoder.hpp): limits, the seccomp filter, the misbehaviours
-// tests ask for, and the reply on stdout.
+// The decoder child's side (decoder.hpp): limits, the seccomp filter, a test build's faults
+// (decoder_faults.hpp), and the reply on stdout.
 
 #include "decoder_child.hpp"
 
-#include <chrono>
 #include <csignal>
 #include <cstdio>
 #include <cstring>
-#include <ctime>
 #include <string>
-#include <thread>
-#include <vector>
 
 #include <fcntl.h>
 #include <seccomp.h>
 #include <sys/prctl.h>
 #include <sys/resource.h>
-#include <sys/socket.h>
 #include <unistd.h>
 
+#include "decoder_faults.hpp"
 #include "decoder_protocol.hpp"
 #include "fd_io.hpp"
 #include "image.hpp"
@@ -74,27 +70,6 @@ void limitAddressSpaceFromNow([[maybe_unused]] std::uint64_t bytes)
 #endif
 }
 
-// Works until this process has used `duration` more CPU time (however long that takes).
-void useCpu(std::chrono::nanoseconds duration)
-{
-    auto cpuNow = [] {
-        timespec now{};
-        clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &now);
-        return std::chrono::seconds(now.tv_sec) + std::chrono::nanoseconds(now.tv_nsec);
-    };
-    const auto until = cpuNow() + duration;
-    volatile std::uint64_t counter = 0;
-    while (cpuNow() < until) counter = counter + 1;
-}
-
-// Works for `duration` of wall-clock time (as much CPU as the machine gives it).
-void workFor(std::chrono::milliseconds duration)
-{
-    const auto until = std::chrono::steady_clock::now() + duration;
-    volatile std::uint64_t counter = 0;
-    while (std::chrono::steady_clock::now() < until) counter = counter + 1;
-}
-
 // Allows everything a decoder needs (reading files, mapping libraries, threads) and
 // refuses writing files, changing the file system, the network, running programs and
 // signalling other processes.
@@ -140,38 +115,6 @@ bool applySeccomp()
     return loaded;
 }
 
-int replyError(Status status, std::string message);
-
-void misbehave(const std::string& how, const std::string& target, const DecoderLimits& limits)
-{
-    if (how == "crash") std::raise(SIGSEGV);
-    if (how == "spin") {
-        volatile std::uint64_t counter = 0;
-        for (;;) counter = counter + 1;
-    }
-    if (how == "sleep") std::this_thread::sleep_for(std::chrono::hours(1));
-    if (how == "busy") workFor(std::chrono::milliseconds(2500));  // then decodes as asked
-    if (how == "escape") {
-        errno = 0;
-        const int file = open(target.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-        const std::string fileResult = file >= 0 ? "created" : std::strerror(errno);
-        const int socketFd = socket(AF_INET, SOCK_STREAM, 0);
-        const std::string socketResult = socketFd >= 0 ? "opened" : std::strerror(errno);
-        replyError(Status::Refused, "escape: file " + fileResult + ", socket " + socketResult);
-        _exit(0);
-    }
-    if (how == "flood") {
-        ReplyHeader header;
-        header.first = header.second = 1u << 20;
-        header.payloadBytes = limits.maxOutputBytes * 4;
-        writeAll(1, &header, sizeof header);
-        std::vector<char> junk(1 << 16, 'x');
-        while (writeAll(1, junk.data(), junk.size())) {
-        }
-        _exit(0);
-    }
-}
-
 int reply(Status status, std::uint64_t first, std::uint64_t second, std::uint64_t flags,
           std::initializer_list<std::pair<const void*, std::size_t>> parts)
 {
@@ -195,7 +138,7 @@ int replyError(Status status, std::string message)
 int decodeAsChild(int argc, char** argv, bool deathSignal)  // runDecoderChild without its ending
 {
     if (argc != 8) return 2;
-    const std::string kind = argv[2], file = argv[3], misbehaviour = argv[4];
+    const std::string kind = argv[2], file = argv[3], fault = argv[4];
     DecoderLimits limits;
     try {
         limits.addressSpaceBytes = std::stoull(argv[5]);
@@ -217,11 +160,11 @@ int decodeAsChild(int argc, char** argv, bool deathSignal)  // runDecoderChild w
             configureImageLibrary(1);
             loadImageModule();
         }
-        if (misbehaviour == "slow-start") useCpu(std::chrono::milliseconds(2500));
+        const DecoderFaults* faults = decoderFaults();  // none in the product
+        if (faults) faults->librariesLoaded(fault);
         limitCpuFromNow(limits.cpuSeconds);
         limitAddressSpaceFromNow(limits.addressSpaceBytes);
-        if (misbehaviour == "slow-start") useCpu(std::chrono::milliseconds(500));  // within its limit of 2 s
-        misbehave(misbehaviour, file, limits);
+        if (faults) faults->beforeDecoding(fault, file, limits);
         if (kind == "image") {
             const Image image = decodeImageFile(file);
             return reply(Status::Ok, std::uint64_t(image.width), std::uint64_t(image.height), 0,

@@ -1,5 +1,5 @@
 // What the parent (decoder.cpp) and the decoder child (decoder_child.cpp) agree on: the
-// child's limits, what a test may ask it to do instead, and the reply as it is written.
+// child's limits and the reply as it is written.
 #pragma once
 
 #include <cstdint>
@@ -18,14 +18,6 @@ struct DecoderLimits {
     int wallWindows = 6;
     std::uint64_t maxOutputBytes = kMaxDecodedBytes;
 };
-
-// What a test asks the child to do instead of decoding (hidden: for tests of the parent).
-// Escape tries to create the file it was given and to open a socket, and reports how that went;
-// Busy works for 2.5 s (as a starved decoder takes long) and then decodes; SlowStart uses
-// 2.5 s of CPU before its CPU limit starts (as the image module's loading does on a slow or
-// emulated machine) and 0.5 s after, then decodes; NoFork is refused by the decoder server
-// as where it cannot start children (app/decode/decoder_server.hpp), and decodes.
-enum class Misbehaviour { None, Crash, Spin, Sleep, Flood, Escape, Busy, SlowStart, NoFork };
 
 namespace decoder_protocol {
 

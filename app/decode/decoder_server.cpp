@@ -18,6 +18,7 @@
 #include <unistd.h>
 
 #include "decoder_child.hpp"
+#include "decoder_faults.hpp"
 #include "decoder_patience.hpp"
 #include "fd_io.hpp"
 #include "image.hpp"
@@ -360,7 +361,8 @@ int runDecoderServer(int argc, char** argv)
                 }
                 waitForQuietThreads();
             }
-            reply = args[4] == "no-fork" ? -EPERM : startChild(args, replyPipe);
+            const DecoderFaults* faults = decoderFaults();  // none in the product
+            reply = faults && faults->refusesToStart(args[4]) ? -EPERM : startChild(args, replyPipe);
         }
         if (replyPipe >= 0) close(replyPipe);
         if (write(kControlFd, &reply, sizeof reply) != sizeof reply) return 0;
