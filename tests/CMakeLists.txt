@@ -45,6 +45,10 @@ function(spheremap_test_uses_faults name)
   target_compile_definitions(${name} PRIVATE SPHEREMAP_FAULTY_BINARY="$<TARGET_FILE:spheremap-faulty>")
   add_dependencies(${name} spheremap spheremap-faulty)
 endfunction()
+# ... and the product binary carries none of them (a scan that finds them in spheremap-faulty).
+add_test(NAME product_binary_has_no_decoder_faults COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/no_faults_in_product.sh
+         $<TARGET_FILE:spheremap> $<TARGET_FILE:spheremap-faulty>)
+set_tests_properties(product_binary_has_no_decoder_faults PROPERTIES LABELS unit SKIP_RETURN_CODE 77)
 
 spheremap_test(test_sphere_map unit test_sphere_map.cpp)
 spheremap_test(test_mesh unit test_mesh.cpp)

@@ -2,7 +2,7 @@
 // (the program with the test faults, decoder_misbehaviour.hpp) misbehaving on request
 // (crash, CPU spin, sleep past the wall clock, flood of output). Each ends in one
 // InputError naming the file, and the process that asked survives; through the binary,
-// the show goes on with the built-in picture.
+// the show goes on with the built-in picture. The product binary acts out no fault.
 #include <atomic>
 #include <chrono>
 #include <cstdlib>
@@ -14,6 +14,7 @@
 #include "background_job.hpp"
 #include "decoder.hpp"
 #include "decoder_misbehaviour.hpp"
+#include "decoder_server.hpp"
 #include "headless.hpp"
 #include "run_binary.hpp"
 
@@ -308,3 +309,42 @@ TEST_F(ChildDecoder, TheShowSurvivesCrashingDecoders)
     EXPECT_GT(double(lit) / (width * height), 0.1) << "the picture is (nearly) black";
 }
 
+// The product binary has no faults to act out (issue 20): asked for each one that would end
+// the decode, its child decodes as always, and its server starts the child it was to refuse.
+// (Busy and slow-start only delay a decode; no_faults_in_product.sh's scan covers them.)
+TEST_F(ChildDecoder, TheProductsChildActsOutNoFault)
+{
+    const Image expected = decodeImageFile(picture);
+    DecoderLimits limits;
+    limits.cpuSeconds = 5;  // a spin or sleep acted out fails in seconds, not in 30
+    limits.wallSeconds = 5;
+    for (const DecoderFault fault :
+         {DecoderFault::Crash, DecoderFault::Spin, DecoderFault::Sleep, DecoderFault::Flood, DecoderFault::Escape}) {
+        const ScopedDecoderFault asked(fault);
+        try {
+            EXPECT_TRUE(decodeImageInChild(SPHEREMAP_BINARY, picture, limits).rgba == expected.rgba)
+                << spheremap::testing::decoderFaultWord(fault);
+        } catch (const InputError& e) {
+            ADD_FAILURE() << spheremap::testing::decoderFaultWord(fault) << " was acted out: " << e.what();
+        }
+    }
+    const ScopedDecoderFault noFork(DecoderFault::NoFork);
+    EXPECT_TRUE(decodeImageInChild(SPHEREMAP_BINARY, picture, limits).rgba == expected.rgba);
+    EXPECT_GT(decoderServer().serverPid(), 0) << "the product's server refused to start a child";
+}
+
+// ... and the product binary reads no $SPHEREMAP_DECODER_TEST: where spheremap-faulty's
+// decoders all crash (TheShowSurvivesCrashingDecoders), its render is whole and silent.
+TEST_F(ChildDecoder, TheProductBinaryIgnoresTheFaultVariable)
+{
+    spheremap::testing::Headless probe("surfaceless", {8, 8});
+    SPHEREMAP_REQUIRE(probe);
+    const fs::path frame = dir / "frame.ppm";
+    const auto r = spheremap::testing::runBinary("render --display surfaceless --size 96x72 --assets " +
+                                                     std::string(SPHEREMAP_SOURCE_ASSETS) + " --mesh " +
+                                                     (dir / "tetra.obj").string() + " --output " + frame.string() + " --strict",
+                                                 dir, "SPHEREMAP_DECODER_TEST=crash SPHEREMAP_CACHE=off");
+    EXPECT_EQ(r.status, 0) << r.err;
+    EXPECT_EQ(r.err, "");
+    EXPECT_TRUE(fs::is_regular_file(frame));
+}
