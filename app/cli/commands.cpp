@@ -21,30 +21,43 @@
 #include "reload.hpp"
 #include "screenshots.hpp"
 #include "session.hpp"
+#include "settings_schema.hpp"
 #include "usage_error.hpp"
 
 namespace spheremap {
 
 namespace {
 
+// A flag that sets one settings key: named and described by the key's row in the
+// settings schema, and checked against it by resolveSettings.
+template <typename Value>
+void addSettingFlag(CLI::App& command, std::string_view key, Value& value)
+{
+    command.add_option(std::string(settingKey(key).flag), value, flagHelp(key));
+}
+
 void addSceneOptions(CLI::App& command, Overrides& o)
 {
     // No existence check here: a kiosk whose settings file is missing must still show
     // something, so that is reported in one line and the built-in settings are used.
     command.add_option("-c,--config", o.config, "Settings file (TOML); flags win over it");
-    command.add_option("--display", o.display, "Display backend: auto, kms, surfaceless, osmesa");
-    command.add_option("--rotation", o.rotation, "Turn the picture clockwise: 0, 90, 180, 270");
-    command.add_option("--size", o.size, "Offscreen size WIDTHxHEIGHT (default 1280x720)");
-    command.add_option("--mesh", o.mesh, "sphere, torus, torus-knot, or a model file: .obj, .gltf, .glb, .fbx, .dae, .stl, .ply, .3ds");
+    addSettingFlag(command, "display", o.display);
+    addSettingFlag(command, "rotation", o.rotation);
+    command.add_option("--size", o.size, "Offscreen size WIDTHxHEIGHT, each from " + rangeText(settingKey("width")) +
+                                             " (default " + builtInValue(settingKey("width")) + "x" +
+                                             builtInValue(settingKey("height")) + ")");
+    addSettingFlag(command, "scene.mesh", o.mesh);
     command.add_option("--environment", o.environment, "Environment to start with: name or index");
-    command.add_option("--roughness", o.roughness, "Start with roughness on (true/false)");
-    command.add_option("--camera", o.camera, "perspective or orthographic");
-    command.add_option("--speed", o.speed, "Rotation in degrees per second; 0 = still");
-    command.add_option("--tilt", o.tilt, "Tilt of the object towards the camera, degrees");
-    command.add_option("--fov", o.fov, "Vertical field of view, degrees");
-    command.add_option("--fps", o.fps, "Frames per second of the fixed timestep");
-    command.add_option("--assets", o.assets, "Folder with the default maps");
-    command.add_option("--render-scale", o.renderScale, "Draw at a fraction of the size (0.25-1), auto, or WIDTHxHEIGHT");
+    addSettingFlag(command, "scene.roughness", o.roughness);
+    addSettingFlag(command, "scene.camera", o.camera);
+    addSettingFlag(command, "scene.rotation_speed", o.speed);
+    addSettingFlag(command, "scene.tilt", o.tilt);
+    addSettingFlag(command, "scene.fov", o.fov);
+    addSettingFlag(command, "fps", o.fps);
+    addSettingFlag(command, "scene.assets", o.assets);
+    command.add_option("--render-scale", o.renderScale, "Draw at a fraction of the size (" +
+                                                            rangeText(settingKey("kms.render_scale")) +
+                                                            "), auto, or WIDTHxHEIGHT");
 }
 
 struct RenderOptions {
@@ -224,13 +237,13 @@ int runCommandLine(int argc, char** argv, const Platform& platform)
     CLI::App* runCommand = app.add_subcommand("run", "Show the turning object (the default command)");
     addSceneOptions(*runCommand, overrides);
     runCommand->add_option("--output-dir", runOutput, "Where the headless pictures go when there is no display");
-    runCommand->add_option("--card", overrides.card, "DRM card: /dev/dri/cardN, cardN, N or a driver name");
-    runCommand->add_option("--connector", overrides.connector, "Connector by name, e.g. HDMI-A-1 (default: first connected)");
-    runCommand->add_option("--mode", overrides.mode, "Mode WIDTHxHEIGHT[@HZ] (default: the preferred one)");
-    runCommand->add_option("--samples", overrides.samples, "Multisampling when offered; 0 = off (default 4)");
-    runCommand->add_option("--stats-interval", overrides.statsInterval, "Print frame pacing every N seconds");
-    runCommand->add_option("--attract-after", overrides.attractAfter, "Cycle environments after N seconds with no press");
-    runCommand->add_option("--control-socket", overrides.controlSocket, "Listen for spheremap ctl here (none: no socket)");
+    addSettingFlag(*runCommand, "kms.card", overrides.card);
+    addSettingFlag(*runCommand, "kms.connector", overrides.connector);
+    addSettingFlag(*runCommand, "kms.mode", overrides.mode);
+    addSettingFlag(*runCommand, "kms.samples", overrides.samples);
+    addSettingFlag(*runCommand, "kms.stats_interval", overrides.statsInterval);
+    addSettingFlag(*runCommand, "input.attract_after", overrides.attractAfter);
+    addSettingFlag(*runCommand, "control.socket", overrides.controlSocket);
 
     std::string ctlSocket = kDefaultControlSocket;
     std::vector<std::string> ctlWords;

@@ -1,11 +1,9 @@
 #include "session.hpp"
 
-#include <algorithm>
-#include <charconv>
-
 #include "heap_warmup.hpp"
 #include "log.hpp"
 #include "render_scale.hpp"
+#include "settings_schema.hpp"
 
 namespace spheremap {
 
@@ -20,17 +18,11 @@ Warn WarningLog::warn()
 
 glm::ivec2 parseSize(const std::string& text)
 {
-    const auto x = text.find('x');
-    int w = 0, h = 0;
-    const char* end = text.data() + text.size();
-    const bool ok = x != std::string::npos &&
-                    std::from_chars(text.data(), text.data() + x, w).ptr == text.data() + x &&
-                    std::from_chars(text.data() + x + 1, end, h).ptr == end && w > 0 && h > 0 &&
-                    w <= kMaxOffscreenSide && h <= kMaxOffscreenSide;
-    if (!ok)
-        throw InputError("--size '" + text + "': expected WIDTHxHEIGHT, each from 1 to " +
-                         std::to_string(kMaxOffscreenSide) + ", e.g. 1920x1080");
-    return {w, h};
+    const glm::ivec2 size = parseRenderSize(text);  // each side within width's and height's range
+    if (size.x == 0)
+        throw InputError("--size '" + text + "': expected WIDTHxHEIGHT, each from " + rangeText(settingKey("width")) +
+                         ", e.g. 1920x1080");
+    return size;
 }
 
 Settings resolveSettings(const Overrides& overrides, const Warn& warn)
@@ -54,39 +46,25 @@ Settings resolveSettings(const Overrides& o, std::vector<SettingsMistake>& mista
     }
     if (o.display) settings.display = *o.display;
     if (o.mesh) settings.mesh = *o.mesh;
-    if (o.camera) {
-        if (*o.camera != "perspective" && *o.camera != "orthographic")
-            throw InputError("--camera '" + *o.camera + "': expected perspective or orthographic");
-        settings.camera.orthographic = *o.camera == "orthographic";
-    }
+    if (o.camera) settings.camera.orthographic = flagWord("scene.camera", *o.camera) == "orthographic";
     if (o.size) {
         const glm::ivec2 size = parseSize(*o.size);
         settings.width = size.x;
         settings.height = size.y;
     }
-    // Same ranges as the settings file; written so that NaN fails too.
-    const auto ranged = [](const std::optional<double>& value, const char* flag, double min, double max) {
-        if (!(*value >= min && *value <= max))
-            throw InputError(std::string(flag) + " " + std::to_string(*value) + ": expected a number from " +
-                             std::to_string(int(min)) + " to " + std::to_string(int(max)));
-        return *value;
-    };
-    if (o.speed) settings.rotationSpeed = ranged(o.speed, "--speed", -3600, 3600);
-    if (o.fps) settings.fps = ranged(o.fps, "--fps", 1, 1000);
-    if (o.tilt) settings.camera.tiltDegrees = float(ranged(o.tilt, "--tilt", -90, 90));
-    if (o.fov) settings.camera.fovDegrees = float(ranged(o.fov, "--fov", 5, 120));
+    // Each flag is checked against its key's row in the settings schema, as the file is.
+    if (o.speed) settings.rotationSpeed = flagNumber("scene.rotation_speed", *o.speed);
+    if (o.fps) settings.fps = flagNumber("fps", *o.fps);
+    if (o.tilt) settings.camera.tiltDegrees = float(flagNumber("scene.tilt", *o.tilt));
+    if (o.fov) settings.camera.fovDegrees = float(flagNumber("scene.fov", *o.fov));
     if (o.roughness) settings.startRoughness = *o.roughness;
-    if (o.rotation) {
-        if (*o.rotation != 0 && *o.rotation != 90 && *o.rotation != 180 && *o.rotation != 270)
-            throw InputError("--rotation " + std::to_string(*o.rotation) + ": expected 0, 90, 180 or 270");
-        settings.rotation = *o.rotation;
-    }
+    if (o.rotation) settings.rotation = flagInteger("rotation", *o.rotation);
     if (o.card) settings.kms.card = *o.card;
     if (o.connector) settings.kms.connector = *o.connector;
     if (o.mode) settings.kms.mode = *o.mode;
-    if (o.statsInterval) settings.kms.statsInterval = ranged(o.statsInterval, "--stats-interval", 0, 86400);
-    if (o.attractAfter) settings.input.attractAfter = ranged(o.attractAfter, "--attract-after", 0, 86400);
-    if (o.samples) settings.kms.samples = int(ranged(double(*o.samples), "--samples", 0, 16));
+    if (o.statsInterval) settings.kms.statsInterval = flagNumber("kms.stats_interval", *o.statsInterval);
+    if (o.attractAfter) settings.input.attractAfter = flagNumber("input.attract_after", *o.attractAfter);
+    if (o.samples) settings.kms.samples = flagInteger("kms.samples", *o.samples);
     if (o.assets) settings.assets = *o.assets;
     if (o.renderScale) settings.kms.renderScale = parseRenderScale(*o.renderScale);
     if (o.controlSocket) settings.controlSocket = *o.controlSocket;

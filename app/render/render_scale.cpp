@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <sstream>
 
 #include "errors.hpp"
 
@@ -32,12 +33,14 @@ RenderScale parseRenderScale(const std::string& text)
     } else {
         double factor = 0;
         const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), factor);
-        if (error == std::errc() && end == text.data() + text.size() && factor >= 0.25 && factor <= 1.0) {
+        if (error == std::errc() && end == text.data() + text.size() && factor >= kMinRenderScale && factor <= 1.0) {
             scale.factor = factor;
             return scale;
         }
     }
-    throw InputError("--render-scale '" + text + "': expected a number from 0.25 to 1, auto, or WIDTHxHEIGHT");
+    std::ostringstream expected;
+    expected << "expected a number from " << kMinRenderScale << " to 1, auto, or WIDTHxHEIGHT";
+    throw InputError("--render-scale '" + text + "': " + expected.str());
 }
 
 glm::ivec2 renderSizeFor(glm::ivec2 full, const RenderScale& scale, double factor)

@@ -12,6 +12,9 @@ namespace spheremap {
 // about what a 2-core board can afford; larger sizes took minutes and gigabytes and made
 // PNGs other readers refuse. The settings file and --size share this limit.
 constexpr int kMaxOffscreenSide = 8192;
+// The smallest render scale, a fraction of each side; the settings file and
+// --render-scale share it (below it the picture is a blur).
+constexpr double kMinRenderScale = 0.25;
 // How large the scene is drawn before it is shown at the screen's size ([kms]
 // render_scale, render_size): a fraction of each side, a fixed size, or auto (from the
 // frame times: AutoScale below). Headless `render` and `bench` take it too.

@@ -4,7 +4,8 @@
 #include <cerrno>
 #include <cmath>
 #include <cstring>
-#include <sstream>
+#include <stdexcept>
+#include <variant>
 
 #include <fcntl.h>
 #include <sys/stat.h>
@@ -13,6 +14,7 @@
 
 #include "image.hpp"
 #include "render_scale.hpp"
+#include "settings_schema.hpp"
 
 namespace spheremap {
 
@@ -31,14 +33,17 @@ std::string typeName(const toml::node& node)
     }
 }
 
-// Walks one table, checking each key's type; remembers which keys it has seen so the
-// unknown ones can be reported.
+// Walks one table, checking each key against its row in the schema (settings_schema.hpp);
+// remembers which keys it has asked about, so that a key in the schema that no code reads
+// is found by the first test that reads its table.
 // A mistake is recorded and the key keeps the value it had (its default); reading goes on.
 class Reader {
 public:
-    Reader(const toml::table& table, std::string prefix, const std::filesystem::path& origin,
+    // `section`: the schema's name for the table ("scene", "buttons"; "" at the top);
+    // `prefix`: the key's prefix in messages ("scene.", "buttons[2].").
+    Reader(const toml::table& table, std::string section, std::string prefix, const std::filesystem::path& origin,
            std::vector<SettingsMistake>& mistakes)
-        : table_(table), prefix_(std::move(prefix)), origin_(origin), mistakes_(mistakes) {}
+        : table_(table), section_(std::move(section)), prefix_(std::move(prefix)), origin_(origin), mistakes_(mistakes) {}
 
     void mistake(const toml::node& node, const std::string& key, const std::string& what,
                  const char* fallback = "using its default")
@@ -54,61 +59,71 @@ public:
 
     const toml::node* find(const std::string& key)
     {
-        known_.push_back(key);
+        asked_.push_back(key);
         return table_.get(key);
     }
 
-    void number(const std::string& key, double& out, double min, double max)
+    // Every key of this table that the schema gives a field in Settings.
+    void fields(Settings& settings)
     {
+        for (const SettingKey& row : settingKeys()) {
+            if (row.section() != section_) continue;
+            std::visit(
+                [&](auto field) {
+                    if constexpr (!std::is_same_v<decltype(field), std::monostate>) read(std::string(row.name()), field(settings));
+                },
+                row.field);
+        }
+    }
+
+    void number(const std::string& key, double& out)
+    {
+        const SettingKey& row = schemaRow(key);
         const toml::node* node = find(key);
         if (!node) return;
         if (!node->is_number()) return mistake(*node, key, "expected a number, got " + typeName(*node));
         const double value = node->value<double>().value_or(0.0);
-        if (!(value >= min && value <= max))  // so that nan is out of range too
-            return mistake(*node, key, "expected a number from " + format(min) + " to " + format(max) +
-                                           ", got " + format(value));
+        if (const auto expected = outOfRange(row, value)) return mistake(*node, key, *expected + ", got " + formatNumber(value));
         out = value;
     }
-    void number(const std::string& key, float& out, double min, double max)
+    void number(const std::string& key, float& out)
     {
         double value = out;
-        number(key, value, min, max);
+        number(key, value);
         out = float(value);
     }
-    // `step`: the value must be a multiple of it (rotation: 90).
-    void integer(const std::string& key, int& out, int min, int max, int step = 1)
+    void integer(const std::string& key, int& out)
     {
+        const SettingKey& row = schemaRow(key);
         const toml::node* node = find(key);
         if (!node) return;
         if (!node->is_integer()) return mistake(*node, key, "expected an integer, got " + typeName(*node));
         const auto value = node->value<std::int64_t>().value_or(0);
-        if (value < min || value > max || value % step != 0) {
-            std::string expected = "expected an integer from " + std::to_string(min) + " to " + std::to_string(max);
-            if (step != 1) {
-                expected = "expected ";
-                for (int v = min; v <= max; v += step)
-                    expected += std::to_string(v) + (v + step > max ? "" : v + 2 * step > max ? " or " : ", ");
-            }
-            return mistake(*node, key, expected + ", got " + std::to_string(value));
-        }
+        if (const auto expected = outOfRange(row, double(value)))
+            return mistake(*node, key, *expected + ", got " + std::to_string(value));
         out = int(value);
     }
     void boolean(const std::string& key, bool& out)
     {
+        schemaRow(key);  // only keys the schema has: a std::logic_error for any other
         const toml::node* node = find(key);
         if (!node) return;
         if (!node->is_boolean()) return mistake(*node, key, "expected true or false, got " + typeName(*node));
         out = node->value<bool>().value_or(false);
     }
-    void string(const std::string& key, std::string& out, std::initializer_list<const char*> choices = {})
+    // A key with words takes only those, unless it is a path (scene.mesh: a built-in
+    // shape's name, or a file).
+    void string(const std::string& key, std::string& out)
     {
+        const SettingKey& row = schemaRow(key);
         const toml::node* node = find(key);
         if (!node) return;
         if (!node->is_string()) return mistake(*node, key, "expected a string, got " + typeName(*node));
         const std::string value = node->value<std::string>().value_or("");
-        if (choices.size() != 0 && std::find(choices.begin(), choices.end(), value) == choices.end()) {
+        const auto words = row.wordList();
+        if (row.kind != SettingKind::Path && !words.empty() && std::find(words.begin(), words.end(), value) == words.end()) {
             std::string list;
-            for (const char* c : choices) list += (list.empty() ? "" : ", ") + std::string(c);
+            for (const std::string_view word : words) list += (list.empty() ? "" : ", ") + std::string(word);
             return mistake(*node, key, "expected one of " + list + ", got '" + value + "'");
         }
         out = value;
@@ -121,67 +136,84 @@ public:
     }
     void colour(const std::string& key, glm::vec3& out)
     {
+        const std::string range = rangeText(schemaRow(key));
         const toml::node* node = find(key);
         if (!node) return;
         const toml::array* array = node->as_array();
         if (!array || array->size() != 3 || !allNumbers(*array))
-            return mistake(*node, key, "expected [red, green, blue] with numbers from 0 to 1");
+            return mistake(*node, key, "expected [red, green, blue] with numbers from " + range);
         glm::vec3 colour;
         for (int i = 0; i < 3; ++i) {
             const double c = (*array)[std::size_t(i)].value<double>().value_or(-1.0);
-            if (!(c >= 0.0 && c <= 1.0)) return mistake(*node, key, "expected colour values from 0 to 1");
+            if (outOfRange(schemaRow(key), c)) return mistake(*node, key, "expected colour values from " + range);
             colour[i] = float(c);
         }
         out = colour;
     }
+    void strings(const std::string& key, std::vector<std::string>& out)
+    {
+        schemaRow(key);  // only keys the schema has
+        const toml::node* node = find(key);
+        if (!node) return;
+        const toml::array* array = node->as_array();
+        if (!array || (!array->empty() && !array->is_homogeneous(toml::node_type::string)))
+            return mistake(*node, key, "expected an array of strings");
+        out.clear();
+        for (const auto& e : *array) out.push_back(e.value<std::string>().value_or(""));
+    }
 
-    // Every key not asked about is a mistake (a typo most likely): say so, and ignore it.
+    // Every key not in the schema's table is a mistake (a typo most likely): say so, with
+    // the known ones, and ignore it.
     void rejectUnknown()
     {
+        std::vector<std::string> known;
+        for (const SettingKey& row : settingKeys())
+            if (row.section() == section_) known.emplace_back(row.name());
+        if (section_.empty())
+            for (const std::string_view section : settingSections()) known.emplace_back(section);
+        for (const std::string& key : known)
+            if (std::find(asked_.begin(), asked_.end(), key) == asked_.end())
+                throw std::logic_error("settings schema: " + prefix_ + key + " is never read (read it in app/settings/settings.cpp)");
         const int before = valueMistakes_;
         for (const auto& [key, node] : table_) {
             const std::string name(key.str());
-            if (std::find(known_.begin(), known_.end(), name) != known_.end()) continue;
+            if (std::find(known.begin(), known.end(), name) != known.end()) continue;
             std::string list;
-            for (const auto& k : known_) list += (list.empty() ? "" : ", ") + k;
+            for (const auto& k : known) list += (list.empty() ? "" : ", ") + k;
             mistake(node, name, "unknown key (known here: " + list + ")", "ignored");
         }
         valueMistakes_ = before;
     }
 
 private:
+    const SettingKey& schemaRow(const std::string& key) const
+    {
+        return settingKey(section_.empty() ? key : section_ + "." + key);
+    }
+    void read(const std::string& key, double& out) { number(key, out); }
+    void read(const std::string& key, float& out) { number(key, out); }
+    void read(const std::string& key, int& out) { integer(key, out); }
+    void read(const std::string& key, bool& out) { boolean(key, out); }
+    void read(const std::string& key, std::string& out) { string(key, out); }
+    void read(const std::string& key, std::filesystem::path& out) { path(key, out); }
+    void read(const std::string& key, glm::vec3& out) { colour(key, out); }
+    void read(const std::string& key, std::vector<std::string>& out) { strings(key, out); }
+
     static bool allNumbers(const toml::array& array)
     {
         for (const auto& e : array)
             if (!e.is_number()) return false;
         return true;
     }
-    static std::string format(double v)
-    {
-        std::ostringstream out;
-        out << v;
-        return out.str();
-    }
 
     const toml::table& table_;
+    std::string section_;
     std::string prefix_;
     const std::filesystem::path& origin_;
     std::vector<SettingsMistake>& mistakes_;
-    std::vector<std::string> known_;
+    std::vector<std::string> asked_;
     int valueMistakes_ = 0;
 };
-
-// Reads `key` as an array of strings, if present.
-void stringList(Reader& reader, const std::string& key, std::vector<std::string>& out)
-{
-    const toml::node* node = reader.find(key);
-    if (!node) return;
-    const toml::array* array = node->as_array();
-    if (!array || (!array->empty() && !array->is_homogeneous(toml::node_type::string)))
-        return reader.mistake(*node, key, "expected an array of strings");
-    out.clear();
-    for (const auto& e : *array) out.push_back(e.value<std::string>().value_or(""));
-}
 
 const toml::table* subTable(Reader& reader, const std::string& key)
 {
@@ -218,7 +250,7 @@ void readButtons(Reader& top, const std::filesystem::path& origin, Settings& set
     std::vector<ButtonConfig> buttons;
     for (std::size_t i = 0; i < array->size(); ++i) {
         const toml::table& table = *(*array)[i].as_table();
-        Reader reader(table, "buttons[" + std::to_string(i) + "].", origin, mistakes);
+        Reader reader(table, "buttons", "buttons[" + std::to_string(i) + "].", origin, mistakes);
         constexpr const char* kLeftOut = "that button is left out";
         ButtonConfig button;
         std::string press, hold;
@@ -226,9 +258,9 @@ void readButtons(Reader& top, const std::filesystem::path& origin, Settings& set
         reader.string("press", press);
         reader.string("hold", hold);
         button.debounce = defaultDebounce(button.input);
-        reader.number("debounce", button.debounce, 0.0, 1.0);
-        reader.number("hold_time", button.holdTime, 0.05, 60.0);
-        reader.number("repeat", button.repeat, 0.0, 60.0);
+        reader.number("debounce", button.debounce);
+        reader.number("hold_time", button.holdTime);
+        reader.number("repeat", button.repeat);
         reader.rejectUnknown();
         const bool known = button.input.rfind("KEY_", 0) == 0 || button.input.rfind("BTN_", 0) == 0 ||
                            (button.input.rfind("gpio:", 0) == 0 && button.input.size() > 5) ||
@@ -253,25 +285,19 @@ void readButtons(Reader& top, const std::filesystem::path& origin, Settings& set
 
 void readInput(Reader& top, const std::filesystem::path& origin, Settings& settings, std::vector<SettingsMistake>& mistakes)
 {
-    InputSettings& input = settings.input;
     if (const toml::table* table = subTable(top, "input")) {
-        Reader reader(*table, "input.", origin, mistakes);
-        reader.number("attract_after", input.attractAfter, 0.0, 86400.0);
-        reader.number("attract_interval", input.attractInterval, 0.5, 3600.0);
-        reader.path("screenshots", input.screenshots);
+        Reader reader(*table, "input", "input.", origin, mistakes);
+        reader.fields(settings);
         reader.rejectUnknown();
     }
     if (const toml::table* table = subTable(top, "evdev")) {
-        Reader reader(*table, "evdev.", origin, mistakes);
-        stringList(reader, "devices", input.evdevDevices);
-        reader.boolean("grab", input.evdevGrab);
+        Reader reader(*table, "evdev", "evdev.", origin, mistakes);
+        reader.fields(settings);
         reader.rejectUnknown();
     }
     if (const toml::table* table = subTable(top, "gpio")) {
-        Reader reader(*table, "gpio.", origin, mistakes);
-        reader.string("chip", input.gpioChip);
-        reader.boolean("active_low", input.gpioActiveLow);
-        reader.string("bias", input.gpioBias, {"pull-up", "pull-down", "none", "as-is"});
+        Reader reader(*table, "gpio", "gpio.", origin, mistakes);
+        reader.fields(settings);
         reader.rejectUnknown();
     }
     readButtons(top, origin, settings, mistakes);
@@ -283,15 +309,15 @@ void readPanorama(Reader& reader, const toml::table& table, EnvironmentSource& s
     reader.path("panorama", source.panorama);
     if (const toml::node* exposure = table.get("exposure"); exposure && exposure->is_string()) {
         std::string automatic;
-        reader.string("exposure", automatic, {"auto"});
+        reader.string("exposure", automatic);
     } else {
         double ev = std::nan("");
-        reader.number("exposure", ev, -30.0, 30.0);
+        reader.number("exposure", ev);
         if (!std::isnan(ev)) source.exposure = float(ev);
     }
-    reader.number("yaw", source.yaw, -360.0, 360.0);
-    reader.number("pitch", source.pitch, -90.0, 90.0);
-    reader.number("roughness", source.roughness, 0.5, 90.0);
+    reader.number("yaw", source.yaw);
+    reader.number("pitch", source.pitch);
+    reader.number("roughness", source.roughness);
 }
 
 void readEnvironments(Reader& top, const std::filesystem::path& origin, Settings& settings,
@@ -306,7 +332,7 @@ void readEnvironments(Reader& top, const std::filesystem::path& origin, Settings
     std::vector<EnvironmentSource> sources;
     for (std::size_t i = 0; i < array->size(); ++i) {
         const toml::table& table = *(*array)[i].as_table();
-        Reader reader(table, "environments[" + std::to_string(i) + "].", origin, mistakes);
+        Reader reader(table, "environments", "environments[" + std::to_string(i) + "].", origin, mistakes);
         EnvironmentSource source;
         reader.string("name", source.name);
         reader.path("image", source.sharp);
@@ -333,7 +359,7 @@ void readSchedule(Reader& top, const std::filesystem::path& origin, Settings& se
 {
     const toml::table* table = subTable(top, "schedule");
     if (!table) return;
-    Reader reader(*table, "schedule.", origin, mistakes);
+    Reader reader(*table, "schedule", "schedule.", origin, mistakes);
     ScheduleSettings& schedule = settings.schedule;
     auto window = [&](const char* key, DayWindow& out) {
         std::string text;
@@ -353,7 +379,7 @@ void readSchedule(Reader& top, const std::filesystem::path& origin, Settings& se
     static constexpr const char* kDays[] = {"sunday", "monday", "tuesday", "wednesday", "thursday", "friday", "saturday"};
     for (std::size_t day = 0; day < 7; ++day)
         if (!window(kDays[day], schedule.days[day])) schedule.days[day] = everyDay;
-    reader.number("wake_minutes", schedule.wakeMinutes, 0.0, 1440.0);
+    reader.fields(settings);
     reader.rejectUnknown();
     // Every day on all day is no schedule at all (the packaged file says so).
     schedule.enabled = std::any_of(schedule.days.begin(), schedule.days.end(), [](const DayWindow& d) { return d != DayWindow{}; });
@@ -373,47 +399,33 @@ std::vector<SettingsMistake> loadSettingsText(const std::string& text, const std
                          ": not valid TOML: " + std::string(e.description()));
     }
     std::vector<SettingsMistake> mistakes;
-    Reader top(root, "", origin, mistakes);
-    top.string("display", settings.display, {"auto", "kms", "surfaceless", "osmesa"});
-    top.integer("rotation", settings.rotation, 0, 270, 90);
-    top.integer("width", settings.width, 1, kMaxOffscreenSide);
-    top.integer("height", settings.height, 1, kMaxOffscreenSide);
-    top.number("fps", settings.fps, 1.0, 1000.0);
+    Reader top(root, "", "", origin, mistakes);
+    top.fields(settings);
     if (const toml::table* scene = subTable(top, "scene")) {
-        Reader reader(*scene, "scene.", origin, mistakes);
+        Reader reader(*scene, "scene", "scene.", origin, mistakes);
+        reader.fields(settings);
         const toml::node* meshNode = scene->get("mesh");
         std::string mesh;
         reader.string("mesh", mesh);
         if (meshNode && meshNode->is_string()) {
-            if (!mesh.empty() && mesh != "sphere" && mesh != "torus" && mesh != "torus-knot")
+            const auto shapes = settingKey("scene.mesh").wordList();  // a built-in shape's name is not a path
+            if (!mesh.empty() && std::find(shapes.begin(), shapes.end(), mesh) == shapes.end())
                 mesh = (origin.parent_path() / mesh).string();
             settings.mesh = mesh;
         }
-        reader.number("rotation_speed", settings.rotationSpeed, -3600.0, 3600.0);
-        reader.number("tilt", settings.camera.tiltDegrees, -90.0, 90.0);
-        reader.number("fov", settings.camera.fovDegrees, 5.0, 120.0);
         std::string camera = settings.camera.orthographic ? "orthographic" : "perspective";
-        reader.string("camera", camera, {"perspective", "orthographic"});
+        reader.string("camera", camera);
         settings.camera.orthographic = camera == "orthographic";
-        reader.colour("background", settings.background);
-        reader.path("assets", settings.assets);
-        reader.path("mask", settings.mask);
-        reader.integer("environment", settings.startEnvironment, 0, 1000);
-        reader.boolean("roughness", settings.startRoughness);
         reader.rejectUnknown();
     }
     if (const toml::table* kms = subTable(top, "kms")) {
-        Reader reader(*kms, "kms.", origin, mistakes);
-        reader.string("card", settings.kms.card);
-        reader.string("connector", settings.kms.connector);
-        reader.string("mode", settings.kms.mode);
-        reader.number("stats_interval", settings.kms.statsInterval, 0.0, 86400.0);
-        reader.integer("samples", settings.kms.samples, 0, 16);
+        Reader reader(*kms, "kms", "kms.", origin, mistakes);
+        reader.fields(settings);
         // render_scale: a number, or "auto"; render_size: "WIDTHxHEIGHT".
         const toml::node* scale = kms->get("render_scale");
         std::string scaleText, sizeText;
-        if (scale && scale->is_string()) reader.string("render_scale", scaleText, {"auto"});
-        else reader.number("render_scale", settings.kms.renderScale.factor, 0.25, 1.0);
+        if (scale && scale->is_string()) reader.string("render_scale", scaleText);
+        else reader.number("render_scale", settings.kms.renderScale.factor);
         settings.kms.renderScale.automatic = scaleText == "auto";
         reader.string("render_size", sizeText);
         if (!sizeText.empty()) {
@@ -427,13 +439,13 @@ std::vector<SettingsMistake> loadSettingsText(const std::string& text, const std
     readInput(top, origin, settings, mistakes);
     readSchedule(top, origin, settings, mistakes);
     if (const toml::table* control = subTable(top, "control")) {
-        Reader reader(*control, "control.", origin, mistakes);
-        reader.string("socket", settings.controlSocket);
+        Reader reader(*control, "control", "control.", origin, mistakes);
+        reader.fields(settings);
         reader.rejectUnknown();
     }
     if (const toml::table* cache = subTable(top, "cache")) {
-        Reader reader(*cache, "cache.", origin, mistakes);
-        reader.integer("limit_mb", settings.cacheLimitMb, 0, 1 << 20);
+        Reader reader(*cache, "cache", "cache.", origin, mistakes);
+        reader.fields(settings);
         reader.rejectUnknown();
     }
     top.rejectUnknown();
