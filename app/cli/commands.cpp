@@ -1,7 +1,9 @@
 #include "commands.hpp"
 
 #include <chrono>
+#include <fstream>
 #include <iostream>
+#include <iterator>
 
 #include <CLI/CLI.hpp>
 
@@ -23,6 +25,7 @@
 #include "session.hpp"
 #include "settings_schema.hpp"
 #include "usage_error.hpp"
+#include "whole_file.hpp"
 
 namespace spheremap {
 
@@ -185,6 +188,23 @@ int run(const Overrides& overrides, const std::string& outputFolder, const Platf
     return 0;
 }
 
+// The table of every settings key (settings_schema.hpp): printed, or put between the
+// marker lines of `file` (docs/settings.md), which is then written whole.
+int settingsReferenceCommand(const std::optional<std::filesystem::path>& file)
+{
+    if (!file) {
+        std::cout << settingsReference();
+        return 0;
+    }
+    std::ifstream in(*file);
+    if (!in) throw InputError(file->string() + ": cannot read it (give the Markdown file with the settings-reference markers)");
+    const std::string text = withSettingsReference(std::string(std::istreambuf_iterator<char>(in), {}));
+    if (const std::string error = writeWholeFile(*file, {{text.data(), text.size()}}); !error.empty())
+        throw InputError(file->string() + ": cannot write it: " + error);
+    std::cout << file->string() << "\n";
+    return 0;
+}
+
 int bake(const std::string& folder)
 {
     for (const BakedAsset& asset : bakeDefaultAssets()) {
@@ -298,6 +318,11 @@ int runCommandLine(int argc, char** argv, const Platform& platform)
     CLI::App* checkCommand = app.add_subcommand("check", "Report every problem in a settings file and the files it names; exit 0 or 1");
     checkCommand->add_option("-c,--config", checkConfig, "Settings file (default: " + kServiceSettingsFile.string() + ")");
 
+    std::optional<std::filesystem::path> referenceFile;
+    CLI::App* referenceCommand = app.add_subcommand("settings-reference", "Print the table of every settings key, or rewrite it in a Markdown file");
+    referenceCommand->group("");  // for the manual (docs/settings.md): hidden from --help
+    referenceCommand->add_option("file", referenceFile, "A Markdown file with the settings-reference marker lines");
+
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
@@ -329,6 +354,7 @@ int runCommandLine(int argc, char** argv, const Platform& platform)
         }
         if (*benchCase) return benchOneCase(overrides, b, openDisplay);
         if (*meshCacheBench) return benchMeshCache(meshCacheBenchFile);
+        if (*referenceCommand) return settingsReferenceCommand(referenceFile);
         return run(overrides, runOutput, platform);
     } catch (const InputError& e) {
         logError(e.what());

@@ -90,4 +90,10 @@ const std::string& flagWord(std::string_view key, const std::string& value);
 // The help line of the flag that sets `key`: its doc, what it takes and its built-in value.
 std::string flagHelp(std::string_view key);
 
+// docs/settings.md's table of every key, in Markdown.
+std::string settingsReference();
+// `markdown` with the text between its settings-reference marker lines replaced by
+// settingsReference(); InputError when the markers are not there.
+std::string withSettingsReference(const std::string& markdown);
+
 }  // namespace spheremap
