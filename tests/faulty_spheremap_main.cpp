@@ -11,9 +11,8 @@ int main(int argc, char** argv)
 {
     spheremap::testing::useTestDecoderFaults();  // the one line app/main.cpp lacks
     spheremap::ServiceNotifier notifier;
-    const auto notify = [&notifier](const std::string& message) { notifier.forward(message); };
     // /proc/self/exe, as app/main.cpp: the children are this binary, with its faults.
     return spheremap::runCommandLine(
         argc, argv,
-        {spheremap::openDisplay, spheremap::probeDisplays, spheremap::openInputSources, notify, "/proc/self/exe"});
+        {spheremap::openDisplay, spheremap::probeDisplays, spheremap::openInputSources, notifier.manager(), "/proc/self/exe"});
 }
