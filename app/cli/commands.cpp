@@ -270,7 +270,7 @@ int runCommandLine(int argc, char** argv, const Platform& platform)
     std::vector<std::string> ctlWords;
     CLI::App* ctlCommand = app.add_subcommand("ctl", "Send a command to the running show: next, environment NAME, status, ...");
     ctlCommand->add_option("--socket", ctlSocket, "The show's control socket");
-    ctlCommand->add_option("command", ctlWords, "The command and its argument (docs/control.md)")->required();
+    ctlCommand->add_option("command", ctlWords, "The command and its argument (man spheremap; the protocol: /usr/share/doc/spheremap/control.md)")->required();
     ctlCommand->positionals_at_end();
 
     bool probeJson = false;
