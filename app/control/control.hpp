@@ -1,6 +1,6 @@
 // The control protocol (docs/control.md, installed in /usr/share/doc/spheremap): one
-// command per line, one reply line each, "ok ..." or "error ...". This file is the words; control_socket.hpp is the socket and
-// the loop carries the commands out.
+// command per line, one reply line each, "ok ..." or "error ...". This file is the
+// words; control_socket.hpp is the socket and the loop carries the commands out.
 #pragma once
 
 #include <cstdint>
