@@ -131,6 +131,8 @@ add_test(NAME packaging_kiosk COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/packaging/k
 set_tests_properties(packaging_kiosk PROPERTIES LABELS unit)
 add_test(NAME packaging_install_deps COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/packaging/install_deps_test.sh ${CMAKE_SOURCE_DIR})
 set_tests_properties(packaging_install_deps PROPERTIES LABELS unit)
+add_test(NAME docs_bench COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/docs_bench_test.sh ${CMAKE_SOURCE_DIR})
+set_tests_properties(docs_bench PROPERTIES LABELS unit)
 
 # The binary copied out of its build tree, with its image module missing, broken or in
 # its installed place (relative to the binary, as GNUInstallDirs lays it out).
