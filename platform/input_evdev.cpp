@@ -107,6 +107,11 @@ private:
     {
         if (warn_) warn_(line);
     }
+    void sayWaiting(const std::string& line) const
+    {
+        if (settings_.waiting) settings_.waiting(line);
+        else say(line);
+    }
 
     // inotify_add_watch on a path already watched returns its existing descriptor, so
     // this is safe to repeat. A folder that does not exist yet (no /dev/input before the
@@ -160,10 +165,10 @@ private:
         std::vector<std::string> what;
         if (settings_.devices.empty()) {
             for (const auto& [code, names] : keys_) what.push_back(names.front());
-            say("evdev: no input device has " + joinNames(what, "or") + " yet; waiting for one to be plugged in");
+            sayWaiting("evdev: no input device has " + joinNames(what, "or") + " yet; waiting for one to be plugged in");
         } else {
             for (const std::string& entry : settings_.devices) what.push_back(entry.starts_with("/") ? entry : "'" + entry + "'");
-            say("evdev: no input device " + joinNames(what, "or") + " yet; waiting for one to be plugged in");
+            sayWaiting("evdev: no input device " + joinNames(what, "or") + " yet; waiting for one to be plugged in");
         }
     }
 

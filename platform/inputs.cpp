@@ -4,8 +4,9 @@
 
 namespace spheremap {
 
-std::vector<std::unique_ptr<InputSource>> openInputSources(const Settings& settings, const Warn& warn)
+std::vector<std::unique_ptr<InputSource>> openInputSources(const Settings& settings, const InputReports& reports)
 {
+    const Warn& warn = reports.problem;
     std::vector<std::string> keys, lines;
     std::vector<char> terminalKeys;
     for (const ButtonConfig& button : settings.input.buttons) {
@@ -23,7 +24,9 @@ std::vector<std::unique_ptr<InputSource>> openInputSources(const Settings& setti
             warn(std::string(e.what()) + "; " + what + " buttons are off, the others still work");
         }
     };
-    add("evdev", [&] { return openEvdevSource({settings.input.evdevDevices, settings.input.evdevGrab}, keys, warn); });
+    add("evdev", [&] {
+        return openEvdevSource({settings.input.evdevDevices, settings.input.evdevGrab, reports.waiting}, keys, warn);
+    });
     add("GPIO", [&] {
         return openGpioSource({settings.input.gpioChip, settings.input.gpioActiveLow, settings.input.gpioBias}, lines, warn);
     });

@@ -19,6 +19,7 @@ struct EvdevSettings {
     // /dev/input/by-id/...).
     std::vector<std::string> devices;
     bool grab = false;  // EVIOCGRAB: no other reader (console, X) sees the keys
+    Warn waiting;       // "no device yet; waiting for one": said here (empty: through the source's Warn)
 };
 
 // Key names are Linux's ("KEY_E", "BTN_0"); an unknown one throws InputError. Edges carry
@@ -48,6 +49,6 @@ std::unique_ptr<InputSource> openTerminalSource(const std::vector<char>& keys, c
 
 struct Settings;
 // The sources the keymap needs; one that fails is reported through warn and skipped.
-std::vector<std::unique_ptr<InputSource>> openInputSources(const Settings& settings, const Warn& warn);
+std::vector<std::unique_ptr<InputSource>> openInputSources(const Settings& settings, const InputReports& reports);
 
 }  // namespace spheremap

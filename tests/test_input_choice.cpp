@@ -22,7 +22,8 @@ TEST(InputChoice, AFailingSourceIsReportedAndTheOthersStillOpen)
     key.press = Action::ToggleRoughness;
     settings.input.buttons = {gpio, key};
     std::vector<std::string> lines;
-    const auto sources = openInputSources(settings, [&](const std::string& line) { lines.push_back(line); });
+    const Warn keep = [&](const std::string& line) { lines.push_back(line); };
+    const auto sources = openInputSources(settings, {keep, keep});
     ASSERT_EQ(sources.size(), 1u);  // evdev, waiting for a device; GPIO failed
     EXPECT_EQ(sources[0]->name().rfind("evdev", 0), 0u) << sources[0]->name();
     ASSERT_FALSE(lines.empty());

@@ -186,15 +186,18 @@ TEST_F(Operate, CheckPassesAGoodFileAndListsEveryProblemOfABadOne)
     const Result r = spheremap("check --config " + bad.string());
     EXPECT_EQ(r.status, 1);
     const auto lines = linesOf(r.out);
-    const std::vector<std::string> expected = {bad.string() + ":1: fps:", bad.string() + ":13: buttons[0].press:",
-                                               "environment 'gone':", "environment 'junk':", "scene.mesh:", "inputs:"};
+    const std::vector<std::string> expected = {"error: " + bad.string() + ":1: fps:",
+                                               "error: " + bad.string() + ":13: buttons[0].press:",
+                                               "error: environment 'gone':", "error: environment 'junk':",
+                                               "error: scene.mesh:", "error: inputs:"};
     ASSERT_EQ(lines.size(), expected.size() + 1) << r.out;
     for (std::size_t i = 0; i < expected.size(); ++i) EXPECT_EQ(lines[i].rfind(expected[i], 0), 0u) << lines[i];
     EXPECT_NE(lines[2].find("missing.png"), std::string::npos) << lines[2];
     EXPECT_NE(lines[3].find("broken.png"), std::string::npos) << lines[3];
     EXPECT_NE(lines[4].find("broken.obj"), std::string::npos) << lines[4];
     EXPECT_NE(lines[5].find("gpiochip9"), std::string::npos) << lines[5];
-    EXPECT_EQ(lines.back(), bad.string() + ": 6 problems");
+    EXPECT_NE(lines[1].find("that button is left out"), std::string::npos) << lines[1];  // what the show does instead
+    EXPECT_EQ(lines.back(), bad.string() + ": 6 errors, 0 warnings");
 
     const Result missing = spheremap("check --config " + (dir / "nowhere.toml").string());
     EXPECT_EQ(missing.status, 1);
@@ -225,8 +228,47 @@ TEST_F(Operate, CheckReadsPanoramasAsTheShowDoes)
     EXPECT_EQ(r.status, 1);
     const auto lines = linesOf(r.out);
     ASSERT_EQ(lines.size(), 2u) << r.out;
-    EXPECT_EQ(lines[0].rfind("environment 'hall': ", 0), 0u) << lines[0];
+    EXPECT_EQ(lines[0].rfind("error: environment 'hall': ", 0), 0u) << lines[0];
     EXPECT_NE(lines[0].find("broken.png"), std::string::npos) << lines[0];
+}
+
+// Errors (what the show falls back from or leaves out) and warnings (what works, but waits
+// or differs) are told apart: a keypad not plugged in yet is a warning, exit 0, and 1 with
+// --strict; a screenshots folder that cannot be written is an error; as the service uses
+// the file, one in /tmp is a warning (its /tmp is private) and one outside its writable
+// folders an error.
+TEST_F(Operate, CheckTellsErrorsFromWarnings)
+{
+    const std::string scene = "[scene]\nmesh = \"sphere\"\nassets = \"" + std::string(SPHEREMAP_SOURCE_ASSETS) + "\"\n";
+    const std::string waiting = "[evdev]\ndevices = [\"/dev/input/by-id/nothing-here\"]\n";
+    const fs::path keypad = write("keypad.toml", scene + waiting);
+    const Result ok = spheremap("check --config " + keypad.string());
+    EXPECT_EQ(ok.status, 0) << ok.out << ok.err;
+    EXPECT_EQ(linesOf(ok.out), (std::vector<std::string>{
+                                   "warning: inputs: evdev: no input device /dev/input/by-id/nothing-here yet; waiting for "
+                                   "one to be plugged in",
+                                   keypad.string() + ": 0 errors, 1 warning"}));
+    EXPECT_EQ(spheremap("check --strict --config " + keypad.string()).status, 1);
+
+    const fs::path nowhere = write("nowhere.toml", scene + "[input]\nscreenshots = \"" + (dir / "absent").string() + "\"\n");
+    const Result bad = spheremap("check --config " + nowhere.string());
+    EXPECT_EQ(bad.status, 1) << bad.out;
+    ASSERT_FALSE(linesOf(bad.out).empty()) << bad.out;
+    EXPECT_EQ(linesOf(bad.out)[0].rfind("error: input.screenshots " + (dir / "absent").string() + ": cannot be written", 0), 0u)
+        << bad.out;
+
+    const Result inTmp = spheremap("check --for-service --config " + write("tmp.toml", scene).string());  // the built-in /tmp
+    EXPECT_EQ(inTmp.status, 0) << inTmp.out;
+    EXPECT_NE(inTmp.out.find("warning: input.screenshots /tmp: the service has a /tmp of its own"), std::string::npos) << inTmp.out;
+    const Result system = spheremap("check --for-service --config " +
+                                    write("usr.toml", scene + "[input]\nscreenshots = \"/usr\"\n").string());
+    EXPECT_EQ(system.status, 1) << system.out;
+    EXPECT_NE(system.out.find("error: input.screenshots /usr: the service may not write there (ProtectSystem=strict"),
+              std::string::npos) << system.out;
+    const Result own = spheremap("check --for-service --config " + write("own.toml", scene +
+                                                                         "[input]\nscreenshots = \"/var/lib/spheremap\"\n").string());
+    EXPECT_EQ(own.status, 0) << own.out;  // made by systemd when the service starts
+    EXPECT_EQ(own.out.find("screenshots"), std::string::npos) << own.out;
 }
 
 // check with no --config reads the service's file; where there is none it says so, not

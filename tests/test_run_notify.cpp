@@ -99,7 +99,7 @@ int runSpheremap(std::vector<std::string> args, const Platform& platform)
 Platform testPlatform(OpenDisplay openDisplay, ServiceManager service, std::filesystem::path self)
 {
     return {std::move(openDisplay), [](bool) { return std::string(); },
-            [](const Settings&, const Warn&) { return std::vector<std::unique_ptr<InputSource>>(); }, std::move(service),
+            [](const Settings&, const InputReports&) { return std::vector<std::unique_ptr<InputSource>>(); }, std::move(service),
             std::move(self)};
 }
 

@@ -141,7 +141,8 @@ int run(const Overrides& overrides, const std::string& outputFolder, const Platf
     options.attractInterval = settings.input.attractInterval;
     options.schedule = settings.schedule;
     Loop loop(*session.display, *session.stage, show, options, settings.input.buttons);
-    const auto inputs = platform.openInputs(settings, log.warn());
+    // A keypad not plugged in yet is news for the journal, not a problem: it is used once it is.
+    const auto inputs = platform.openInputs(settings, {log.warn(), [](const std::string& line) { logNotice(line); }});
     for (const auto& input : inputs) loop.addSource(*input);
     const ServiceManager& service = platform.service;
     const auto tell = [](const auto& what, const auto&... arguments) {
@@ -318,6 +319,10 @@ int runCommandLine(int argc, char** argv, const Platform& platform)
     std::filesystem::path checkConfig = kServiceSettingsFile;
     CLI::App* checkCommand = app.add_subcommand("check", "Report every problem in a settings file and the files it names; exit 0 or 1");
     checkCommand->add_option("-c,--config", checkConfig, "Settings file (default: " + kServiceSettingsFile.string() + ")");
+    CheckOptions checkOptions;
+    checkCommand->add_flag("--strict", checkOptions.strict, "Exit 1 on a warning too (something that will work, but wait or differ)");
+    checkCommand->add_flag("--for-service", checkOptions.forService,
+                           "Check the file as the service would use it (its sandbox), as for " + kServiceSettingsFile.string());
 
     std::optional<std::filesystem::path> referenceFile;
     CLI::App* referenceCommand = app.add_subcommand("settings-reference", "Print the table of every settings key, or rewrite it in a Markdown file");
@@ -341,7 +346,7 @@ int runCommandLine(int argc, char** argv, const Platform& platform)
         if (*renderCommand) return render(overrides, r, openDisplay);
         if (*bakeCommand && !testPanoramaPath.empty()) return writeTestPanorama(testPanoramaPath, 2048, 1024), 0;
         if (*bakeCommand) return bake(bakeOutput);
-        if (*checkCommand) return runCheck(checkConfig, checkCommand->count("--config") > 0, platform.openInputs, std::cout);
+        if (*checkCommand) return runCheck(checkConfig, checkCommand->count("--config") > 0, platform.openInputs, checkOptions, std::cout);
         if (*convertCommand) return runConvert(convertRequest);
         if (*ctlCommand) return runControlClient(ctlSocket, ctlWords);
         if (*probeCommand) {

@@ -23,8 +23,16 @@ public:
 };
 
 struct Settings;
+// What opening the inputs has to say, now and later (hotplug): a problem (a button left
+// out, or one that cannot work: the show warns, `check` calls it an error), or a wait (it
+// will work once something is plugged in: a notice, and `check`'s warning).
+struct InputReports {
+    Warn problem;
+    Warn waiting;
+};
 // Opens the input sources the keymap needs (evdev, GPIO, terminal); one that fails is
-// reported through the Warn and the others still open. main() gives the app platform/'s.
-using OpenInputs = std::function<std::vector<std::unique_ptr<InputSource>>(const Settings& settings, const Warn& warn)>;
+// reported and the others still open. main() gives the app platform/'s.
+using OpenInputs = std::function<std::vector<std::unique_ptr<InputSource>>(const Settings& settings,
+                                                                          const InputReports& reports)>;
 
 }  // namespace spheremap

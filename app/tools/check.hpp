@@ -1,5 +1,7 @@
 // spheremap check: every problem in a settings file and in every file it names, one line
-// each, for a person editing the file (or a script): exit 0 when there is none, else 1.
+// each, for a person editing the file (or a script). An error is what the show would fall
+// back from or leave out; a warning, what will work but wait or differ. Exit 1 on an
+// error (or, with --strict, a warning), else 0.
 #pragma once
 
 #include <filesystem>
@@ -12,11 +14,20 @@ namespace spheremap {
 // The settings kiosk's unit runs with (packaging/spheremap.service).
 inline const std::filesystem::path kServiceSettingsFile = "/etc/spheremap.toml";
 
+struct CheckOptions {
+    bool strict = false;  // a warning fails too
+    // The file is the service's (the default one, or --for-service): the screenshots folder
+    // is checked against the unit's sandbox, else for the user who runs check.
+    bool forService = false;
+};
+
 // Checks: the file's mistakes; each environment's maps and the mask decode (through the
-// same confined decoder the kiosk uses); the mesh loads; the keymap's evdev keys are on
-// some input device here, and its GPIO chip and lines exist and can be claimed (through
-// `openInputs`, the kiosk's own openers; terminal keys are not checked). Lines go to `out`.
-// `configGiven`: named with --config (else the service's file, which may not be there).
-int runCheck(const std::filesystem::path& config, bool configGiven, const OpenInputs& openInputs, std::ostream& out);
+// same confined decoder the kiosk uses); the mesh loads; the screenshots folder can be
+// written; the keymap's evdev keys are on some input device here, and its GPIO chip and
+// lines exist and can be claimed (through `openInputs`, the kiosk's own openers; terminal
+// keys are not checked). Lines go to `out`. `configGiven`: named with --config (else the
+// service's file, which may not be there).
+int runCheck(const std::filesystem::path& config, bool configGiven, const OpenInputs& openInputs,
+             const CheckOptions& options, std::ostream& out);
 
 }  // namespace spheremap
