@@ -389,6 +389,12 @@ def main():
             raise Failure(f"installed on a graphical default target: expected the show disabled and stopped and one "
                           f"line saying why; got {states[:2]} and {said or 'no such line'}")
         print(f"vm: on graphical.target the package said: {said[0]}")
+        # The shipped settings pass check on a board with no keyboard: warnings said, exit 0.
+        code, checked = agent.sh("spheremap check", 300, check=False)
+        summary = checked.strip().splitlines()[-1] if checked.strip() else "(nothing)"
+        print(f"vm: spheremap check of the shipped /etc/spheremap.toml, exit {code}: {summary}")
+        if code != 0 or not summary.endswith(("no problems", ": 0 errors, 1 warning", ": 0 errors, 2 warnings")):
+            raise Failure(f"spheremap check of the shipped settings exited {code}:\n{checked.strip()[-2000:]}")
         print("vm: spheremap-kiosk enable: " + agent.out("spheremap-kiosk enable").strip().replace("\n", "; "))
 
         if args.standin:
