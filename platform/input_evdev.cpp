@@ -16,7 +16,6 @@
 #include <unistd.h>
 
 #include "inputs.hpp"
-#include "log.hpp"
 
 namespace spheremap {
 
@@ -213,8 +212,8 @@ private:
             note += rc == 0 ? ", grabbed" : std::string("; cannot grab it (") + std::strerror(-rc) + "), so other readers see its keys too";
             problem = problem || rc != 0;
         }
-        if (problem) say("evdev: reading " + device.label + note);
-        else logInfo("evdev: reading " + device.label + note);
+        if (problem || !settings_.news) say("evdev: reading " + device.label + note);
+        else settings_.news("evdev: reading " + device.label + note);
         devices_.push_back(device);
         return Opened::yes;
     }

@@ -1,5 +1,6 @@
 // Which input sources to open, from the keymap: in one place, like the display choice.
 #include "inputs.hpp"
+#include "log.hpp"
 #include "settings.hpp"
 
 namespace spheremap {
@@ -25,7 +26,9 @@ std::vector<std::unique_ptr<InputSource>> openInputSources(const Settings& setti
         }
     };
     add("evdev", [&] {
-        return openEvdevSource({settings.input.evdevDevices, settings.input.evdevGrab, reports.waiting}, keys, warn);
+        // A device read as configured is news for the journal (info), not a problem.
+        const Warn news = [](const std::string& line) { logInfo(line); };
+        return openEvdevSource({settings.input.evdevDevices, settings.input.evdevGrab, reports.waiting, news}, keys, warn);
     });
     add("GPIO", [&] {
         return openGpioSource({settings.input.gpioChip, settings.input.gpioActiveLow, settings.input.gpioBias}, lines, warn);

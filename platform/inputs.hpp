@@ -19,7 +19,10 @@ struct EvdevSettings {
     // /dev/input/by-id/...).
     std::vector<std::string> devices;
     bool grab = false;  // EVIOCGRAB: no other reader (console, X) sees the keys
-    Warn waiting;       // "no device yet; waiting for one": said here (empty: through the source's Warn)
+    // Said here rather than through the source's Warn (when set): "no device yet; waiting
+    // for one" (a wait), and "reading DEVICE" for a device read as configured (news).
+    Warn waiting = {};
+    Warn news = {};
 };
 
 // Key names are Linux's ("KEY_E", "BTN_0"); an unknown one throws InputError. Edges carry
