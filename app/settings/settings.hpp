@@ -13,6 +13,7 @@
 #include "camera.hpp"
 #include "render_scale.hpp"
 #include "schedule.hpp"
+#include "settings_mistake.hpp"
 
 namespace spheremap {
 
@@ -87,16 +88,6 @@ struct Settings {
     // [cache] limit_mb: the decoded-content cache kept within this many MiB (least recently
     // used entries removed first, app/cache/cache_sweep.hpp); 0 = no limit.
     int cacheLimitMb = 256;
-};
-
-// One mistake in a settings file. `what` is "FILE:LINE: KEY: expected ..., got ..."; the
-// key keeps the value it had (its default), and `fallback` says so ("using its default",
-// "ignored", "that button is left out").
-struct SettingsMistake {
-    std::string what;
-    std::string fallback;
-    int fileLine = 0;  // mistakes are listed in the file's order
-    std::string line() const { return what + "; " + fallback; }
 };
 
 // Reads a TOML settings file over `settings`. Relative paths in it are relative to the

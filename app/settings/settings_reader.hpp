@@ -13,7 +13,7 @@
 
 #include <toml++/toml.h>
 
-#include "settings.hpp"
+#include "settings_mistake.hpp"
 #include "settings_schema.hpp"
 
 namespace spheremap::settings_file {
