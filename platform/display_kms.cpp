@@ -55,7 +55,7 @@ public:
     }
     bool offscreen() const override { return false; }
     void present() override;
-    bool readyForFrame() const override { return connected_ && !held_ && window_ && !window_->pending(); }
+    bool readyForFrame() const override { return connected_ && window_ && !window_->pending(); }
     // Flips and hotplug events as they come. While waiting for a display, its timer
     // re-probes (without udev) and feeds the watchdog. While showing, completed flips feed
     // it (onFlip), and so does the idle timer, but only with no flip outstanding: a still
@@ -67,20 +67,18 @@ public:
         reactor.watchReadable([this] { return hotplug_.active() ? hotplug_.fd() : -1; }, [this](int) { handleHotplug(); });
         reactor.timer([this]() -> Reactor::Deadline { return waiting_.running() ? waiting_.next() : idle_.next(); },
                       [this] { handleTimer(); });
-        reactor.timer([this]() -> Reactor::Deadline { return held_ ? Reactor::Deadline(retryAt_) : std::nullopt; },
-                      [this] { tryTakingTheCard(); });
     }
     std::string stats() const override { return pacing_.describe(); }
     bool renderScaleApplied() const override { return planeScales_; }
     double refreshHz() const override { return double(mode_.vrefresh); }
     void setPowered(bool on) override;
     bool powered() const override { return powered_; }
-    bool needsFrame() const override { return powered_ && connected_ && !held_ && window_ && needsModeset_; }
+    bool needsFrame() const override { return powered_ && connected_ && window_ && needsModeset_; }
     Status status() const override
     {
         return {output_.connectorName(),
                 std::to_string(mode_.hdisplay) + "x" + std::to_string(mode_.vdisplay) + "@" + std::to_string(mode_.vrefresh),
-                connected_ && !held_, pacing_.late()};
+                connected_, pacing_.late()};
     }
 
 private:
@@ -90,8 +88,7 @@ private:
     void handleFlips();
     void handleHotplug();
     void handleTimer();
-    void heldByAnother();
-    void tryTakingTheCard();
+    [[noreturn]] void heldByAnother();
     void reprobe();
     void blank();
 
@@ -111,13 +108,6 @@ private:
     drmModeModeInfo mode_{};
     glm::ivec2 surfaceSize_{1, 1};
     bool connected_ = false;
-    // Another program is the card's DRM master (a display manager, a compositor): the show
-    // waits for it to let go, trying again after 2 s, then twice as long each time up to a
-    // minute, instead of failing and being restarted every 2 s for as long as it holds on.
-    bool held_ = false;
-    std::chrono::steady_clock::time_point heldSince_, retryAt_;
-    std::chrono::seconds retryAfter_{2};
-    std::string holders_;  // as last said
     bool needsModeset_ = true;
     bool firstShown_ = false;
     bool planeScales_ = false;  // the buffers are the render scale's size; the plane scales them
@@ -296,37 +286,16 @@ void KmsDisplay::handleTimer()
     }
 }
 
+// Only a process that opens the card while nobody is its master becomes master (without
+// CAP_SYS_ADMIN, drmSetMaster works only on a descriptor that was master before), so the
+// show cannot wait for the card in place: it names who holds it and ends, and systemd
+// starts it again (RestartSec=).
 void KmsDisplay::heldByAnother()
 {
-    const auto now = std::chrono::steady_clock::now();
-    if (!held_) heldSince_ = now, retryAfter_ = std::chrono::seconds(2);
-    held_ = true;
-    retryAt_ = now + retryAfter_;
-    waiting_.start(now);  // the watchdog is fed while we wait: waiting by design is not a hang
     const std::string holders = cardHolders(output_.path());
-    if (holders == holders_ && !holders.empty()) return;  // said already
-    holders_ = holders;
-    logWarning("kms: " + output_.path() + " is in use by another program" +
-               (holders.empty() ? " (none found that this user may see)" : ": " + holders) +
-               "; waiting for it to let go, trying again in " + std::to_string(retryAfter_.count()) +
-               " s and less often after (to make this machine a kiosk: sudo spheremap-kiosk enable)");
-}
-
-void KmsDisplay::tryTakingTheCard()
-{
-    // No master now: ours for the asking (the kernel lets the process that opened the card
-    // take it back). Still held: ask again later, twice as late, up to a minute.
-    if (drmSetMaster(output_.fd()) != 0 && !drmIsMaster(output_.fd())) {
-        retryAfter_ = std::min(retryAfter_ * 2, std::chrono::seconds(60));
-        heldByAnother();
-        return;
-    }
-    held_ = false;
-    holders_.clear();
-    if (connected_) waiting_.stop();
-    needsModeset_ = true;  // the next frame sets the mode
-    const auto waited = std::chrono::duration_cast<std::chrono::seconds>(std::chrono::steady_clock::now() - heldSince_);
-    logNotice("kms: " + output_.path() + " is free; showing (after waiting " + std::to_string(waited.count()) + " s)");
+    throw std::runtime_error("kms: " + output_.path() + " is in use by another program" +
+                             (holders.empty() ? " (none found that this user may see)" : ": " + holders) +
+                             "; stop it, or make this machine a kiosk: sudo spheremap-kiosk enable");
 }
 
 void KmsDisplay::reprobe()

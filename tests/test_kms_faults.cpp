@@ -229,42 +229,18 @@ TEST(KmsFaults, ARenderScaleIsAGlPassWhereThePlaneCannotScale)
 }
 
 // Another program is the card's DRM master (a display manager): the first modeset is
-// refused, and instead of failing (and being restarted every 2 s) the display waits, says
-// so in one line, and takes the card once it is let go.
-TEST(KmsFaults, ACardHeldByAnotherProgramIsWaitedForAndTakenOnceFree)
+// refused, and the show says in one line who has the card, without first giving up on
+// atomic modesetting; the display tears down clean.
+TEST(KmsFaults, ACardHeldByAnotherProgramIsSaidInOneLine)
 {
     fake::Kms kms;
     kms.heldByAnother = true;
-    testing::internal::CaptureStderr();
-    {
-        std::unique_ptr<Display> display = openKmsDisplay({}, [](const std::string&) {}, false);
-        Reactor reactor;
-        display->attach(reactor);
-        ASSERT_TRUE(display->readyForFrame());
-        display->present();  // refused: not ours
-        EXPECT_FALSE(kms.modeset);
-        EXPECT_FALSE(display->readyForFrame());
-        EXPECT_FALSE(display->status().connected);  // `ctl status`: waiting
-        reactor.turn(false);                       // too early to try again
-        EXPECT_FALSE(display->readyForFrame());
-        kms.heldByAnother = false;  // the display manager stops
-        for (const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
-             !display->readyForFrame() && std::chrono::steady_clock::now() < until;)
-            reactor.turn(true);
-        ASSERT_TRUE(display->readyForFrame()) << "the card was never taken once it was free";
-        EXPECT_TRUE(display->needsFrame());
-        display->present();
-        EXPECT_TRUE(kms.modeset);
-        kms.injecting = false;
-        kms.event("teardown");
-        display.reset();
-    }
-    const std::string log = testing::internal::GetCapturedStderr();
-    EXPECT_NE(log.find("kms: /dev/dri/card0 is in use by another program"), std::string::npos) << log;
-    EXPECT_NE(log.find("trying again in 2 s"), std::string::npos) << log;
-    EXPECT_NE(log.find("sudo spheremap-kiosk enable"), std::string::npos) << log;
-    EXPECT_NE(log.find("kms: /dev/dri/card0 is free; showing"), std::string::npos) << log;
-    EXPECT_EQ(log.find("using legacy modesetting"), std::string::npos) << "a held card is no reason to leave atomic:\n" << log;
+    const BringUp run = bringUp(kms, 1);
+    EXPECT_TRUE(oneLine(run.error)) << run.error;
+    EXPECT_EQ(run.error.rfind("kms: /dev/dri/card0 is in use by another program", 0), 0u) << run.error;
+    EXPECT_NE(run.error.find("sudo spheremap-kiosk enable"), std::string::npos) << run.error;
+    EXPECT_EQ(run.log.find("using legacy modesetting"), std::string::npos) << "a held card is no reason to leave atomic:\n"
+                                                                          << run.log;
     expectCleanTeardown(kms);
 }
 
