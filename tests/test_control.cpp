@@ -715,8 +715,9 @@ TEST(Control, TheCtlCommandNamesAShowThatDoesNotListen)
     waitpid(show, nullptr, 0);
     EXPECT_EQ(r.status, 1);
     ASSERT_EQ(r.errLines().size(), 1u) << r.err;
-    EXPECT_NE(r.err.find("spheremap is running (pid " + std::to_string(show) + " (spheremap run --display kms --card 99"),
-              std::string::npos) << r.err;
+    // Other tests' spheremap processes may be running too (ctest -j): each is listed.
+    EXPECT_NE(r.err.find("spheremap is running (pid "), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("pid " + std::to_string(show) + " (spheremap run --display kms --card 99"), std::string::npos) << r.err;
     EXPECT_NE(r.err.find("start it with --control-socket " + socket + ", or set [control] socket in its settings"),
               std::string::npos) << r.err;
     fs::remove_all(dir);
