@@ -96,8 +96,8 @@ spheremap_test(test_settings_input unit test_settings_input.cpp)
 spheremap_test(test_input_choice unit test_input_choice.cpp)
 spheremap_test(test_packaged_settings unit test_packaged_settings.cpp)
 # The settings schema against the reader, the flags, the packaged file, spheremap.toml(5)
-# and docs/settings.md (run --help: the binary).
-spheremap_test(test_settings_schema unit test_settings_schema.cpp test_settings_docs.cpp)
+# and docs/settings.md; spheremap(1) against the commands and flags (--help: the binary).
+spheremap_test(test_settings_schema unit test_settings_schema.cpp test_settings_docs.cpp test_man_page.cpp)
 add_dependencies(test_settings_schema spheremap)
 # Operating it (issue 9): reload through the loop; journal priorities, --version, exit codes,
 # check (render: it runs the binary on the headless display).

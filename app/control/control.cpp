@@ -17,19 +17,20 @@ struct Word {
     Kind kind;
     enum class Argument { None, Required, Optional } argument;
     std::string_view choices;  // for a required argument from a fixed set, "a|b"
+    std::string_view shown;    // the argument as the command list shows it
 };
 
 constexpr std::array kWords{
-    Word{"next", Kind::Next, Word::Argument::None, ""},
-    Word{"previous", Kind::Previous, Word::Argument::None, ""},
-    Word{"environment", Kind::Environment, Word::Argument::Required, ""},
-    Word{"roughness", Kind::Roughness, Word::Argument::Required, "on|off|toggle"},
-    Word{"pause", Kind::Pause, Word::Argument::None, ""},
-    Word{"resume", Kind::Resume, Word::Argument::None, ""},
-    Word{"screenshot", Kind::Screenshot, Word::Argument::Optional, ""},
-    Word{"display", Kind::Display, Word::Argument::Required, "on|off"},
-    Word{"reload", Kind::Reload, Word::Argument::None, ""},
-    Word{"status", Kind::Status, Word::Argument::None, ""},
+    Word{"next", Kind::Next, Word::Argument::None, "", ""},
+    Word{"previous", Kind::Previous, Word::Argument::None, "", ""},
+    Word{"environment", Kind::Environment, Word::Argument::Required, "", "NAME|INDEX"},
+    Word{"roughness", Kind::Roughness, Word::Argument::Required, "on|off|toggle", "on|off|toggle"},
+    Word{"pause", Kind::Pause, Word::Argument::None, "", ""},
+    Word{"resume", Kind::Resume, Word::Argument::None, "", ""},
+    Word{"screenshot", Kind::Screenshot, Word::Argument::Optional, "", "[NAME]"},
+    Word{"display", Kind::Display, Word::Argument::Required, "on|off", "on|off"},
+    Word{"reload", Kind::Reload, Word::Argument::None, "", ""},
+    Word{"status", Kind::Status, Word::Argument::None, "", ""},
 };
 
 bool isChoice(std::string_view choices, std::string_view value)
@@ -50,12 +51,18 @@ std::string_view trim(std::string_view text)
     return text;
 }
 
+std::string usage(const Word& word)
+{
+    return std::string(word.name) + (word.shown.empty() ? "" : " " + std::string(word.shown));
+}
+
 }  // namespace
 
-std::string_view controlCommandList()
+std::string controlCommandList()
 {
-    return "next, previous, environment NAME|INDEX, roughness on|off|toggle, pause, resume, screenshot [NAME], "
-           "display on|off, reload, status";
+    std::string list;
+    for (const Word& word : kWords) list += (list.empty() ? "" : ", ") + usage(word);
+    return list;
 }
 
 ParsedControl parseControlLine(std::string_view line)
@@ -67,23 +74,21 @@ ParsedControl parseControlLine(std::string_view line)
     const auto space = line.find_first_of(" \t");
     const std::string_view name = line.substr(0, space);
     const std::string_view argument = space == std::string_view::npos ? std::string_view() : trim(line.substr(space));
-    if (name.empty()) return {std::nullopt, "error empty line (commands: " + std::string(controlCommandList()) + ")"};
+    if (name.empty()) return {std::nullopt, "error empty line (commands: " + controlCommandList() + ")"};
     for (const Word& word : kWords) {
         if (word.name != name) continue;
-        const std::string usage = std::string(word.name) + (word.choices.empty() ? "" : " " + std::string(word.choices));
         if (word.argument == Word::Argument::None && !argument.empty())
             return {std::nullopt, "error " + std::string(name) + " takes no argument"};
         if (word.argument == Word::Argument::Required && argument.empty())
-            return {std::nullopt, "error " + std::string(name) + " needs an argument (" +
-                                      (word.choices.empty() ? std::string(name) + " NAME|INDEX" : usage) + ")"};
+            return {std::nullopt, "error " + std::string(name) + " needs an argument (" + usage(word) + ")"};
         if (!word.choices.empty() && !isChoice(word.choices, argument))
-            return {std::nullopt, "error " + std::string(name) + " '" + std::string(argument) + "': expected " + usage};
+            return {std::nullopt, "error " + std::string(name) + " '" + std::string(argument) + "': expected " + usage(word)};
         return {ControlRequest{word.kind, std::string(argument)}, {}};
     }
     std::string shown(name.substr(0, 40));
     for (char& c : shown)
         if (static_cast<unsigned char>(c) >= 0x80) c = '?';  // the reply stays plain text
-    return {std::nullopt, "error unknown command '" + shown + "' (commands: " + std::string(controlCommandList()) + ")"};
+    return {std::nullopt, "error unknown command '" + shown + "' (commands: " + controlCommandList() + ")"};
 }
 
 std::string statusJson(const KioskStatus& s)

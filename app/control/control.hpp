@@ -55,7 +55,8 @@ std::string statusJson(const KioskStatus& status);
 // Only what a person cares about: no counters, so it changes only when they would.
 std::string statusLine(const KioskStatus& status);
 
-// The names of the commands, for help and errors.
-std::string_view controlCommandList();
+// The commands with their arguments ("next, previous, environment NAME|INDEX, ..."), from
+// the table parseControlLine reads, for help, errors and the man page's test.
+std::string controlCommandList();
 
 }  // namespace spheremap
