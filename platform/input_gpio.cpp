@@ -238,12 +238,12 @@ public:
         const std::string what = "GPIO line " + (number == spec ? spec : "'" + spec + "' (offset " + number + ")") + " on " + chipName(*chip_);
         for (const Line& other : lines_)
             if (other.offset == offset)
-                throw InputError(what + " is listed twice (also as '" + other.input.substr(5) + "'); list each line once");
+                throw InputError(what + " is listed twice (also as '" + InputName::parse(other.input)->id + "'); list each line once");
         const long long requestedNs = monotonicNs();
         auto watched = watchLine(*chip_, offset, what, settings);
         const int fd = watched->fd();
         const bool pressedNow = watched->value() == 1;
-        lines_.push_back({"gpio:" + spec, offset, std::move(watched), fd, false, -1e300, requestedNs});
+        lines_.push_back({InputName{InputName::Kind::Gpio, spec}.text(), offset, std::move(watched), fd, false, -1e300, requestedNs});
         // At rest a button reads released; reading pressed usually means active-low is
         // set the wrong way for the wiring.
         if (pressedNow && warn_) warn_("gpio: " + what + " reads pressed at start (held, or active-low set wrong for the wiring?)");

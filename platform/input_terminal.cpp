@@ -48,7 +48,7 @@ public:
             if (buffer[i] == '\033') break;
             const char key = char(std::tolower(static_cast<unsigned char>(buffer[i])));
             if (std::find(keys_.begin(), keys_.end(), key) == keys_.end()) continue;
-            const std::string input = std::string("tty:") + key;
+            const std::string input = InputName{InputName::Kind::Terminal, std::string(1, key)}.text();
             edges.push_back({input, true, now});
             edges.push_back({input, false, now});
         }

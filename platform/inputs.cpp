@@ -11,10 +11,16 @@ std::vector<std::unique_ptr<InputSource>> openInputSources(const Settings& setti
     std::vector<std::string> keys, lines;
     std::vector<char> terminalKeys;
     for (const ButtonConfig& button : settings.input.buttons) {
-        const std::string& input = button.input;
-        if (input.rfind("gpio:", 0) == 0) lines.push_back(input.substr(5));
-        else if (input.rfind("tty:", 0) == 0) terminalKeys.push_back(input[4]);
-        else keys.push_back(input);
+        const auto input = InputName::parse(button.input);
+        if (!input) {  // the settings reader leaves such a button out; a keymap made in code may not
+            warn("input '" + button.input + "': expected KEY_... (evdev), gpio:LINE or tty:KEY; that button is off");
+            continue;
+        }
+        switch (input->kind) {
+        case InputName::Kind::Gpio: lines.push_back(input->id); break;
+        case InputName::Kind::Terminal: terminalKeys.push_back(input->id[0]); break;
+        case InputName::Kind::Evdev: keys.push_back(input->id); break;
+        }
     }
     std::vector<std::unique_ptr<InputSource>> sources;
     // A source that cannot open is reported and skipped: the show goes on with the rest.

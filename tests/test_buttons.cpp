@@ -394,3 +394,29 @@ TEST(Buttons, LastPressIsTheLastStablePressOfAnyButton)
 
 }  // namespace
 }  // namespace spheremap
+
+namespace spheremap {
+namespace {
+
+TEST(InputName, EachPrefixReadsAsItsKindAndBackAsWritten)
+{
+    using Kind = InputName::Kind;
+    for (const auto& [text, kind, id] : {std::tuple{"KEY_E", Kind::Evdev, "KEY_E"}, std::tuple{"BTN_0", Kind::Evdev, "BTN_0"},
+                                         std::tuple{"gpio:17", Kind::Gpio, "17"}, std::tuple{"gpio:GPIO17", Kind::Gpio, "GPIO17"},
+                                         std::tuple{"tty:e", Kind::Terminal, "e"}}) {
+        const auto name = InputName::parse(text);
+        ASSERT_TRUE(name) << text;
+        EXPECT_EQ(name->kind, kind) << text;
+        EXPECT_EQ(name->id, id) << text;
+        EXPECT_EQ(name->text(), text);
+    }
+}
+
+TEST(InputName, WhatIsNoInputNameIsRefused)
+{
+    for (const char* text : {"", "E", "KEY_", "gpio:", "tty:", "tty:ab", "GPIO:17", "key_e", "usb:1"})
+        EXPECT_FALSE(InputName::parse(text)) << "'" << text << "'";
+}
+
+}  // namespace
+}  // namespace spheremap

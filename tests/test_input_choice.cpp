@@ -34,3 +34,23 @@ TEST(InputChoice, AFailingSourceIsReportedAndTheOthersStillOpen)
     }
     EXPECT_TRUE(reported) << "no one-line report of the missing GPIO chip";
 }
+
+TEST(InputChoice, AKeymapEntryThatIsNoInputNameIsReportedAndTheOthersStillOpen)
+{
+    Settings settings;
+    ButtonConfig nonsense;
+    nonsense.input = "button-e";  // a keymap made in code: the settings reader would have left it out
+    nonsense.press = Action::NextEnvironment;
+    ButtonConfig key;
+    key.input = "KEY_D";
+    key.press = Action::ToggleRoughness;
+    settings.input.buttons = {nonsense, key};
+    std::vector<std::string> problems, waiting;
+    const auto sources = openInputSources(settings, {[&](const std::string& line) { problems.push_back(line); },
+                                                     [&](const std::string& line) { waiting.push_back(line); }});
+    ASSERT_EQ(sources.size(), 1u);
+    EXPECT_EQ(sources[0]->name().rfind("evdev", 0), 0u) << sources[0]->name();
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_NE(problems[0].find("'button-e'"), std::string::npos) << problems[0];
+    EXPECT_NE(problems[0].find("that button is off"), std::string::npos) << problems[0];
+}

@@ -35,7 +35,10 @@ const toml::node& keyNode(const toml::table& table, const char* key)
 // Raw GPIO contacts bounce (~20 ms on cheap buttons); evdev keys come debounced already
 // (by the keyboard's firmware or gpio-keys), so a second stabilisation would only eat
 // quick taps; a terminal has no contacts at all.
-double defaultDebounce(const std::string& input) { return input.rfind("gpio:", 0) == 0 ? 0.020 : 0.0; }
+double defaultDebounce(const std::optional<InputName>& input)
+{
+    return input && input->kind == InputName::Kind::Gpio ? 0.020 : 0.0;
+}
 
 void readButtons(Reader& top, const std::filesystem::path& origin, Settings& settings,
                  std::vector<SettingsMistake>& mistakes)
@@ -56,15 +59,13 @@ void readButtons(Reader& top, const std::filesystem::path& origin, Settings& set
         reader.string("input", button.input);
         reader.string("press", press);
         reader.string("hold", hold);
-        button.debounce = defaultDebounce(button.input);
+        const auto input = InputName::parse(button.input);
+        button.debounce = defaultDebounce(input);
         reader.number("debounce", button.debounce);
         reader.number("hold_time", button.holdTime);
         reader.number("repeat", button.repeat);
         reader.rejectUnknown();
-        const bool known = button.input.rfind("KEY_", 0) == 0 || button.input.rfind("BTN_", 0) == 0 ||
-                           (button.input.rfind("gpio:", 0) == 0 && button.input.size() > 5) ||
-                           (button.input.rfind("tty:", 0) == 0 && button.input.size() == 5);
-        if (!known)
+        if (!input)
             reader.mistake(keyNode(table, "input"), "input", "expected KEY_... (evdev), gpio:LINE or tty:KEY, got '" + button.input + "'", kLeftOut);
         for (auto [text, slot] : {std::pair{&press, &button.press}, std::pair{&hold, &button.hold}}) {
             if (text->empty()) continue;
@@ -261,7 +262,7 @@ std::vector<ButtonConfig> InputSettings::defaultButtons()
         ButtonConfig button;
         button.input = input;
         button.press = action;
-        button.debounce = defaultDebounce(button.input);
+        button.debounce = defaultDebounce(InputName::parse(button.input));
         buttons.push_back(button);
     }
     return buttons;

@@ -6,6 +6,26 @@
 
 namespace spheremap {
 
+std::optional<InputName> InputName::parse(std::string_view text)
+{
+    using enum Kind;
+    const auto after = [&](std::string_view prefix) { return text.substr(prefix.size()); };
+    if (text.starts_with("gpio:") && text.size() > 5) return InputName{Gpio, std::string(after("gpio:"))};
+    if (text.starts_with("tty:") && text.size() == 5) return InputName{Terminal, std::string(after("tty:"))};
+    if ((text.starts_with("KEY_") || text.starts_with("BTN_")) && text.size() > 4) return InputName{Evdev, std::string(text)};
+    return std::nullopt;
+}
+
+std::string InputName::text() const
+{
+    switch (kind) {
+    case Kind::Gpio: return "gpio:" + id;
+    case Kind::Terminal: return "tty:" + id;
+    case Kind::Evdev: break;
+    }
+    return id;
+}
+
 namespace {
 
 std::optional<double> earliest(std::optional<double> a, std::optional<double> b)

@@ -5,12 +5,25 @@
 
 #include <optional>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
 #include "show.hpp"
 
 namespace spheremap {
+
+// An input's name, parsed: the settings, check and the sources read and write names only
+// through it, so what each prefix means is written once.
+struct InputName {
+    enum class Kind { Evdev, Gpio, Terminal };
+    Kind kind = Kind::Evdev;
+    std::string id;  // "KEY_E" or "BTN_0"; a GPIO line's offset or name, "17" or "GPIO17"; a key, "e"
+
+    // "KEY_E", "BTN_0", "gpio:17", "tty:e"; nullopt for anything else ("gpio:", "tty:ab").
+    static std::optional<InputName> parse(std::string_view text);
+    std::string text() const;  // the name again, as the keymap holds it
+};
 
 // A raw level change of one input, as a source reads it.
 struct ButtonEdge {
@@ -20,7 +33,7 @@ struct ButtonEdge {
 };
 
 struct ButtonConfig {
-    std::string input;
+    std::string input;  // an InputName's text
     std::optional<Action> press;  // fires on a press, or on release when there is a hold action
     std::optional<Action> hold;   // fires once held for holdTime
     double debounce = 0.020;      // a level counts once it has held this long (stabilisation);

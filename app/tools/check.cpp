@@ -119,7 +119,10 @@ int runCheck(const fs::path& config, bool configGiven, const OpenInputs& openInp
 
     // The inputs as the kiosk opens them, less the terminal (it would take this one).
     Settings inputs = settings;
-    std::erase_if(inputs.input.buttons, [](const ButtonConfig& b) { return b.input.rfind("tty:", 0) == 0; });
+    std::erase_if(inputs.input.buttons, [](const ButtonConfig& b) {
+        const auto input = InputName::parse(b.input);
+        return input && input->kind == InputName::Kind::Terminal;
+    });
     if (openInputs) {
         const auto sources = openInputs(inputs, {[&](const std::string& line) { found.error("inputs: " + line); },
                                                  [&](const std::string& line) { found.warning("inputs: " + line); }});
