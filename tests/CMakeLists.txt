@@ -1,24 +1,32 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+# Every test program's main (test_main.cpp): it refuses to be re-executed as spheremap.
+add_library(spheremap_test_main OBJECT test_main.cpp)
+target_link_libraries(spheremap_test_main PRIVATE GTest::gtest)
+
 # spheremap_test(NAME LABEL sources...): one GoogleTest program, its tests labelled LABEL
 # (unit: pure CPU; render: needs the headless EGL display; vm: boots a virtual machine).
 function(spheremap_test name label)
-  add_executable(${name} ${ARGN})
-  target_link_libraries(${name} PRIVATE spheremap_all_modules GTest::gtest_main)
+  add_executable(${name} ${ARGN} $<TARGET_OBJECTS:spheremap_test_main>)
+  target_link_libraries(${name} PRIVATE spheremap_all_modules GTest::gtest)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   # The tests' own code (not the app's, which they link) is built for compile time: -O1
   # with line tables compiles about a third faster than -O2 -g, and that is most of a
   # build. A Debug (sanitizer) build keeps its flags.
   target_compile_options(${name} PRIVATE $<$<CONFIG:RelWithDebInfo,Release,None>:-O1 -g1>)
   # GoogleTest's and the standard library's headers, parsed once for all the tests (the
-  # first test made owns the precompiled header; they share their flags).
+  # first test made owns the precompiled header; they share their flags). Not with
+  # ccache: it cannot cache a compile that uses one (could_not_use_precompiled_header),
+  # so every test would be compiled again in every build; with a warm cache none is.
   get_property(pch_owner GLOBAL PROPERTY SPHEREMAP_TEST_PCH_OWNER)
-  if(pch_owner)
-    target_precompile_headers(${name} REUSE_FROM ${pch_owner})
-  else()
-    target_precompile_headers(${name} PRIVATE <gtest/gtest.h> <filesystem> <functional> <map> <string> <vector>)
-    set_property(GLOBAL PROPERTY SPHEREMAP_TEST_PCH_OWNER ${name})
+  if(NOT CMAKE_CXX_COMPILER_LAUNCHER MATCHES "ccache")
+    if(pch_owner)
+      target_precompile_headers(${name} REUSE_FROM ${pch_owner})
+    else()
+      target_precompile_headers(${name} PRIVATE <gtest/gtest.h> <filesystem> <functional> <map> <string> <vector>)
+      set_property(GLOBAL PROPERTY SPHEREMAP_TEST_PCH_OWNER ${name})
+    endif()
   endif()
   target_compile_definitions(${name} PRIVATE
     SPHEREMAP_TESTS="${CMAKE_CURRENT_SOURCE_DIR}"
@@ -50,72 +58,64 @@ add_test(NAME product_binary_has_no_decoder_faults COMMAND sh ${CMAKE_CURRENT_SO
          $<TARGET_FILE:spheremap> $<TARGET_FILE:spheremap-faulty>)
 set_tests_properties(product_binary_has_no_decoder_faults PROPERTIES LABELS unit SKIP_RETURN_CODE 77)
 
-spheremap_test(test_sphere_map unit test_sphere_map.cpp)
-spheremap_test(test_mesh unit test_mesh.cpp)
-spheremap_test(test_heap_warmup unit test_heap_warmup.cpp)
-spheremap_test(test_mesh_hostile unit test_mesh_hostile.cpp)
-spheremap_test(test_mesh_formats unit test_mesh_formats.cpp)
-spheremap_test(test_mesh_render render test_mesh_render.cpp)
-# Debian's assimp-testmodels through the binary (scripts/install-deps installs it).
-# The corpus (label corpus): Debian 12's assimp-testmodels through `render --strict`, ~5 min;
-# its outcome table is for Debian 12's assimp 5.2, so neither the sanitizer run nor the
-# Debian 13 root (assimp 5.4, not yet measured) runs it.
+# The unit tests (pure CPU) in one program: a program of its own each would cost a link of
+# the whole library apiece, in every build (the gate, the sanitizers, the package).
+spheremap_test(test_unit unit
+  test_sphere_map.cpp test_mesh.cpp test_heap_warmup.cpp test_mesh_hostile.cpp test_mesh_formats.cpp
+  test_bake.cpp test_convert.cpp test_convert_filter.cpp test_convert_command.cpp
+  test_settings.cpp test_settings_input.cpp test_packaged_settings.cpp test_show.cpp test_assets.cpp test_image.cpp
+  test_kms_select.cpp test_kms_holders.cpp test_kms_card_wait.cpp test_kms_pacing.cpp test_service_notify.cpp
+  test_egl_context.cpp test_attract.cpp test_buttons.cpp test_input_choice.cpp test_render_scale.cpp
+  test_schedule.cpp test_cache_sweep.cpp
+  # The settings schema against the reader, the flags, the packaged file, spheremap.toml(5)
+  # and docs/settings.md; spheremap(1) against the commands and flags (--help: the binary).
+  test_settings_schema.cpp test_settings_docs.cpp test_man_page.cpp
+  # The modules' layers: compiles a probe with the image module's include directories.
+  test_layering.cpp
+  # Hostile and damaged images and cache entries, made with OpenImageIO and zlib.
+  test_image_hostile.cpp
+  # The child decoder, with the real binary as the child and spheremap-faulty as one that
+  # misbehaves (crash, spin, sleep, flood); the decoded-mesh cache, with the binary
+  # restarted with its decoder children crashing.
+  test_decoder.cpp test_decoder_server.cpp test_mesh_cache.cpp)
+spheremap_test_uses_faults(test_unit)
+find_package(ZLIB REQUIRED)
+target_link_libraries(test_unit PRIVATE PkgConfig::OIIO ZLIB::ZLIB)
+add_dependencies(test_unit spheremap spheremap_oiio)
+target_compile_definitions(test_unit PRIVATE SPHEREMAP_CXX="${CMAKE_CXX_COMPILER}"
+  "SPHEREMAP_IMAGE_MODULE_INCLUDES=\"$<JOIN:$<TARGET_PROPERTY:spheremap_image,INCLUDE_DIRECTORIES>,:>\"")
+
+# The render tests (the headless EGL display) in one program.
+spheremap_test(test_render render
+  test_mesh_render.cpp test_render_formula.cpp test_scripted_run.cpp test_goldens.cpp test_bad_input.cpp
+  test_render_scale_gl.cpp test_loop_watchdog.cpp
+  # A crashing decoder through spheremap-faulty; the show's first frame with a model still
+  # being decoded; a switch or a reload to maps still being decoded keeps the picture.
+  test_convert_settings.cpp test_loop_startup.cpp test_environment_arrival.cpp
+  # Operating it (issue 9): reload through the loop; journal priorities, --version, exit
+  # codes, check; ctl; run()'s messages to systemd ($NOTIFY_SOCKET) and its journal lines.
+  test_reload.cpp test_operate.cpp test_control.cpp test_run_notify.cpp
+  # The binary copied out of its build tree, with its image module missing, broken or in
+  # its installed place (relative to the binary, as GNUInstallDirs lays it out).
+  test_module.cpp)
+spheremap_test_uses_faults(test_render)
+add_library(test_not_a_codec MODULE not_a_codec.cpp)
+add_dependencies(test_render spheremap test_not_a_codec spheremap_oiio)
+target_compile_definitions(test_render PRIVATE
+  SPHEREMAP_MODULE_FROM_BINDIR="${SPHEREMAP_MODULE_FROM_BINDIR}"
+  SPHEREMAP_BUILD_TREE="${CMAKE_BINARY_DIR}"
+  SPHEREMAP_MODULE="$<TARGET_FILE:spheremap_oiio>"
+  SPHEREMAP_NOT_A_MODULE="$<TARGET_FILE:test_not_a_codec>")
+
+# Programs of their own: the evdev tests, which vm_kms also runs in its guest against
+# uinput; the corpus (label corpus): Debian 12's assimp-testmodels through `render
+# --strict`, ~5 min; its outcome table is for Debian 12's assimp 5.2, so neither the
+# sanitizer run nor the Debian 13 root (assimp 5.4, not yet measured) runs it; the soak,
+# tens of thousands of frames (a few minutes; SPHEREMAP_SOAK_FRAMES sets the length).
+spheremap_test(test_inputs unit test_inputs.cpp)
 spheremap_test(test_mesh_corpus corpus test_mesh_corpus.cpp)
 add_dependencies(test_mesh_corpus spheremap)
-spheremap_test(test_bake unit test_bake.cpp)
-spheremap_test(test_convert unit test_convert.cpp)
-spheremap_test(test_convert_filter unit test_convert_filter.cpp)
-spheremap_test(test_convert_command unit test_convert_command.cpp)
-spheremap_test(test_convert_settings render test_convert_settings.cpp)
-spheremap_test_uses_faults(test_convert_settings)  # a crashing decoder through spheremap-faulty
-spheremap_test(test_render_formula render test_render_formula.cpp)
-spheremap_test(test_scripted_run render test_scripted_run.cpp)
-spheremap_test(test_goldens render test_goldens.cpp)
-spheremap_test(test_bad_input render test_bad_input.cpp)
-spheremap_test(test_settings unit test_settings.cpp)
-spheremap_test(test_show unit test_show.cpp)
-spheremap_test(test_assets unit test_assets.cpp)
-spheremap_test(test_image unit test_image.cpp)
-spheremap_test(test_kms_select unit test_kms_select.cpp)
-spheremap_test(test_kms_holders unit test_kms_holders.cpp)
-spheremap_test(test_kms_card_wait unit test_kms_card_wait.cpp)
-spheremap_test(test_kms_pacing unit test_kms_pacing.cpp)
-spheremap_test(test_service_notify unit test_service_notify.cpp)
-spheremap_test(test_loop_watchdog render test_loop_watchdog.cpp)
-# The show's first frame with a model still being decoded (the child decoder: the binary).
-spheremap_test(test_loop_startup render test_loop_startup.cpp)
-spheremap_test_uses_faults(test_loop_startup)
-# A switch or a reload to maps still being decoded keeps the picture (the child decoder).
-spheremap_test(test_environment_arrival render test_environment_arrival.cpp)
-spheremap_test_uses_faults(test_environment_arrival)
-spheremap_test(test_egl_context unit test_egl_context.cpp)
-spheremap_test(test_attract unit test_attract.cpp)
-spheremap_test(test_buttons unit test_buttons.cpp)
-spheremap_test(test_inputs unit test_inputs.cpp)
-spheremap_test(test_settings_input unit test_settings_input.cpp)
-spheremap_test(test_input_choice unit test_input_choice.cpp)
-spheremap_test(test_packaged_settings unit test_packaged_settings.cpp)
-# The settings schema against the reader, the flags, the packaged file, spheremap.toml(5)
-# and docs/settings.md; spheremap(1) against the commands and flags (--help: the binary).
-spheremap_test(test_settings_schema unit test_settings_schema.cpp test_settings_docs.cpp test_man_page.cpp)
-add_dependencies(test_settings_schema spheremap)
-# Operating it (issue 9): reload through the loop; journal priorities, --version, exit codes,
-# check (render: it runs the binary on the headless display).
-spheremap_test(test_reload render test_reload.cpp)
-spheremap_test(test_operate render test_operate.cpp)
-add_dependencies(test_operate spheremap)
-spheremap_test(test_render_scale unit test_render_scale.cpp)
-spheremap_test(test_render_scale_gl render test_render_scale_gl.cpp)
-spheremap_test(test_schedule unit test_schedule.cpp)
-# The modules' layers: compiles a probe with the image module's include directories.
-spheremap_test(test_layering unit test_layering.cpp)
-target_compile_definitions(test_layering PRIVATE SPHEREMAP_CXX="${CMAKE_CXX_COMPILER}"
-  "SPHEREMAP_IMAGE_MODULE_INCLUDES=\"$<JOIN:$<TARGET_PROPERTY:spheremap_image,INCLUDE_DIRECTORIES>,:>\"")
-spheremap_test(test_control render test_control.cpp)
-add_dependencies(test_control spheremap)  # the ctl test runs the binary
-# run()'s messages to systemd ($NOTIFY_SOCKET) and its journal lines; ctl is the binary.
-spheremap_test(test_run_notify render test_run_notify.cpp)
-add_dependencies(test_run_notify spheremap)
+spheremap_test(test_soak soak test_soak.cpp)
 
 # The systemd unit: systemd-analyze verify is clean, security exposure <= 2.0.
 add_test(NAME packaging_unit COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/packaging/unit_test.sh ${CMAKE_SOURCE_DIR})
@@ -134,38 +134,10 @@ set_tests_properties(packaging_install_deps PROPERTIES LABELS unit)
 add_test(NAME docs_bench COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/docs_bench_test.sh ${CMAKE_SOURCE_DIR})
 set_tests_properties(docs_bench PROPERTIES LABELS unit)
 
-# The binary copied out of its build tree, with its image module missing, broken or in
-# its installed place (relative to the binary, as GNUInstallDirs lays it out).
-add_library(test_not_a_codec MODULE not_a_codec.cpp)
-spheremap_test(test_module render test_module.cpp)
-# Tens of thousands of frames: a few minutes; SPHEREMAP_SOAK_FRAMES sets the length.
-spheremap_test(test_soak soak test_soak.cpp)
-add_dependencies(test_module test_not_a_codec spheremap_oiio)
-target_compile_definitions(test_module PRIVATE
-  SPHEREMAP_MODULE_FROM_BINDIR="${SPHEREMAP_MODULE_FROM_BINDIR}"
-  SPHEREMAP_BUILD_TREE="${CMAKE_BINARY_DIR}"
-  SPHEREMAP_MODULE="$<TARGET_FILE:spheremap_oiio>"
-  SPHEREMAP_NOT_A_MODULE="$<TARGET_FILE:test_not_a_codec>")
 
-# Hostile and damaged images and cache entries; the test makes its files with OpenImageIO and zlib.
-find_package(ZLIB REQUIRED)
-spheremap_test(test_image_hostile unit test_image_hostile.cpp)
-target_link_libraries(test_image_hostile PRIVATE PkgConfig::OIIO ZLIB::ZLIB)
-add_dependencies(test_image_hostile spheremap_oiio)
 
-# The child decoder, with the real binary as the child, and spheremap-faulty as one that
-# misbehaves (crash, spin, sleep, flood).
-spheremap_test(test_decoder unit test_decoder.cpp)
-spheremap_test_uses_faults(test_decoder)
-spheremap_test(test_decoder_server unit test_decoder_server.cpp)
-spheremap_test_uses_faults(test_decoder_server)
 
-# The decoded-mesh cache, and the binary restarted with its decoder children crashing.
-spheremap_test(test_mesh_cache unit test_mesh_cache.cpp)
-spheremap_test_uses_faults(test_mesh_cache)
 
-# The cache kept within its limit, alone and as the show sweeps it.
-spheremap_test(test_cache_sweep unit test_cache_sweep.cpp)
 
 # What a package ships (the binary without its debug info) names no path of this build.
 if(NOT SPHEREMAP_DEV_PATHS)

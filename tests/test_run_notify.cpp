@@ -45,7 +45,7 @@ namespace fs = std::filesystem;
 
 const fs::path kAssets = SPHEREMAP_SOURCE_ASSETS;
 // The file main() below notes a re-execution of this program in (from the environment).
-constexpr const char* kReExecutedMarker = "SPHEREMAP_TEST_RE_EXECUTED";
+constexpr const char* kReExecutedMarker = "SPHEREMAP_TEST_RE_EXECUTED";  // read by test_main.cpp
 
 long long monotonicUsec()
 {
@@ -340,19 +340,4 @@ TEST(RunNotify, ScreenshotsStayInTheirFolderAndNeverHoldTheShow)
     EXPECT_FALSE(fs::exists(dir / "absolute.png"));
     EXPECT_EQ(loadImage(shots / "good.png").width, 64);
     fs::remove_all(dir);
-}
-
-// This program is not spheremap: were the show ever to re-execute it as its decoder
-// (`decode-server`, `decode-child`) or a bench case, it would run the tests again, which
-// start another show, without end. Such a call is counted in a file and refused.
-int main(int argc, char** argv)
-{
-    for (const char* hidden : {"decode-child", "decode-server", "bench-case"})
-        if (argc >= 2 && std::string_view(argv[1]) == hidden) {
-            if (const char* marker = std::getenv(kReExecutedMarker)) std::ofstream(marker, std::ios::app) << hidden << "\n";
-            std::fprintf(stderr, "test_run_notify: re-executed as '%s'; only the spheremap binary answers that\n", hidden);
-            return 3;
-        }
-    ::testing::InitGoogleTest(&argc, argv);
-    return RUN_ALL_TESTS();
 }
