@@ -13,7 +13,9 @@ set(SPHEREMAP_OSMESA AUTO CACHE STRING "OSMesa offscreen display: AUTO, ON or OF
 
 add_compile_options(-Wall -Wextra -Wpedantic)
 if(SPHEREMAP_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  # -O1, as AddressSanitizer's authors advise: at -O0 the image and mesh code runs several
+  # times slower under it, and the suite with it (a Debug build keeps its asserts).
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -O1)
   add_link_options(-fsanitize=address,undefined)
   add_compile_definitions(SPHEREMAP_SANITIZE=1)
 endif()
