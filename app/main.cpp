@@ -11,5 +11,10 @@ int main(int argc, char** argv)
     // replaces /usr/bin/spheremap under a running show, so a decoder always speaks its protocol.
     return spheremap::runCommandLine(
         argc, argv,
-        {spheremap::openDisplay, spheremap::probeDisplays, spheremap::openInputSources, notifier.manager(), "/proc/self/exe"});
+        {.openDisplay = spheremap::openDisplay,
+         .probe = spheremap::probeDisplays,
+         .openInputs = spheremap::openInputSources,
+         .checkDisplay = spheremap::checkKmsSettings,
+         .service = notifier.manager(),
+         .self = "/proc/self/exe"});
 }

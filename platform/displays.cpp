@@ -69,6 +69,33 @@ std::unique_ptr<Display> openDisplay(const Settings& settings, const Warn& note)
     return openOffscreenDisplay("surfaceless", size);
 }
 
+void checkKmsSettings(const Settings& settings, const Warn& problem, const Warn& note)
+{
+    const KmsSettings& kms = settings.kms;
+    std::vector<std::string> unreadable;
+    std::vector<KmsCard> cards;
+    for (const auto& c : readAllCards(unreadable)) cards.push_back(c.card);
+    for (const auto& line : unreadable) note("kms: " + line + "; that card is not checked");
+    const bool asked = !kms.card.empty() || !kms.connector.empty() || !kms.mode.empty();
+    try {
+        const KmsChoice choice = chooseOutput(cards, {kms.card, kms.connector, kms.mode});
+        if (choice.card < 0) {
+            // A machine with no display (a build machine, a board before its panel) says
+            // nothing unless [kms] names one.
+            if (asked) note("kms: no DRM card with connectors on this machine; kms.card, kms.connector and kms.mode are not checked");
+            return;
+        }
+        const KmsConnector& connector = cards[std::size_t(choice.card)].connectors[std::size_t(choice.connector)];
+        const std::string where = connector.name + " on " + cards[std::size_t(choice.card)].path;
+        if (choice.waiting)
+            note("kms: nothing is plugged into " + where + " yet; the show waits for it");
+        else if (!choice.notes.empty())
+            note("kms: " + choice.notes);
+    } catch (const InputError& e) {
+        problem(e.what());  // "kms.connector 'HDMI-A-9': no such connector (found: ...)"
+    }
+}
+
 std::string probeDisplays(bool json)
 {
     std::vector<std::string> problems;

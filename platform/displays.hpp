@@ -25,6 +25,10 @@ std::unique_ptr<Display> openOffscreenDisplay(const std::string& backend, glm::i
 // The cards, connectors and modes found, and which backend "auto" would pick and why.
 std::string probeDisplays(bool json);
 
+// check's CheckDisplay: settings.kms against the cards found, as openKmsDisplay would
+// choose, through kms_select's chooseOutput.
+void checkKmsSettings(const Settings& settings, const Warn& problem, const Warn& note);
+
 // The backends, one file each.
 std::unique_ptr<Display> openSurfacelessDisplay(glm::ivec2 size);
 std::unique_ptr<Display> openOsmesaDisplay(glm::ivec2 size);

@@ -181,7 +181,7 @@ endif()
 # The KMS display against a fake card, GBM, EGL and virtual console (tests/fake_kms.hpp):
 # the production files link unchanged, their libdrm, GBM, EGL and libc calls redirected
 # to the fake by --wrap. A call the fake lacks fails the link (no __wrap_ symbol).
-spheremap_test(test_kms_faults unit test_kms_faults.cpp fake_kms_system.cpp fake_kms_drm.cpp fake_kms_gbm_egl.cpp)
+spheremap_test(test_kms_faults unit test_kms_faults.cpp test_kms_check.cpp fake_kms_system.cpp fake_kms_drm.cpp fake_kms_gbm_egl.cpp)
 set(KMS_FAKE_SYMBOLS
   open close dup isatty ioctl access opendir readdir closedir
   drmGetVersion drmFreeVersion drmModeGetResources drmModeFreeResources drmModeGetConnector drmModeFreeConnector

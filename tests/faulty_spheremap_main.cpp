@@ -14,5 +14,10 @@ int main(int argc, char** argv)
     // /proc/self/exe, as app/main.cpp: the children are this binary, with its faults.
     return spheremap::runCommandLine(
         argc, argv,
-        {spheremap::openDisplay, spheremap::probeDisplays, spheremap::openInputSources, notifier.manager(), "/proc/self/exe"});
+        {.openDisplay = spheremap::openDisplay,
+         .probe = spheremap::probeDisplays,
+         .openInputs = spheremap::openInputSources,
+         .checkDisplay = spheremap::checkKmsSettings,
+         .service = notifier.manager(),
+         .self = "/proc/self/exe"});
 }

@@ -98,9 +98,12 @@ int runSpheremap(std::vector<std::string> args, const Platform& platform)
 // `self` the binary re-executed as the decoder (empty: decoded in this process).
 Platform testPlatform(OpenDisplay openDisplay, ServiceManager service, std::filesystem::path self)
 {
-    return {std::move(openDisplay), [](bool) { return std::string(); },
-            [](const Settings&, const InputReports&) { return std::vector<std::unique_ptr<InputSource>>(); }, std::move(service),
-            std::move(self)};
+    return {.openDisplay = std::move(openDisplay),
+            .probe = [](bool) { return std::string(); },
+            .openInputs = [](const Settings&, const InputReports&) { return std::vector<std::unique_ptr<InputSource>>(); },
+            .checkDisplay = {},
+            .service = std::move(service),
+            .self = std::move(self)};
 }
 
 }  // namespace

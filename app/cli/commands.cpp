@@ -346,7 +346,8 @@ int runCommandLine(int argc, char** argv, const Platform& platform)
         if (*renderCommand) return render(overrides, r, openDisplay);
         if (*bakeCommand && !testPanoramaPath.empty()) return writeTestPanorama(testPanoramaPath, 2048, 1024), 0;
         if (*bakeCommand) return bake(bakeOutput);
-        if (*checkCommand) return runCheck(checkConfig, checkCommand->count("--config") > 0, platform.openInputs, checkOptions, std::cout);
+        if (*checkCommand) return runCheck(checkConfig, checkCommand->count("--config") > 0, {platform.openInputs, platform.checkDisplay},
+                            checkOptions, std::cout);
         if (*convertCommand) return runConvert(convertRequest);
         if (*ctlCommand) return runControlClient(ctlSocket, ctlWords);
         if (*probeCommand) {

@@ -22,6 +22,7 @@ struct Platform {
     OpenDisplay openDisplay;
     std::function<std::string(bool json)> probe;  // the displays found, for people or as JSON
     OpenInputs openInputs;
+    CheckDisplay checkDisplay;  // check's look at the cards ([kms] against what is there)
     ServiceManager service;  // what run() tells systemd
     // The spheremap binary, re-executed for the decoder (decoder.hpp) and the bench's cases;
     // only main() knows it is that binary. Empty: images and models are decoded in this

@@ -66,5 +66,10 @@ struct Settings;
 // Opens the display the settings name ("auto": the kiosk display if there is one, else
 // headless, saying so through the Warn); main() gives the app platform/'s.
 using OpenDisplay = std::function<std::unique_ptr<Display>(const Settings& settings, const Warn& note)>;
+// For `check`: the settings' [kms] card, connector and mode against the cards this machine
+// has, without taking a display. `problem`: asked for and not there (the show would stop,
+// or fall back); `note`: it will work, but wait or differ (nothing plugged in yet, a mode
+// not offered). main() gives the app platform/'s.
+using CheckDisplay = std::function<void(const Settings& settings, const Warn& problem, const Warn& note)>;
 
 }  // namespace spheremap

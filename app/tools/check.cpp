@@ -74,7 +74,7 @@ void checkServiceScreenshots(const fs::path& folder, Findings& found)
 
 }  // namespace
 
-int runCheck(const fs::path& config, bool configGiven, const OpenInputs& openInputs, const CheckOptions& options,
+int runCheck(const fs::path& config, bool configGiven, const CheckMachine& machine, const CheckOptions& options,
              std::ostream& out)
 {
     std::error_code ignored;
@@ -123,10 +123,13 @@ int runCheck(const fs::path& config, bool configGiven, const OpenInputs& openInp
         const auto input = InputName::parse(b.input);
         return input && input->kind == InputName::Kind::Terminal;
     });
-    if (openInputs) {
-        const auto sources = openInputs(inputs, {[&](const std::string& line) { found.error("inputs: " + line); },
-                                                 [&](const std::string& line) { found.warning("inputs: " + line); }});
+    if (machine.openInputs) {
+        const auto sources = machine.openInputs(inputs, {[&](const std::string& line) { found.error("inputs: " + line); },
+                                                         [&](const std::string& line) { found.warning("inputs: " + line); }});
     }
+    if (machine.checkDisplay)
+        machine.checkDisplay(settings, [&](const std::string& line) { found.error(line); },
+                             [&](const std::string& line) { found.warning(line); });
 
     for (const auto& line : found.lines) out << line << "\n";
     const auto count = [](int n, const char* what) { return std::to_string(n) + " " + what + (n == 1 ? "" : "s"); };

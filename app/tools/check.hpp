@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <ostream>
 
+#include "display.hpp"
 #include "input.hpp"
 
 namespace spheremap {
@@ -21,13 +22,19 @@ struct CheckOptions {
     bool forService = false;
 };
 
+// What check looks at on this machine, through platform/ (either may be empty: not checked).
+struct CheckMachine {
+    OpenInputs openInputs;      // the kiosk's own input openers
+    CheckDisplay checkDisplay;  // [kms] against the cards here
+};
+
 // Checks: the file's mistakes; each environment's maps and the mask decode (through the
 // same confined decoder the kiosk uses); the mesh loads; the screenshots folder can be
 // written; the keymap's evdev keys are on some input device here, and its GPIO chip and
-// lines exist and can be claimed (through `openInputs`, the kiosk's own openers; terminal
-// keys are not checked). Lines go to `out`. `configGiven`: named with --config (else the
-// service's file, which may not be there).
-int runCheck(const std::filesystem::path& config, bool configGiven, const OpenInputs& openInputs,
+// lines exist and can be claimed (terminal keys are not checked); [kms]'s card, connector
+// and mode are on this machine's cards. Lines go to `out`. `configGiven`: named with
+// --config (else the service's file, which may not be there).
+int runCheck(const std::filesystem::path& config, bool configGiven, const CheckMachine& machine,
              const CheckOptions& options, std::ostream& out);
 
 }  // namespace spheremap

@@ -395,6 +395,13 @@ def main():
         print(f"vm: spheremap check of the shipped /etc/spheremap.toml, exit {code}: {summary}")
         if code != 0 or not summary.endswith(("no problems", ": 0 errors, 1 warning", ": 0 errors, 2 warnings")):
             raise Failure(f"spheremap check of the shipped settings exited {code}:\n{checked.strip()[-2000:]}")
+        # [kms] against the board's real card: a connector it lacks is an error naming its own.
+        agent.sh("printf '[kms]\\nconnector = \"HDMI-A-9\"\\n' > /root/wrong-connector.toml")
+        code, checked = agent.sh("spheremap check --config /root/wrong-connector.toml", 300, check=False)
+        said = [line for line in checked.splitlines() if "kms.connector 'HDMI-A-9'" in line]
+        print(f"vm: spheremap check of connector HDMI-A-9, exit {code}: {said[0] if said else '(no such line)'}")
+        if code != 1 or not said or not said[0].startswith("error: ") or "Virtual-1" not in said[0]:
+            raise Failure(f"check did not name the missing connector (exit {code}):\n{checked.strip()[-2000:]}")
         print("vm: spheremap-kiosk enable: " + agent.out("spheremap-kiosk enable").strip().replace("\n", "; "))
 
         if args.standin:
