@@ -213,14 +213,15 @@ TEST(LoadSettingsText, RelativePathsResolveAgainstTheFilesFolder)
     Settings s;
     loadSettingsText("[scene]\nassets = \"../common/maps\"\nmask = \"mask.png\"\nmesh = \"m/x.glb\"\n",
                      "/etc/spheremap/site/kiosk.toml", s);
-    EXPECT_EQ(s.assets, fs::path("/etc/spheremap/site/../common/maps"));
+    EXPECT_EQ(s.assets, fs::path("/etc/spheremap/common/maps"));  // made absolute and plain: what messages say
     EXPECT_EQ(s.mask, fs::path("/etc/spheremap/site/mask.png"));
     EXPECT_EQ(fs::path(s.mesh), fs::path("/etc/spheremap/site/m/x.glb"));
 
-    // A file named without a folder: paths stay relative to the working folder.
+    // A file named without a folder: paths are the working folder's, said in full.
     Settings t;
-    loadSettingsText("[scene]\nmask = \"mask.png\"\n", "kiosk.toml", t);
-    EXPECT_EQ(t.mask, fs::path("mask.png"));
+    loadSettingsText("[scene]\nmask = \"mask.png\"\nmesh = \"../x.obj\"\n", "kiosk.toml", t);
+    EXPECT_EQ(t.mask, fs::current_path() / "mask.png");
+    EXPECT_EQ(fs::path(t.mesh), fs::current_path().parent_path() / "x.obj");
 }
 
 TEST(LoadSettingsText, RangeEndsAreAccepted)

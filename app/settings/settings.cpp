@@ -210,7 +210,7 @@ std::vector<SettingsMistake> loadSettingsText(const std::string& text, const std
         if (meshNode && meshNode->is_string()) {
             const auto shapes = settingKey("scene.mesh").wordList();  // a built-in shape's name is not a path
             if (!mesh.empty() && std::find(shapes.begin(), shapes.end(), mesh) == shapes.end())
-                mesh = (origin.parent_path() / mesh).string();
+                mesh = settings_file::pathFromFile(origin, mesh).string();
             settings.mesh = mesh;
         }
         std::string camera = settings.camera.orthographic ? "orthographic" : "perspective";

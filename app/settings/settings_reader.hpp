@@ -35,6 +35,13 @@ inline std::string typeName(const toml::node& node)
 // remembers which keys it has asked about, so that a key in the schema that no code reads
 // is found by the first test that reads its table.
 // A mistake is recorded and the key keeps the value it had (its default); reading goes on.
+// A path written in the settings file `origin`: relative to the file's folder, made
+// absolute, so every message (and the journal) names the folder that was searched.
+inline std::filesystem::path pathFromFile(const std::filesystem::path& origin, const std::string& text)
+{
+    return std::filesystem::absolute(origin.parent_path() / text).lexically_normal();
+}
+
 class Reader {
 public:
     // `section`: the schema's name for the table ("scene", "buttons"; "" at the top);
@@ -130,7 +137,7 @@ public:
     {
         std::string text;
         string(key, text);
-        if (!text.empty()) out = origin_.parent_path() / text;  // relative to the file
+        if (!text.empty()) out = pathFromFile(origin_, text);
     }
     void colour(const std::string& key, glm::vec3& out)
     {
