@@ -45,6 +45,7 @@ target_include_directories(spheremap_test_faults PUBLIC ${CMAKE_CURRENT_SOURCE_D
 target_link_libraries(spheremap_test_faults PUBLIC spheremap_decode PRIVATE spheremap_core)
 add_executable(spheremap-faulty faulty_spheremap_main.cpp)
 target_link_libraries(spheremap-faulty PRIVATE spheremap_cli spheremap_platform spheremap_test_faults)
+target_include_directories(spheremap-faulty PRIVATE ${CMAKE_SOURCE_DIR}/app)  # this_machine.hpp
 set_target_properties(spheremap-faulty PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${SPHEREMAP_STAGED_BINDIR})
 # spheremap_test_uses_faults(NAME): NAME registers the faults in its own process, or runs
 # spheremap-faulty (SPHEREMAP_FAULTY_BINARY), where it needs a decoder child to misbehave.
