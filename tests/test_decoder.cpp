@@ -30,7 +30,8 @@ class ChildDecoder : public ::testing::Test {
 protected:
     void SetUp() override
     {
-        dir = fs::temp_directory_path() / ("spheremap-decoder-" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+        dir = fs::temp_directory_path() / ("spheremap-decoder-" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) +
+                                           "-" + std::to_string(getpid()));  // two suites at once (CI) never share it
         fs::remove_all(dir);
         fs::create_directories(dir);
         setenv("SPHEREMAP_CACHE", "off", 1);

@@ -65,7 +65,8 @@ class DecoderServerTest : public ::testing::Test {
 protected:
     void SetUp() override
     {
-        dir = fs::temp_directory_path() / ("spheremap-server-" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+        dir = fs::temp_directory_path() / ("spheremap-server-" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) +
+                                           "-" + std::to_string(getpid()));  // two suites at once (CI) never share it
         fs::remove_all(dir);
         fs::create_directories(dir);
         spheremap::testing::useTestDecoderFaults();  // this process asks for $SPHEREMAP_DECODER_TEST's fault
