@@ -171,6 +171,10 @@ TEST_F(BadInput, BadFlagsAreRefusedInOneLine)
     const Result huge = render("", "16384x16384");
     EXPECT_EQ(huge.status, 2);
     expectOneLine(huge, {"--size", "16384x16384", "8192"});
+    // The display's words are the schema's, as the settings file's display key is checked.
+    const Result display = runBinary("render --display wayland --output " + (dir / "frame.png").string(), dir);
+    EXPECT_EQ(display.status, 2);
+    expectOneLine(display, {"--display", "wayland", "auto, kms, surfaceless or osmesa"});
 }
 
 // The parser's mistakes in our words, naming what was typed (CLI11 said "The following

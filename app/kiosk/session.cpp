@@ -44,7 +44,7 @@ Settings resolveSettings(const Overrides& o, std::vector<SettingsMistake>& mista
             settings = Settings{};
         }
     }
-    if (o.display) settings.display = *o.display;
+    if (o.display) settings.display = flagWord("display", *o.display);
     if (o.mesh) settings.mesh = *o.mesh;
     if (o.camera) settings.camera.orthographic = flagWord("scene.camera", *o.camera) == "orthographic";
     if (o.size) {
