@@ -87,10 +87,15 @@ void checkKmsSettings(const Settings& settings, const Warn& problem, const Warn&
         }
         const KmsConnector& connector = cards[std::size_t(choice.card)].connectors[std::size_t(choice.connector)];
         const std::string where = connector.name + " on " + cards[std::size_t(choice.card)].path;
-        if (choice.waiting)
-            note("kms: nothing is plugged into " + where + " yet; the show waits for it");
-        else if (!choice.notes.empty())
-            note("kms: " + choice.notes);
+        if (choice.waiting) return note("kms: nothing is plugged into " + where + " yet; the show waits for it");
+        // A mode not offered: the show falls back from it to the preferred one.
+        if (!choice.notes.empty()) return problem("kms.mode: " + choice.notes);
+        // A rate within 1 Hz is taken (59.94 Hz is written 59 or 60), but said.
+        const KmsMode& shown = connector.modes[std::size_t(choice.mode)];
+        const auto wanted = parseModeRequest(kms.mode);
+        if (wanted && wanted->refreshHz != 0 && wanted->refreshHz != shown.refreshHz)
+            note("kms.mode '" + kms.mode + "': " + connector.name + " offers " + describe(shown) +
+                 ", which the show uses (a rate within 1 Hz is taken as the same)");
     } catch (const InputError& e) {
         problem(e.what());  // "kms.connector 'HDMI-A-9': no such connector (found: ...)"
     }

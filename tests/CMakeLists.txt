@@ -73,15 +73,11 @@ spheremap_test(test_unit unit
   test_settings_schema.cpp test_settings_docs.cpp test_man_page.cpp
   # The modules' layers: compiles a probe with the image module's include directories.
   test_layering.cpp
-  # Hostile and damaged images and cache entries, made with OpenImageIO and zlib.
-  test_image_hostile.cpp
   # The child decoder, with the real binary as the child and spheremap-faulty as one that
   # misbehaves (crash, spin, sleep, flood); the decoded-mesh cache, with the binary
   # restarted with its decoder children crashing.
   test_decoder.cpp test_decoder_server.cpp test_mesh_cache.cpp)
 spheremap_test_uses_faults(test_unit)
-find_package(ZLIB REQUIRED)
-target_link_libraries(test_unit PRIVATE PkgConfig::OIIO ZLIB::ZLIB)
 add_dependencies(test_unit spheremap spheremap_oiio)
 target_compile_definitions(test_unit PRIVATE SPHEREMAP_CXX="${CMAKE_CXX_COMPILER}"
   "SPHEREMAP_IMAGE_MODULE_INCLUDES=\"$<JOIN:$<TARGET_PROPERTY:spheremap_image,INCLUDE_DIRECTORIES>,:>\"")
@@ -114,6 +110,12 @@ target_compile_definitions(test_render PRIVATE
 # sanitizer run nor the Debian 13 root (assimp 5.4, not yet measured) runs it; the soak,
 # tens of thousands of frames (a few minutes; SPHEREMAP_SOAK_FRAMES sets the length).
 spheremap_test(test_inputs unit test_inputs.cpp)
+# Hostile and damaged images and cache entries, made with OpenImageIO and zlib: linking
+# OpenImageIO (~270 libraries) into test_unit would load them in every one of its tests.
+find_package(ZLIB REQUIRED)
+spheremap_test(test_image_hostile unit test_image_hostile.cpp)
+target_link_libraries(test_image_hostile PRIVATE PkgConfig::OIIO ZLIB::ZLIB)
+add_dependencies(test_image_hostile spheremap_oiio)
 spheremap_test(test_mesh_corpus corpus test_mesh_corpus.cpp)
 add_dependencies(test_mesh_corpus spheremap)
 spheremap_test(test_soak soak test_soak.cpp)

@@ -1,7 +1,7 @@
 // check's look at the cards (platform/displays.cpp, checkKmsSettings) against the fake card
 // of tests/fake_kms.hpp: HDMI-A-1, connected, 1920x1080@60 (preferred) and 1280x720@60.
-// A card or connector the settings name that is not there is an error naming what is;
-// a mode not offered is a warning naming the mode used instead; defaults say nothing.
+// A card, connector or mode the settings name that is not there is an error naming what
+// is (a mode: the one used instead); a rate within 1 Hz a warning; defaults say nothing.
 #include <gtest/gtest.h>
 
 #include <string>
@@ -63,19 +63,35 @@ TEST(KmsCheck, ACardThatIsNotThereIsAnError)
     EXPECT_NE(said.problems[0].find("/dev/dri/card0"), std::string::npos) << said.problems[0];
 }
 
-TEST(KmsCheck, AModeNotOfferedIsAWarningNamingTheOneUsed)
+TEST(KmsCheck, AModeNotOfferedIsAnErrorNamingTheOneUsedInstead)
 {
     fake::Kms kms;
     KmsSettings asked;
     asked.mode = "1920x1080@75";
     const Said said = check(kms, asked);
-    EXPECT_TRUE(said.problems.empty()) << said.problems[0];
-    ASSERT_EQ(said.notes.size(), 1u);
-    EXPECT_NE(said.notes[0].find("'1920x1080@75' is not offered by HDMI-A-1"), std::string::npos) << said.notes[0];
-    EXPECT_NE(said.notes[0].find("using 1920x1080@60"), std::string::npos) << said.notes[0];
+    EXPECT_TRUE(said.notes.empty()) << said.notes[0];
+    ASSERT_EQ(said.problems.size(), 1u);
+    EXPECT_NE(said.problems[0].find("'1920x1080@75' is not offered by HDMI-A-1"), std::string::npos) << said.problems[0];
+    EXPECT_NE(said.problems[0].find("using 1920x1080@60"), std::string::npos) << said.problems[0];
     asked.mode = "1280x720";
     const Said offered = check(kms, asked);
+    EXPECT_TRUE(offered.problems.empty()) << offered.problems[0];
     EXPECT_TRUE(offered.notes.empty()) << offered.notes[0];
+}
+
+// The show takes a rate within 1 Hz (59.94 Hz is written 59 or 60), so check does not
+// fail such a file; it says which mode that is.
+TEST(KmsCheck, ARateWithinOneHertzIsAWarningNamingTheModeShown)
+{
+    fake::Kms kms;
+    KmsSettings asked;
+    asked.mode = "1920x1080@61";
+    const Said said = check(kms, asked);
+    EXPECT_TRUE(said.problems.empty()) << said.problems[0];
+    ASSERT_EQ(said.notes.size(), 1u);
+    EXPECT_NE(said.notes[0].find("kms.mode '1920x1080@61': HDMI-A-1 offers 1920x1080@60"), std::string::npos) << said.notes[0];
+    asked.mode = "1920x1080@60";
+    EXPECT_TRUE(check(kms, asked).notes.empty());
 }
 
 TEST(KmsCheck, ACardThatCannotBeOpenedIsAWarning)
