@@ -159,6 +159,34 @@ TEST_F(HostileImages, AHeaderClaimingAHugeSizeIsRefusedBeforeDecoding)
     EXPECT_LT(peakMegabytes() - before, 100) << "allocated before the check";
 }
 
+// OpenEXR 3.1 makes room for a header attribute at its declared size before reading it
+// (fuzz_image_header found 250 bytes that cost 1.7 GB): such an attribute is refused first.
+TEST_F(HostileImages, AnExrHeaderAttributeLongerThanTheFileIsRefusedBeforeOpenExrReadsIt)
+{
+    const fs::path good = dir / "good.exr";
+    OIIO::ImageSpec spec(8, 8, 3, OIIO::TypeDesc::HALF);
+    spec.attribute("DateTime", "2000:01:01 00:00:00");  // OpenEXR's capDate, a string
+    const std::vector<float> pixels(8 * 8 * 3, 0.5f);
+    auto out = OIIO::ImageOutput::create(good.string());
+    ASSERT_TRUE(out && out->open(good.string(), spec));
+    out->write_image(OIIO::TypeDesc::FLOAT, pixels.data());
+    out->close();
+    ASSERT_NO_THROW(loadImage(good));
+    std::string bytes = slurp(good);
+    const std::string tag = std::string("capDate") + '\0' + "string" + '\0';
+    const auto at = bytes.find(tag);
+    ASSERT_NE(at, std::string::npos) << "no capDate attribute in the EXR OpenImageIO wrote";
+    bytes.replace(at + tag.size(), 4, std::string("\x14\x60\x79\x66", 4));  // 1719230484 bytes
+    const fs::path damaged = dir / "damaged.exr";
+    spit(damaged, bytes);
+    resetPeak();
+    const long before = currentMegabytes();
+    const std::string error = errorOf(damaged);
+    EXPECT_NE(error.find("damaged OpenEXR file"), std::string::npos) << error;
+    EXPECT_NE(error.find("'capDate' says 1719230484 bytes"), std::string::npos) << error;
+    EXPECT_LT(peakMegabytes() - before, 100) << "allocated before the check";
+}
+
 TEST_F(HostileImages, AValidButEnormousPngIsRefusedWithoutAllocatingIt)
 {
     // 30000 x 30000 one-bit gray: a valid file of ~100 kB that would expand to 900 Mpixel.

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <type_traits>
 #include <vector>
 
@@ -94,6 +95,59 @@ bool readsRowByRow(const OIIO::ImageInput& input, const OIIO::ImageSpec& spec)
     return spec.tile_width == 0 && (format == "jpeg" || format == "tiff" || format == "openexr" || format == "hdr");
 }
 
+// OpenEXR 3.1 (Debian 12's) makes room for a header attribute at the size the file declares
+// before it reads it, so 250 bytes declaring a 1.7 GB string cost the decoder 1.7 GB
+// (fuzz_image_header found one). An attribute that runs past the end of the file is
+// refused first. `head`: the file's first bytes; `fileSize`: all of it.
+void refuseExrAttributesPastTheEnd(const std::string& name, const std::vector<unsigned char>& head, std::uint64_t fileSize)
+{
+    if (head.size() < 8 || head[0] != 0x76 || head[1] != 0x2f || head[2] != 0x31 || head[3] != 0x01) return;
+    const bool multipart = head[5] & 0x10;  // the version field's bit 12: headers one after another
+    std::size_t at = 8;
+    const auto word = [&](std::size_t& pos) {  // a NUL-terminated name, or "" at the end of the bytes read
+        const std::size_t start = pos;
+        while (pos < head.size() && head[pos] != 0) ++pos;
+        if (pos >= head.size()) return std::string();
+        return std::string(head.begin() + std::ptrdiff_t(start), head.begin() + std::ptrdiff_t(pos++));
+    };
+    while (at < head.size()) {
+        const std::string attribute = word(at);
+        if (attribute.empty()) {  // a header's end (or the bytes read ran out)
+            if (!multipart || at >= head.size() || head[at] == 0) return;
+            continue;
+        }
+        const std::string type = word(at);
+        if (type.empty() || at + 4 > head.size()) return;
+        const std::int32_t size = std::int32_t(std::uint32_t(head[at]) | std::uint32_t(head[at + 1]) << 8 |
+                                               std::uint32_t(head[at + 2]) << 16 | std::uint32_t(head[at + 3]) << 24);
+        at += 4;
+        if (size < 0 || at + std::uint64_t(size) > fileSize)
+            throw InputError(name + ": damaged OpenEXR file: its header's '" + attribute + "' says " + std::to_string(size) +
+                             " bytes, and the file has " + std::to_string(fileSize) + " (export it again)");
+        at += std::size_t(size);
+    }
+}
+
+// The first bytes of the file (through `proxy` when there is one) and its size.
+void refuseDamagedHeaders(const std::string& name, OIIO::Filesystem::IOProxy* proxy)
+{
+    constexpr std::size_t kHead = 64 * 1024;  // headers are a few hundred bytes
+    std::vector<unsigned char> head(kHead);
+    std::uint64_t size = 0;
+    if (proxy) {
+        size = proxy->size();
+        head.resize(proxy->pread(head.data(), head.size(), 0));
+    } else {
+        FILE* file = std::fopen(name.c_str(), "rb");
+        if (!file) return;  // OpenImageIO says why
+        head.resize(std::fread(head.data(), 1, head.size(), file));
+        std::fseek(file, 0, SEEK_END);
+        size = std::uint64_t(std::max(0L, std::ftell(file)));
+        std::fclose(file);
+    }
+    refuseExrAttributesPastTheEnd(name, head, size);
+}
+
 void checkBudget(const std::string& name, const OIIO::ImageInput& input, const OIIO::ImageSpec& spec)
 {
     const std::string size = std::to_string(spec.width) + "x" + std::to_string(spec.height);
@@ -163,12 +217,8 @@ Image load(const std::string& name)
 FloatImage loadFloat(const std::string& name)
 {
     const QuietStderr quiet;
-    auto input = OIIO::ImageInput::open(name);
-    if (!input)
-        throw InputError(name + ": cannot read image: " + firstLine(OIIO::geterror()) +
-                         " (use a PNG, JPEG, EXR, HDR or TIFF file)");
+    auto input = oiio::openChecked(name);
     const OIIO::ImageSpec spec = input->spec();
-    checkBudget(name, *input, spec);
     const int factor = (std::max(spec.width, spec.height) + kMaxDecodedSide - 1) / kMaxDecodedSide;
     const bool rowByRow = readsRowByRow(*input, spec);
     if (factor == 1 && spec.nchannels == 3) {  // RGB at its size (most HDR and EXR): read straight in, flipped
@@ -286,6 +336,7 @@ namespace oiio {
 
 std::unique_ptr<OIIO::ImageInput> openChecked(const std::string& name, OIIO::Filesystem::IOProxy* proxy)
 {
+    refuseDamagedHeaders(name, proxy);
     auto input = OIIO::ImageInput::open(name, nullptr, proxy);
     if (!input)
         throw InputError(name + ": cannot read image: " + firstLine(OIIO::geterror()) +
