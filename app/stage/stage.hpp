@@ -53,7 +53,7 @@ public:
     // ends; -1 when none is pending. takePendingMesh() then puts the model in place of
     // the built-in mesh (or says the decoder's warning, and the built-in one stays);
     // true if the picture changed. waitForMesh() blocks until it is in.
-    int pendingMeshFd() const { return pendingMesh_ ? pendingMesh_->fd() : -1; }
+    int pendingMeshFd() const { return model_.pending ? model_.pending->fd() : -1; }
     bool takePendingMesh();
     void waitForMesh() { takePendingMesh(); }
     // New settings in place (a reload): the environments, mesh and mask again, keeping on
@@ -84,16 +84,20 @@ private:
     EnvironmentSet environments_;
     // The model: what is on the GPU (kept by a reload if its file is unchanged), one being decoded.
     enum class MeshOnScreen { Nothing, StandIn, Shown };  // StandIn: the built-in one while decoding
-    MeshOnScreen meshOnScreen_ = MeshOnScreen::Nothing;
-    std::string meshFiles_;
-    std::unique_ptr<BackgroundJob<StageStart::MeshLoad>> pendingMesh_;
+    struct Model {
+        MeshOnScreen onScreen = MeshOnScreen::Nothing;
+        std::string files;  // the file and its identity, as a reload compares them
+        std::unique_ptr<BackgroundJob<StageStart::MeshLoad>> pending;
+    } model_;
     // The mask: what is on the GPU, and a reload's new one being read.
-    std::string maskFiles_;
     struct MaskRead {
         Image mask;
         std::vector<std::string> warnings;
     };
-    std::unique_ptr<BackgroundJob<MaskRead>> pendingMask_;
+    struct Mask {
+        std::string files;
+        std::unique_ptr<BackgroundJob<MaskRead>> pending;
+    } mask_;
     CacheSweeper sweeper_;
     bool arrived_ = false;
 };
