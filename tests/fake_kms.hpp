@@ -40,6 +40,7 @@ struct Kms {
     bool virtualConsole = true;  // stdin is a VT (else it is no terminal, and there is no /dev/tty)
     bool planeScales = false;    // the primary plane takes SRC_* != CRTC_* (else EINVAL, as bochs and virtio-gpu)
     bool heldByAnother = false;  // another program is DRM master: modesets fail with EACCES, drmSetMaster with EBUSY
+    bool plugged = true;         // something is plugged into HDMI-A-1 (else it reads disconnected)
 
     // --- Failure injection ---
     bool injecting = true;  // off for the teardown: releases are never made to fail

@@ -165,7 +165,7 @@ drmModeConnectorPtr __wrap_drmModeGetConnector(int fd, std::uint32_t id)
     connector->encoder_id = kEncoder;
     connector->connector_type = DRM_MODE_CONNECTOR_HDMIA;
     connector->connector_type_id = 1;
-    connector->connection = DRM_MODE_CONNECTED;
+    connector->connection = kms.plugged ? DRM_MODE_CONNECTED : DRM_MODE_DISCONNECTED;
     connector->count_modes = 2;
     connector->modes = copyArray({makeMode(1920, 1080, true), makeMode(1280, 720, false)});
     connector->count_encoders = 1;

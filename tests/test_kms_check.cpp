@@ -94,6 +94,16 @@ TEST(KmsCheck, ARateWithinOneHertzIsAWarningNamingTheModeShown)
     EXPECT_TRUE(check(kms, asked).notes.empty());
 }
 
+TEST(KmsCheck, NothingPluggedInIsAWarning)
+{
+    fake::Kms kms;
+    kms.plugged = false;
+    const Said said = check(kms, {});
+    EXPECT_TRUE(said.problems.empty()) << said.problems[0];
+    ASSERT_EQ(said.notes.size(), 1u);
+    EXPECT_NE(said.notes[0].find("nothing is plugged into HDMI-A-1 on /dev/dri/card0 yet"), std::string::npos) << said.notes[0];
+}
+
 TEST(KmsCheck, ACardThatCannotBeOpenedIsAWarning)
 {
     fake::Kms kms;
