@@ -187,6 +187,42 @@ TEST_F(HostileImages, AnExrHeaderAttributeLongerThanTheFileIsRefusedBeforeOpenEx
     EXPECT_LT(peakMegabytes() - before, 100) << "allocated before the check";
 }
 
+// OpenEXR 3.1 allocates its tile buffers at the tile size the header declares, at open
+// (fuzz_image_header found 490 bytes: 4x25 million pixel tiles for an 8x8 image, 3 GB):
+// tiles bigger than the image, or than this kiosk decodes, are refused before.
+TEST_F(HostileImages, ExrTilesBiggerThanTheImageAreRefusedBeforeOpenExrAllocatesThem)
+{
+    const fs::path good = dir / "tiled.exr";
+    OIIO::ImageSpec spec(8, 8, 3, OIIO::TypeDesc::HALF);
+    spec.tile_width = spec.tile_height = 4;
+    const std::vector<float> pixels(8 * 8 * 3, 0.5f);
+    auto out = OIIO::ImageOutput::create(good.string());
+    ASSERT_TRUE(out && out->open(good.string(), spec));
+    out->write_image(OIIO::TypeDesc::FLOAT, pixels.data());
+    out->close();
+    ASSERT_NO_THROW(loadImage(good));
+    const std::string bytes = slurp(good);
+    const std::string tag = std::string("tiles") + '\0' + "tiledesc" + '\0' + std::string("\x09\0\0\0", 4);
+    const auto at = bytes.find(tag);
+    ASSERT_NE(at, std::string::npos) << "no tiles attribute in the tiled EXR OpenImageIO wrote";
+    const auto withTiles = [&](const std::string& size) {
+        std::string changed = bytes;
+        changed.replace(at + tag.size(), 8, size);
+        const fs::path path = dir / "tiles.exr";
+        spit(path, changed);
+        return path;
+    };
+    resetPeak();
+    const long before = currentMegabytes();
+    const std::string error = errorOf(withTiles(std::string("\x04\0\0\0\xb1\x7f\x81\x01", 8)));  // 4x25264049
+    EXPECT_NE(error.find("damaged OpenEXR file: its tiles are 4x25264049 pixels, for an image of 8x8"), std::string::npos)
+        << error;
+    EXPECT_LT(peakMegabytes() - before, 100) << "allocated before the check";
+    // Tiles bigger than a small image, but within 4096: files do that (one tile for all), so
+    // they are read.
+    EXPECT_NO_THROW(loadImage(withTiles(std::string("\x00\x01\0\0\x00\x01\0\0", 8))));  // 256x256
+}
+
 TEST_F(HostileImages, AValidButEnormousPngIsRefusedWithoutAllocatingIt)
 {
     // 30000 x 30000 one-bit gray: a valid file of ~100 kB that would expand to 900 Mpixel.

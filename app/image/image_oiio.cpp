@@ -95,14 +95,19 @@ bool readsRowByRow(const OIIO::ImageInput& input, const OIIO::ImageSpec& spec)
     return spec.tile_width == 0 && (format == "jpeg" || format == "tiff" || format == "openexr" || format == "hdr");
 }
 
-// OpenEXR 3.1 (Debian 12's) makes room for a header attribute at the size the file declares
-// before it reads it, so 250 bytes declaring a 1.7 GB string cost the decoder 1.7 GB
-// (fuzz_image_header found one). An attribute that runs past the end of the file is
-// refused first. `head`: the file's first bytes; `fileSize`: all of it.
-void refuseExrAttributesPastTheEnd(const std::string& name, const std::vector<unsigned char>& head, std::uint64_t fileSize)
+// OpenEXR 3.1 (Debian 12's) acts on a header before anything checks it, and the fuzzer
+// found two ways in which a few hundred bytes cost the decoder gigabytes: it makes room for
+// an attribute at the size the file declares before reading it (250 bytes declaring a
+// 1.7 GB string), and it allocates its tile buffers at the tile size the file declares
+// (490 bytes: 4x25 million pixel tiles for an 8x8 image, 3 GB at open). So an attribute
+// that runs past the end of the file is refused first, and so are tiles bigger than the
+// image (beyond a generous 4096) or than this kiosk decodes. `head`: the file's first
+// bytes; `fileSize`: all of it.
+void refuseDamagedExrHeader(const std::string& name, const std::vector<unsigned char>& head, std::uint64_t fileSize)
 {
     if (head.size() < 8 || head[0] != 0x76 || head[1] != 0x2f || head[2] != 0x31 || head[3] != 0x01) return;
     const bool multipart = head[5] & 0x10;  // the version field's bit 12: headers one after another
+    const std::string damaged = name + ": damaged OpenEXR file: ";
     std::size_t at = 8;
     const auto word = [&](std::size_t& pos) {  // a NUL-terminated name, or "" at the end of the bytes read
         const std::size_t start = pos;
@@ -110,20 +115,44 @@ void refuseExrAttributesPastTheEnd(const std::string& name, const std::vector<un
         if (pos >= head.size()) return std::string();
         return std::string(head.begin() + std::ptrdiff_t(start), head.begin() + std::ptrdiff_t(pos++));
     };
+    const auto int32At = [&](std::size_t pos) {
+        return std::int32_t(std::uint32_t(head[pos]) | std::uint32_t(head[pos + 1]) << 8 |
+                            std::uint32_t(head[pos + 2]) << 16 | std::uint32_t(head[pos + 3]) << 24);
+    };
+    std::int64_t width = 0, height = 0, tileWidth = 0, tileHeight = 0;  // of this header (part)
+    const auto checkTiles = [&] {
+        if (tileWidth == 0 && tileHeight == 0) return;
+        const std::string tiles = std::to_string(tileWidth) + "x" + std::to_string(tileHeight);
+        if (tileWidth > std::max<std::int64_t>(width, 4096) || tileHeight > std::max<std::int64_t>(height, 4096))
+            throw InputError(damaged + "its tiles are " + tiles + " pixels, for an image of " + std::to_string(width) + "x" +
+                             std::to_string(height) + " (export it again)");
+        if (tileWidth * tileHeight > kMaxBufferedPixels)
+            throw InputError(name + ": its tiles are " + tiles + " pixels, more than this kiosk decodes (save it with "
+                             "smaller tiles, or as scanlines)");
+        width = height = tileWidth = tileHeight = 0;
+    };
     while (at < head.size()) {
         const std::string attribute = word(at);
         if (attribute.empty()) {  // a header's end (or the bytes read ran out)
+            checkTiles();
             if (!multipart || at >= head.size() || head[at] == 0) return;
             continue;
         }
         const std::string type = word(at);
         if (type.empty() || at + 4 > head.size()) return;
-        const std::int32_t size = std::int32_t(std::uint32_t(head[at]) | std::uint32_t(head[at + 1]) << 8 |
-                                               std::uint32_t(head[at + 2]) << 16 | std::uint32_t(head[at + 3]) << 24);
+        const std::int32_t size = int32At(at);
         at += 4;
         if (size < 0 || at + std::uint64_t(size) > fileSize)
-            throw InputError(name + ": damaged OpenEXR file: its header's '" + attribute + "' says " + std::to_string(size) +
+            throw InputError(damaged + "its header's '" + attribute + "' says " + std::to_string(size) +
                              " bytes, and the file has " + std::to_string(fileSize) + " (export it again)");
+        if (attribute == "dataWindow" && type == "box2i" && size == 16 && at + 16 <= head.size()) {
+            width = std::int64_t(int32At(at + 8)) - int32At(at) + 1;
+            height = std::int64_t(int32At(at + 12)) - int32At(at + 4) + 1;
+        }
+        if (attribute == "tiles" && type == "tiledesc" && size == 9 && at + 8 <= head.size()) {
+            tileWidth = std::uint32_t(int32At(at));
+            tileHeight = std::uint32_t(int32At(at + 4));
+        }
         at += std::size_t(size);
     }
 }
@@ -145,7 +174,7 @@ void refuseDamagedHeaders(const std::string& name, OIIO::Filesystem::IOProxy* pr
         size = std::uint64_t(std::max(0L, std::ftell(file)));
         std::fclose(file);
     }
-    refuseExrAttributesPastTheEnd(name, head, size);
+    refuseDamagedExrHeader(name, head, size);
 }
 
 void checkBudget(const std::string& name, const OIIO::ImageInput& input, const OIIO::ImageSpec& spec)
