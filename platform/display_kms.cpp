@@ -32,6 +32,15 @@ namespace {
 
 void say(const std::string& line) { logInfo(line); }
 
+// The card's descriptor, if it is ours: the process that opens a card while nobody is its
+// master becomes master. One that did not cannot become master later without
+// CAP_SYS_ADMIN, so a held card is thrown out at once (openKmsDisplay opens it anew).
+int ourCard(const KmsOutput& output)
+{
+    if (!drmIsMaster(output.fd())) throw CardHeld(output.path(), describeHolders(output.path()));
+    return output.fd();
+}
+
 GbmDevice openGbm(int fd, const std::string& path)
 {
     GbmDevice gbm(gbm_create_device(fd));
@@ -88,7 +97,6 @@ private:
     void handleFlips();
     void handleHotplug();
     void handleTimer();
-    [[noreturn]] void heldByAnother();
     void reprobe();
     void blank();
 
@@ -116,7 +124,7 @@ private:
 };
 
 KmsDisplay::KmsDisplay(const KmsSettings& settings, const Warn& note)
-    : settings_(settings), note_(note), output_(settings, note), gbm_(openGbm(output_.fd(), output_.path())),
+    : settings_(settings), note_(note), output_(settings, note), gbm_(openGbm(ourCard(output_), output_.path())),
       egl_(EglCalls::real(), EGL_PLATFORM_GBM_KHR, gbm_.get(), {true, GBM_FORMAT_XRGB8888, settings.samples}, "GBM"),
       savedCrtc_(output_.fd(), output_.crtcId(), output_.connectorId()), waiting_(notifier_, !hotplug_.active()), idle_(notifier_, false)
 {
@@ -188,10 +196,6 @@ void KmsDisplay::present()
     std::string error;
     if (needsModeset_) {
         bool ok = output_.modesetter().modeset(fb, mode_, error);
-        if (!ok && !drmIsMaster(output_.fd())) {  // not refused for what we asked, but because it is not ours
-            window_->refused(bo);
-            return heldByAnother();
-        }
         if (!ok && std::string(output_.modesetter().name()) == "atomic") {
             note_("atomic modesetting failed (" + error + "); using legacy modesetting");
             output_.fallBackToLegacy();
@@ -286,18 +290,6 @@ void KmsDisplay::handleTimer()
     }
 }
 
-// Only a process that opens the card while nobody is its master becomes master (without
-// CAP_SYS_ADMIN, drmSetMaster works only on a descriptor that was master before), so the
-// show cannot wait for the card in place: it names who holds it and ends, and systemd
-// starts it again (RestartSec=).
-void KmsDisplay::heldByAnother()
-{
-    const std::string holders = cardHolders(output_.path());
-    throw std::runtime_error("kms: " + output_.path() + " is in use by another program" +
-                             (holders.empty() ? " (none found that this user may see)" : ": " + holders) +
-                             "; stop it, or make this machine a kiosk: sudo spheremap-kiosk enable");
-}
-
 void KmsDisplay::reprobe()
 {
     const Warn quiet = [](const std::string&) {};
@@ -328,6 +320,9 @@ std::unique_ptr<Display> openKmsDisplay(const KmsSettings& settings, const Warn&
             return cards;
         };
         spheremap::waitForCard(probe, {hotplug.fd(), [&] { hotplug.receive(); }}, notifier, say, settings.card);
+        std::unique_ptr<Display> display;
+        retryWhileHeld([&] { display = std::make_unique<KmsDisplay>(settings, note); }, notifier);
+        return display;
     }
     return std::make_unique<KmsDisplay>(settings, note);
 }

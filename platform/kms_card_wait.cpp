@@ -8,9 +8,65 @@
 #include <poll.h>
 
 #include "kms_select.hpp"
+#include "log.hpp"
 #include "waiting_timer.hpp"
 
 namespace spheremap {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+std::string seconds(std::chrono::milliseconds d)
+{
+    return std::to_string((d.count() + 500) / 1000) + " s";
+}
+
+// Sleeps for `d`, feeding the watchdog on the way.
+void sleepFeedingWatchdog(ServiceNotifier& notifier, std::chrono::milliseconds d)
+{
+    WaitingTimer watchdog(notifier, false);
+    watchdog.start(Clock::now());
+    const Clock::time_point until = Clock::now() + d;
+    for (Clock::time_point now = Clock::now(); now < until; now = Clock::now()) {
+        const Clock::time_point wake = std::min(until, watchdog.next().value_or(until));
+        poll(nullptr, 0, int(std::chrono::ceil<std::chrono::milliseconds>(wake - now).count()));
+        if (watchdog.next() && Clock::now() >= *watchdog.next()) watchdog.tick(Clock::now());
+    }
+}
+
+}  // namespace
+
+CardHeld::CardHeld(const std::string& card, const std::string& holders)
+    : std::runtime_error("kms: " + card + " is in use by another program: " + holders +
+                         "; stop it, or make this machine a kiosk: sudo spheremap-kiosk enable"),
+      card(card), holders(holders)
+{
+}
+
+int retryWhileHeld(const std::function<void()>& open, ServiceNotifier& notifier, HeldRetry retry)
+{
+    const Clock::time_point since = Clock::now();
+    std::chrono::milliseconds delay = retry.first;
+    std::string card, said;  // the card and its holders as last said
+    for (int tries = 1;; ++tries) {
+        try {
+            open();
+            const auto waited = std::chrono::duration_cast<std::chrono::milliseconds>(Clock::now() - since);
+            if (tries > 1) logNotice("kms: " + card + " is free after " + seconds(waited) + "; showing");
+            return tries;
+        } catch (const CardHeld& held) {
+            if (tries == 1) notifier.ready("waiting for " + held.card + ", in use by another program");
+            if (tries == 1 || held.holders != said)
+                logWarning("kms: " + held.card + " is in use by another program: " + held.holders +
+                           "; waiting for it to let go, trying again in " + seconds(delay) + ", then less often, up to every " +
+                           seconds(retry.longest) + " (to make this machine a kiosk: sudo spheremap-kiosk enable)");
+            card = held.card, said = held.holders;
+            sleepFeedingWatchdog(notifier, delay);
+            delay = std::min(delay * 2, retry.longest);
+        }
+    }
+}
 
 bool hasDisplayCard(const std::vector<KmsCard>& cards, const std::string& wanted)
 {

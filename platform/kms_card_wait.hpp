@@ -8,6 +8,7 @@
 
 #include <chrono>
 #include <functional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -34,5 +35,29 @@ bool hasDisplayCard(const std::vector<KmsCard>& cards, const std::string& wanted
 // many times it probed.
 int waitForCard(const CardProbe& probe, const CardEvents& events, ServiceNotifier& notifier,
                 const std::function<void(const std::string&)>& say, const std::string& wanted = "");
+
+// Another program is the card's DRM master (a display manager, another kiosk). what() is
+// the line a show that does not wait says: who, and what to do.
+struct CardHeld : std::runtime_error {
+    CardHeld(const std::string& card, const std::string& holders);
+    std::string card;
+    std::string holders;  // cardHolders(), or what is known instead
+};
+
+// How long to wait between tries while a card is held: `first`, then twice as long each
+// time, up to `longest`.
+struct HeldRetry {
+    std::chrono::milliseconds first{2000};
+    std::chrono::milliseconds longest{30000};
+};
+
+// The service's wait for a held card, in place rather than exiting for systemd to start
+// the show again every RestartSec= for as long as the other program holds on. A process
+// that opens the card while nobody is master becomes master; one that opened it while
+// another was cannot become master later without CAP_SYS_ADMIN, so each try is a new
+// open(), which opens the card anew and throws CardHeld while it is held. The wait says
+// who holds it once (again when that changes), tells systemd READY=1 with a STATUS, and
+// feeds the watchdog; once open() succeeds it says how long it waited. Returns the tries.
+int retryWhileHeld(const std::function<void()>& open, ServiceNotifier& notifier, HeldRetry retry = {});
 
 }  // namespace spheremap

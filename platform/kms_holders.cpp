@@ -65,4 +65,14 @@ std::string cardHolders(const std::string& card, const fs::path& proc, pid_t sel
     return holders;
 }
 
+std::string describeHolders(const std::string& card, const fs::path& proc, const fs::path& displayManager)
+{
+    if (std::string holders = cardHolders(card, proc); !holders.empty()) return holders;
+    std::error_code error;
+    const std::string manager = fs::read_symlink(displayManager, error).filename().string();
+    return "none that this user may see (" +
+           (error || manager.empty() ? std::string() : "the display manager " + manager + " is enabled; ") + "sudo fuser -v " +
+           card + " lists them)";
+}
+
 }  // namespace spheremap

@@ -14,4 +14,10 @@ namespace spheremap {
 // (another user's processes are not readable without privileges).
 std::string cardHolders(const std::string& card, const std::filesystem::path& proc = "/proc", pid_t self = -1);
 
+// cardHolders(), or when it finds none (the unit's ProtectProc=invisible hides other
+// users' processes) what may be known instead: the display manager enabled, if any
+// (`displayManager`, the link systemctl enable makes), and the command that lists them.
+std::string describeHolders(const std::string& card, const std::filesystem::path& proc = "/proc",
+                            const std::filesystem::path& displayManager = "/etc/systemd/system/display-manager.service");
+
 }  // namespace spheremap

@@ -18,6 +18,7 @@
 #include <cstdint>
 #include <map>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -39,7 +40,11 @@ struct Kms {
     bool atomic = true;          // the driver takes DRM_CLIENT_CAP_ATOMIC
     bool virtualConsole = true;  // stdin is a VT (else it is no terminal, and there is no /dev/tty)
     bool planeScales = false;    // the primary plane takes SRC_* != CRTC_* (else EINVAL, as bochs and virtio-gpu)
-    bool heldByAnother = false;  // another program is DRM master: modesets fail with EACCES, drmSetMaster with EBUSY
+    // Another program is DRM master: a descriptor opened meanwhile is not master (modesets
+    // fail with EACCES, drmSetMaster with EBUSY), and stays so after it lets go, as in the
+    // kernel. It lets go once the card has been opened `heldForOpens` times (0: never).
+    bool heldByAnother = false;
+    int heldForOpens = 0;
     bool plugged = true;         // something is plugged into HDMI-A-1 (else it reads disconnected)
 
     // --- Failure injection ---
@@ -55,6 +60,8 @@ struct Kms {
     std::vector<std::string> violations;  // misuses of the API
     std::map<const void*, std::string> live;  // handles held by the code
     std::map<int, std::string> fds;           // fake file descriptors open (real ones, of /dev/null)
+    std::set<int> masters;                    // the card descriptors that are DRM master
+    int cardOpens = 0;
     std::map<std::uint32_t, std::uint32_t> framebuffers;  // fb -> bo handle
     std::vector<std::uint32_t> blobs;
     std::vector<std::uint32_t> dumbBuffers;  // GEM handles of the dumb buffers held

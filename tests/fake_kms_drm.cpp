@@ -349,7 +349,7 @@ int __wrap_drmModeSetCrtc(int fd, std::uint32_t crtc, std::uint32_t fb, std::uin
 {
     Kms& kms = onCard(fd, "drmModeSetCrtc");
     if (kms.fails("drmModeSetCrtc")) return errno = EINVAL, -1;
-    if (kms.heldByAnother) return errno = EACCES, -1;
+    if (!kms.masters.count(fd)) return errno = EACCES, -1;
     if (crtc != kCrtc || count != 1 || connectors[0] != kConnector || !mode) kms.misuse("drmModeSetCrtc on the wrong objects");
     const bool console = fb == kConsoleFramebuffer;
     if (!console && !framebufferUsable(kms, fb, "drmModeSetCrtc")) return errno = EINVAL, -1;
@@ -395,7 +395,7 @@ int __wrap_drmModeAtomicCommit(int fd, drmModeAtomicReqPtr request, std::uint32_
     Kms& kms = onCard(fd, "drmModeAtomicCommit");
     if (!request) return errno = EINVAL, -EINVAL;  // as libdrm
     if (kms.fails("drmModeAtomicCommit")) return errno = EINVAL, -EINVAL;
-    if (kms.heldByAnother) return errno = EACCES, -EACCES;
+    if (!kms.masters.count(fd)) return errno = EACCES, -EACCES;
     if (!kms.atomic) kms.misuse("an atomic commit on a card that refused atomic");
     std::optional<std::uint32_t> fb, modeBlob;
     Kms::PlaneSizes plane;
@@ -443,12 +443,12 @@ int __wrap_drmModeAtomicCommit(int fd, drmModeAtomicReqPtr request, std::uint32_
 
 int __wrap_drmIsMaster(int fd)
 {
-    return !onCard(fd, "drmIsMaster").heldByAnother;
+    return onCard(fd, "drmIsMaster").masters.count(fd) ? 1 : 0;
 }
 
 int __wrap_drmSetMaster(int fd)
 {
-    return onCard(fd, "drmSetMaster").heldByAnother ? (errno = EBUSY, -1) : 0;
+    return onCard(fd, "drmSetMaster").masters.count(fd) ? 0 : (errno = EBUSY, -1);
 }
 
 int __wrap_drmHandleEvent(int fd, drmEventContextPtr context)

@@ -169,6 +169,8 @@ int __wrap_open(const char* path, int flags, ...)
         if (kms->fails("open " + name)) return errno = EACCES, -1;
         const int fd = kms->openFd(name);
         kms->event("open " + name);
+        if (kms->heldByAnother && kms->heldForOpens > 0 && ++kms->cardOpens > kms->heldForOpens) kms->heldByAnother = false;
+        if (!kms->heldByAnother) kms->masters.insert(fd);
         return fd;
     }
     if (name.rfind("/dev/dri/", 0) == 0) return errno = ENOENT, -1;
@@ -192,6 +194,7 @@ int __wrap_close(int fd)
     }
     kms->event("close " + what);
     kms->fds.erase(fd);
+    kms->masters.erase(fd);
     return __real_close(fd);
 }
 

@@ -3,6 +3,7 @@
 // then the vc4 display card. A pipe stands in for udev; systemd's notify socket is ours.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 
@@ -150,4 +151,53 @@ TEST(KmsCardWait, ACardAskedForIsTheOneWaitedForAndNamed)
     EXPECT_EQ(said[0], "kms: no card '7' with a connector yet (found: /dev/dri/card0 (v3d, no connectors), /dev/dri/card1 "
                        "(vc4)); waiting for it (spheremap probe lists the cards; --card or [kms] card names one)");
     EXPECT_EQ(notify.socket.drain(), std::vector<std::string>{"READY=1\nSTATUS=waiting for DRM card '7'"});
+}
+
+// A card another program holds: one line naming the holder (again only when it changes),
+// READY=1 once with a STATUS, the watchdog fed through the waits, each wait twice the one
+// before up to the longest, and one line once the card is free.
+TEST(KmsCardWait, AHeldCardIsTriedAgainLessOftenAndTheHolderSaidWhenItChanges)
+{
+    Notify notify("40000");  // a ping every 20 ms while waiting
+    const std::vector<std::string> holders = {"lightdm (pid 612, lightdm.service)", "lightdm (pid 612, lightdm.service)",
+                                              "Xorg (pid 700, lightdm.service)", "Xorg (pid 700, lightdm.service)"};
+    std::vector<std::chrono::steady_clock::time_point> tried;
+    ::testing::internal::CaptureStderr();
+    const int tries = retryWhileHeld(
+        [&] {
+            tried.push_back(std::chrono::steady_clock::now());
+            if (tried.size() <= holders.size()) throw CardHeld("/dev/dri/card0", holders[tried.size() - 1]);
+        },
+        *notify.notifier, {std::chrono::milliseconds(30), std::chrono::milliseconds(100)});
+    const std::string log = ::testing::internal::GetCapturedStderr();
+    EXPECT_EQ(tries, 5);
+    ASSERT_EQ(tried.size(), 5u);
+    const std::vector<long> expected = {30, 60, 100, 100};  // doubling, up to the longest
+    for (std::size_t i = 0; i < expected.size(); ++i) {
+        const long waited = long(std::chrono::duration_cast<std::chrono::milliseconds>(tried[i + 1] - tried[i]).count());
+        EXPECT_GE(waited, expected[i]) << "wait " << i;
+    }
+    EXPECT_EQ(std::count(log.begin(), log.end(), '\n'), 3) << log;  // lightdm, Xorg, free
+    EXPECT_NE(log.find("kms: /dev/dri/card0 is in use by another program: lightdm (pid 612, lightdm.service); waiting for it "
+                       "to let go, trying again in 0 s"),
+              std::string::npos)
+        << log;
+    EXPECT_NE(log.find("in use by another program: Xorg (pid 700"), std::string::npos) << log;
+    EXPECT_NE(log.find("sudo spheremap-kiosk enable"), std::string::npos) << log;
+    EXPECT_NE(log.find("kms: /dev/dri/card0 is free after "), std::string::npos) << log;
+    const auto messages = notify.socket.drain();
+    ASSERT_FALSE(messages.empty());
+    EXPECT_EQ(messages[0], "READY=1\nSTATUS=waiting for /dev/dri/card0, in use by another program");
+    EXPECT_EQ(std::count(messages.begin(), messages.end(), std::string("READY=1\nSTATUS=waiting for /dev/dri/card0, in use by another program")), 1);
+    EXPECT_GE(std::count(messages.begin(), messages.end(), std::string("WATCHDOG=1")), 5);  // ~290 ms of waits, a ping each 20 ms
+}
+
+// A card that is free at once is no wait: nothing said, nothing told to systemd.
+TEST(KmsCardWait, AFreeCardIsNoWait)
+{
+    Notify notify("0");
+    ::testing::internal::CaptureStderr();
+    EXPECT_EQ(retryWhileHeld([] {}, *notify.notifier), 1);
+    EXPECT_EQ(::testing::internal::GetCapturedStderr(), "");
+    EXPECT_TRUE(notify.socket.drain().empty());
 }

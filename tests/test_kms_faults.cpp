@@ -8,6 +8,7 @@
 // found by LeakSanitizer too (the fake's handles are heap allocations).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <csignal>
 #include <iostream>
@@ -15,6 +16,7 @@
 #include <string>
 
 #include "displays.hpp"
+#include "kms_card_wait.hpp"
 #include "fake_kms.hpp"
 
 using namespace spheremap;
@@ -228,19 +230,50 @@ TEST(KmsFaults, ARenderScaleIsAGlPassWhereThePlaneCannotScale)
     }
 }
 
-// Another program is the card's DRM master (a display manager): the first modeset is
-// refused, and the show says in one line who has the card, without first giving up on
-// atomic modesetting; the display tears down clean.
+// Another program is the card's DRM master (a display manager): the card is not ours from
+// the moment it is opened, and the display says in one line who has it before it builds
+// anything on the card; what it opened is closed again.
 TEST(KmsFaults, ACardHeldByAnotherProgramIsSaidInOneLine)
 {
     fake::Kms kms;
     kms.heldByAnother = true;
     const BringUp run = bringUp(kms, 1);
     EXPECT_TRUE(oneLine(run.error)) << run.error;
-    EXPECT_EQ(run.error.rfind("kms: /dev/dri/card0 is in use by another program", 0), 0u) << run.error;
+    EXPECT_EQ(run.error.rfind("kms: /dev/dri/card0 is in use by another program: none that this user may see", 0), 0u) << run.error;
     EXPECT_NE(run.error.find("sudo spheremap-kiosk enable"), std::string::npos) << run.error;
-    EXPECT_EQ(run.log.find("using legacy modesetting"), std::string::npos) << "a held card is no reason to leave atomic:\n"
-                                                                          << run.log;
+    EXPECT_EQ(kms.calls.count("gbm_create_device"), 0u) << "built on a card that is not ours";
+    expectCleanTeardown(kms);
+}
+
+// The service waits for a held card in place (retryWhileHeld): each try opens the card
+// anew, since a descriptor opened while another program was master never becomes master;
+// once that program lets go, the next open is ours and the show comes up, with nothing
+// left over from the tries before.
+TEST(KmsFaults, AHeldCardIsOpenedAnewUntilItIsFree)
+{
+    fake::Kms kms;
+    kms.heldByAnother = true;
+    kms.heldForOpens = 4;  // two tries: each opens the card to read it, then to use it
+    std::unique_ptr<Display> display;
+    ServiceNotifier notifier;
+    testing::internal::CaptureStderr();
+    const int tries = retryWhileHeld([&] { display = openKmsDisplay({}, [](const std::string&) {}, false); }, notifier,
+                                     {std::chrono::milliseconds(1), std::chrono::milliseconds(1)});
+    const std::string log = testing::internal::GetCapturedStderr();
+    EXPECT_EQ(tries, 3) << log;
+    ASSERT_TRUE(display);
+    const auto opens = std::count(kms.events.begin(), kms.events.end(), std::string("open /dev/dri/card0"));
+    EXPECT_EQ(opens, 6) << "not opened anew for each try";
+    EXPECT_EQ(std::count(kms.events.begin(), kms.events.end(), std::string("close /dev/dri/card0")), opens - 1)
+        << "a try's card left open";
+    EXPECT_NE(log.find("kms: /dev/dri/card0 is in use by another program"), std::string::npos) << log;
+    EXPECT_NE(log.find("kms: /dev/dri/card0 is free after"), std::string::npos) << log;
+    Reactor reactor;
+    display->attach(reactor);
+    display->present();  // the modeset: ours now
+    EXPECT_TRUE(kms.violations.empty()) << join(kms.violations);
+    kms.injecting = false;
+    display.reset();
     expectCleanTeardown(kms);
 }
 

@@ -53,4 +53,19 @@ TEST(CardHolders, NoneFound)
     EXPECT_EQ(spheremap::cardHolders("/dev/dri/card0", proc.root / "missing", 42), "");
 }
 
+// Under the unit other users' processes are hidden: the line says so, names the display
+// manager if one is enabled (the link systemctl enable makes), and the command that lists them.
+TEST(CardHolders, NoneVisibleNamesTheEnabledDisplayManagerAndHowToFindThem)
+{
+    FakeProc proc;
+    proc.process(612, "lightdm", "0::/system.slice/lightdm.service", {"/dev/dri/card0"});
+    EXPECT_EQ(spheremap::describeHolders("/dev/dri/card0", proc.root, proc.root / "none"), spheremap::cardHolders("/dev/dri/card0", proc.root));
+    fs::create_directories(proc.root / "etc");
+    fs::create_symlink("/lib/systemd/system/lightdm.service", proc.root / "etc" / "display-manager.service");
+    EXPECT_EQ(spheremap::describeHolders("/dev/dri/card0", proc.root / "empty", proc.root / "etc" / "display-manager.service"),
+              "none that this user may see (the display manager lightdm.service is enabled; sudo fuser -v /dev/dri/card0 lists them)");
+    EXPECT_EQ(spheremap::describeHolders("/dev/dri/card0", proc.root / "empty", proc.root / "etc" / "none"),
+              "none that this user may see (sudo fuser -v /dev/dri/card0 lists them)");
+}
+
 }  // namespace
