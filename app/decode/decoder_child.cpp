@@ -4,6 +4,7 @@
 #include "decoder_child.hpp"
 
 #include <csignal>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <string>
@@ -64,8 +65,10 @@ void limitAddressSpaceFromNow([[maybe_unused]] std::uint64_t bytes)
         if (std::fscanf(statm, "%llu", &pages) != 1) pages = 0;
         std::fclose(statm);
     }
-    const rlim_t mapped = rlim_t(pages) * rlim_t(sysconf(_SC_PAGESIZE));
-    const rlimit value{mapped + bytes, mapped + bytes};
+    // In 64 bits: on 32-bit ARM rlim_t has 32, and the sum could wrap to a tiny limit.
+    const std::uint64_t wanted = std::uint64_t(pages) * std::uint64_t(sysconf(_SC_PAGESIZE)) + bytes;
+    const rlim_t limit = wanted >= std::uint64_t(RLIM_INFINITY) ? RLIM_INFINITY : rlim_t(wanted);
+    const rlimit value{limit, limit};
     setrlimit(RLIMIT_AS, &value);
 #endif
 }
