@@ -51,10 +51,19 @@ std::string mapsOf(pid_t pid)
     return std::string((std::istreambuf_iterator<char>(maps)), std::istreambuf_iterator<char>());
 }
 
+// True once `pid` has ended: no such process, or a zombie (dead, waiting for whoever
+// inherited it to reap it, which a busy or minimal init may take a while to do).
 bool gone(pid_t pid, double seconds)
 {
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
-    while (fs::exists("/proc/" + std::to_string(pid))) {
+    const auto alive = [&] {
+        std::ifstream stat("/proc/" + std::to_string(pid) + "/stat");
+        std::string line;
+        if (!std::getline(stat, line)) return false;
+        const auto close = line.rfind(')');  // "pid (comm) S ...": the state after the name
+        return close == std::string::npos || line.compare(close, 3, ") Z") != 0;
+    };
+    while (alive()) {
         if (std::chrono::steady_clock::now() > deadline) return false;
         std::this_thread::sleep_for(std::chrono::milliseconds(20));
     }
