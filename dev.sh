@@ -12,7 +12,8 @@
 #   ./dev.sh trixie [--sanitize]  build and run the unit and render tests in a Debian 13
 #                     root (as root); --sanitize: built and run as ./dev.sh sanitize does
 #   ./dev.sh roots    make the cached build roots and VM image now, all at once (as root)
-#   ./dev.sh package [amd64|arm64|all]  the Debian packages, into dist/ (scripts/build-package)
+#   ./dev.sh package [--suite trixie] [amd64|arm64|armhf|all]  the Debian packages, into
+#                     dist/ (Debian 13's into dist/trixie/; scripts/build-package)
 set -eu
 cd "$(dirname "$0")"
 command="${1:-run}"

@@ -180,6 +180,13 @@ if(Python3_Interpreter_FOUND)
   add_test(NAME vm_system COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/vm/system_test.py
            --binary $<TARGET_FILE:spheremap> --source ${CMAKE_SOURCE_DIR})
   set_tests_properties(vm_system PROPERTIES LABELS vm SKIP_RETURN_CODE 77 TIMEOUT 1800 RUN_SERIAL TRUE)
+  # The same on Debian 13 (trixie: libgpiod 2, OpenImageIO 2.5), what new boards get, and on
+  # 32-bit ARM (armhf, Debian 12: QEMU virt with a Cortex-A15 and Debian's LPAE kernel).
+  add_test(NAME vm_system_trixie COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/vm/system_test.py
+           --binary $<TARGET_FILE:spheremap> --source ${CMAKE_SOURCE_DIR} --suite trixie)
+  add_test(NAME vm_system_armhf COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/vm/system_test.py
+           --binary $<TARGET_FILE:spheremap> --source ${CMAKE_SOURCE_DIR} --arch armhf)
+  set_tests_properties(vm_system_trixie vm_system_armhf PROPERTIES LABELS vm SKIP_RETURN_CODE 77 TIMEOUT 1800 RUN_SERIAL TRUE)
 endif()
 
 # The KMS display against a fake card, GBM, EGL and virtual console (tests/fake_kms.hpp):

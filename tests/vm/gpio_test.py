@@ -43,13 +43,13 @@ ACTION = re.compile(r"^gpio-button: action (\S+)\n", re.M)  # \n: never a half-w
 
 
 class Arm64Packages:
-    """arm64 .debs fetched and unpacked under cache/arm64[-SUITE]/<package>_<version>/root,
-    from the host's sources (or Debian's SUITE) with arm64 lists of our own."""
+    """arm64 (or ARCH) .debs fetched and unpacked under cache/ARCH[-SUITE]/<package>_<version>/root,
+    from the host's sources (or Debian's SUITE) with package lists of our own."""
 
-    def __init__(self, cache, suite=None):
+    def __init__(self, cache, suite=None, arch="arm64"):
         self.cache = cache
-        self.base = os.path.join(cache, "arm64" + (f"-{suite}" if suite else ""))
-        state = os.path.join(cache, "apt-arm64" + (f"-{suite}" if suite else ""))
+        self.base = os.path.join(cache, arch + (f"-{suite}" if suite else ""))
+        state = os.path.join(cache, f"apt-{arch}" + (f"-{suite}" if suite else ""))
         for d in ("lists/partial", "cache/archives/partial"):
             os.makedirs(os.path.join(state, d), exist_ok=True)
         status = os.path.join(state, "status")  # empty: nothing "installed", so nothing is held back
@@ -60,7 +60,7 @@ class Arm64Packages:
             with open(os.path.join(state, "sources.list"), "w") as f:
                 f.write(f"deb {DEBIAN_MIRROR} {suite} main\n")
             sources = ["-o", f"Dir::Etc::SourceList={state}/sources.list", "-o", "Dir::Etc::SourceParts=/nonexistent"]
-        self.options = [*sources, "-o", "APT::Architecture=arm64", "-o", "APT::Architectures=arm64",
+        self.options = [*sources, "-o", f"APT::Architecture={arch}", "-o", f"APT::Architectures={arch}",
                         "-o", f"Dir::State::Lists={self.lists}", "-o", f"Dir::Cache={state}/cache",
                         "-o", f"Dir::State::status={status}",
                         # downloads as ourselves: apt's _apt user may not reach this folder

@@ -89,6 +89,11 @@ def _unpack_kernel(package, version, folder, apt=(), modules=True):
     open(os.path.join(folder, "ok"), "w").close()
 
 
+def module_name(path):
+    """"virtio_blk" for .../virtio-blk.ko, .ko.xz (Debian 13 compresses its modules) or .ko.zst."""
+    return os.path.basename(path).split(".ko")[0].replace("-", "_")
+
+
 def module_order(modules, names):
     """Module files in load order (dependencies first) for the given module names."""
     deps, by_name = {}, {}
@@ -96,7 +101,7 @@ def module_order(modules, names):
         for line in f:
             path, _, rest = line.partition(":")
             deps[path] = rest.split()
-            by_name[os.path.basename(path)[:-3].replace("-", "_")] = path
+            by_name[module_name(path)] = path
     order = []
 
     def visit(path):

@@ -1,12 +1,14 @@
-"""The whole-system guest's disks (system_test.py): a Debian 12 arm64 root filesystem made
-with mmdebstrap (its maintainer scripts run under qemu-user through binfmt_misc), Debian's
-arm64 kernel unpacked beside it with a small initrd of our own, and a second disk that
-carries the packages to install. The root image is cached under
-$HOME/.cache/spheremap-vm-system-<key>, the key made of the package list and IMAGE_VERSION."""
+"""The whole-system guest's disks (system_test.py): a Debian 12 (or, with suite "trixie",
+Debian 13) arm64 (or armhf) root filesystem made with mmdebstrap (its maintainer scripts run
+under qemu-user through binfmt_misc), Debian's kernel for the architecture unpacked beside
+it with a small initrd of our own, and a second disk that carries the packages to install.
+The root image is cached under $HOME/.cache/spheremap-vm-system-[trixie-][armhf-]<key>, the
+key made of the package list and IMAGE_VERSION."""
 import fcntl
 import glob
 import hashlib
 import json
+import lzma
 import os
 import re
 import shutil
@@ -17,7 +19,7 @@ import guest
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 IMAGE_VERSION = 1  # raise it when the way the image is made changes
-SUITE, MIRROR = "bookworm", "http://deb.debian.org/debian"
+MIRROR = "http://deb.debian.org/debian"
 # What a kiosk board runs, minus the package under test: systemd + udev as PID 1 and device
 # manager, Mesa for llvmpipe on the virtio-gpu card, gpiod (gpioinfo) and the guest agent
 # through which the host runs commands; kmscube for the stand-in package (--standin); the
@@ -25,16 +27,30 @@ SUITE, MIRROR = "bookworm", "http://deb.debian.org/debian"
 # installed here (qemu-user, in CI in the background) so the test's dpkg, under TCG, has
 # only the packages themselves to install. What else a package depends on comes with it
 # on the second disk (fetch_missing).
-PACKAGES = ["systemd", "systemd-sysv", "udev", "kmod", "libgl1-mesa-dri", "libegl1", "libgbm1", "libgles2",
-            "gpiod", "qemu-guest-agent", "busybox-static", "procps", "kmscube",
-            "libdrm2", "libudev1", "libevdev2", "libgpiod2", "libopenimageio2.4",
-            "libassimp5", "libdraco7", "libmeshoptimizer2d", "libstb0", "libtinygltf2d", "libtinyobjloader2rc10",
-            "libtomlplusplus3"]
+BASE_PACKAGES = ["systemd", "systemd-sysv", "udev", "kmod", "libgl1-mesa-dri", "libegl1", "libgbm1", "libgles2",
+                 "gpiod", "qemu-guest-agent", "busybox-static", "procps", "kmscube", "libdrm2", "libudev1", "libevdev2"]
+PACKAGES = {  # by suite: the library names differ (libgpiod 2, OpenImageIO 2.5, the t64 renames)
+    "bookworm": BASE_PACKAGES + ["libgpiod2", "libopenimageio2.4", "libassimp5", "libdraco7", "libmeshoptimizer2d",
+                                 "libstb0", "libtinygltf2d", "libtinyobjloader2rc10", "libtomlplusplus3"],
+    "trixie": BASE_PACKAGES + ["libgpiod3", "libopenimageio2.5", "libassimp5", "libdraco8", "libmeshoptimizer2d",
+                               "libstb0t64", "libtinygltf6d", "libtinyobjloader2rc13", "libtomlplusplus3t64"],
+}
+# What boots each architecture: QEMU's virt board with this CPU, Debian's kernel package
+# (armhf: the LPAE one, which virt's PCI needs above 4 GB), the qemu-user binfmt entry, and
+# what the kernel command line adds: the armmp kernel has gpio-keys built in (the blacklist
+# below cannot keep it off pl061 line 3), so its init is skipped.
+ARCHES = {
+    "arm64": {"qemu": "qemu-system-aarch64", "cpu": "cortex-a57", "kernel": "linux-image-arm64", "user": "qemu-aarch64",
+              "append": ""},
+    "armhf": {"qemu": "qemu-system-arm", "cpu": "cortex-a15", "kernel": "linux-image-armmp-lpae", "user": "qemu-arm",
+              "append": " initcall_blacklist=gpio_keys_init"},
+}
 # The initrd's modules: the root disk (virtio-blk on PCI) and ext4 with its checksum.
 INITRD_MODULES = ["virtio_pci", "virtio_blk", "crc32c_generic", "ext4"]
 # arch-test: mmdebstrap needs it to make a root of a foreign architecture (only a Recommends).
 TOOLS = {"qemu-system-aarch64": "qemu-system-arm", "mmdebstrap": "mmdebstrap", "arch-test": "arch-test",
          "mkfs.ext4": "e2fsprogs",
+         "qemu-system-arm": "qemu-system-arm", "qemu-arm-static": "qemu-user-static",
          "update-binfmts": "binfmt-support", "qemu-aarch64-static": "qemu-user-static", "depmod": "kmod",
          "dpkg-deb": "dpkg"}
 BINFMT = "/proc/sys/fs/binfmt_misc"
@@ -48,8 +64,7 @@ def _run(args, **kw):
 
 
 def ensure_tools():
-    """Installs the missing host tools with apt (as root), and registers qemu-aarch64 with
-    binfmt_misc; Skip when that is not possible."""
+    """Installs the missing host tools with apt (as root); Skip when that is not possible."""
     missing = sorted({pkg for tool, pkg in TOOLS.items() if not shutil.which(tool)})
     if missing and os.geteuid() == 0:
         print(f"vm: installing {' '.join(missing)}")
@@ -62,16 +77,16 @@ def ensure_tools():
         raise guest.Skip(f"{', '.join(still)} not found (apt-get install {' '.join(TOOLS[t] for t in still)})")
 
 
-def ensure_binfmt():
-    """qemu-user for arm64 programs, so mmdebstrap can run the root's maintainer scripts."""
+def ensure_binfmt(name):
+    """qemu-user (`name`: qemu-aarch64, qemu-arm) for the root's programs, so mmdebstrap can
+    run its maintainer scripts."""
     if not os.path.exists(os.path.join(BINFMT, "register")):
         subprocess.run(["mount", "-t", "binfmt_misc", "binfmt_misc", BINFMT], capture_output=True)
-    entry = os.path.join(BINFMT, "qemu-aarch64")
+    entry = os.path.join(BINFMT, name)
     if not os.path.exists(entry) or "enabled" not in open(entry).read():
-        subprocess.run(["update-binfmts", "--enable", "qemu-aarch64"], capture_output=True)
+        subprocess.run(["update-binfmts", "--enable", name], capture_output=True)
     if not os.path.exists(entry) or "enabled" not in open(entry).read():
-        raise guest.Skip(f"cannot register qemu-aarch64 in {BINFMT} (mount binfmt_misc; "
-                         "update-binfmts --enable qemu-aarch64)")
+        raise guest.Skip(f"cannot register {name} in {BINFMT} (mount binfmt_misc; update-binfmts --enable {name})")
 
 
 def deb_depends(debs):
@@ -91,12 +106,17 @@ def deb_depends(debs):
 class BaseImage:
     """root.ext4, vmlinuz and initrd.cpio in the cache folder for these packages."""
 
-    def __init__(self):
-        h = hashlib.sha256(json.dumps([IMAGE_VERSION, SUITE, MIRROR, PACKAGES, INITRD_MODULES, MODPROBE]).encode())
+    def __init__(self, suite="bookworm", arch="arm64"):
+        self.suite, self.arch, self.packages = suite, arch, PACKAGES[suite]
+        made = [IMAGE_VERSION, suite, MIRROR, self.packages, INITRD_MODULES, MODPROBE] + ([] if arch == "arm64" else [arch])
+        h = hashlib.sha256(json.dumps(made).encode())
         with open(os.path.join(HERE, "init_system.sh"), "rb") as f:
             h.update(f.read())
         self.key = h.hexdigest()[:12]
-        self.folder = os.path.join(os.path.expanduser("~"), ".cache", f"spheremap-vm-system-{self.key}")
+        self.prefix = os.path.join(os.path.expanduser("~"), ".cache",
+                                   "spheremap-vm-system-" + ("" if suite == "bookworm" else suite + "-") +
+                                   ("" if arch == "arm64" else arch + "-"))
+        self.folder = self.prefix + self.key
         self.root_image = os.path.join(self.folder, "root.ext4")
         self.kernel = os.path.join(self.folder, "vmlinuz")
         self.initrd = os.path.join(self.folder, "initrd.cpio")
@@ -122,32 +142,41 @@ class BaseImage:
 
     def build(self):
         if os.geteuid() != 0:
-            raise guest.Skip("building the arm64 root filesystem needs root (mmdebstrap, binfmt_misc)")
-        ensure_binfmt()
+            raise guest.Skip(f"building the {self.arch} root filesystem needs root (mmdebstrap, binfmt_misc)")
+        ensure_binfmt(ARCHES[self.arch]["user"])
         work = self.folder + ".tmp"
         with open("/proc/mounts") as f:  # an interrupted mmdebstrap may leave /proc, /sys mounted
             for mount in sorted((l.split()[1] for l in f if l.split()[1].startswith(work + "/")), reverse=True):
                 subprocess.run(["umount", "-l", mount], capture_output=True)
-        shutil.rmtree(work, ignore_errors=True)
         root, kernel = os.path.join(work, "root"), os.path.join(work, "kernel")
-        os.makedirs(kernel)
+        unpacked = os.path.join(work, "unpacked")  # mmdebstrap finished: a later try starts after it
         t = time.monotonic()
-        print(f"vm: building the arm64 root ({len(PACKAGES)} packages asked for) with mmdebstrap: many minutes")
-        # The kernel package comes from the same lists, downloaded and unpacked beside the
-        # root: installing it would build Debian's initrd under qemu-user (over 12 minutes).
-        fetch_kernel = ('chroot "$1" sh -c \'cd /root && apt-get download "$(apt-cache depends linux-image-arm64'
-                        ' | sed -n "s/^ *Depends: \\(linux-image-[0-9].*\\)/\\1/p")"\' && '
-                        f'mv "$1"/root/linux-image-*.deb {kernel}/')
-        r = subprocess.run(["mmdebstrap", "--variant=minbase", "--arch=arm64", "--include=" + ",".join(PACKAGES),
-                            "--customize-hook=" + fetch_kernel, SUITE, root, MIRROR], capture_output=True, text=True)
-        if r.returncode:
-            raise guest.Skip(f"mmdebstrap failed ({r.returncode}): {r.stderr.strip()[-1500:]}")
-        print(f"vm: mmdebstrap {time.monotonic() - t:.0f} s")
-        deb = glob.glob(os.path.join(kernel, "linux-image-*.deb"))[0]
-        _run(["dpkg-deb", "-x", deb, kernel])
-        release = os.listdir(os.path.join(kernel, "lib/modules"))[0]
+        if not os.path.exists(unpacked):
+            shutil.rmtree(work, ignore_errors=True)
+            os.makedirs(kernel)
+            print(f"vm: building the {self.suite} {self.arch} root ({len(self.packages)} packages asked for) with "
+                  "mmdebstrap: many minutes")
+            # The kernel package comes from the same lists, downloaded and unpacked beside the
+            # root: installing it would build Debian's initrd under qemu-user (over 12 minutes).
+            fetch_kernel = (f'chroot "$1" sh -c \'cd /root && apt-get download "$(apt-cache depends {ARCHES[self.arch]["kernel"]}'
+                            ' | sed -n "s/^ *Depends: \\(linux-image-[0-9].*\\)/\\1/p")"\' && '
+                            f'mv "$1"/root/linux-image-*.deb {kernel}/')
+            r = subprocess.run(["mmdebstrap", "--variant=minbase", "--arch=" + self.arch,
+                                "--include=" + ",".join(self.packages), "--customize-hook=" + fetch_kernel,
+                                self.suite, root, MIRROR], capture_output=True, text=True)
+            if r.returncode:
+                raise guest.Skip(f"mmdebstrap failed ({r.returncode}): {r.stderr.strip()[-1500:]}")
+            print(f"vm: mmdebstrap {time.monotonic() - t:.0f} s")
+            deb = glob.glob(os.path.join(kernel, "linux-image-*.deb"))[0]
+            _run(["dpkg-deb", "-x", deb, kernel])
+            open(unpacked, "w").close()
+        # Debian 13's kernel package has merged /usr (usr/lib/modules), Debian 12's not.
+        shipped = next(p for p in (os.path.join(kernel, "usr/lib/modules"), os.path.join(kernel, "lib/modules"))
+                       if os.path.isdir(p))
+        release = os.listdir(shipped)[0]
         modules = os.path.join(root, "usr/lib/modules", release)
-        shutil.copytree(os.path.join(kernel, "lib/modules", release), modules, symlinks=True)
+        shutil.rmtree(modules, ignore_errors=True)
+        shutil.copytree(os.path.join(shipped, release), modules, symlinks=True)
         _run(["depmod", "-b", root, release])  # the package ships no modules.dep
         self._configure(root)
         os.makedirs(self.folder, exist_ok=True)
@@ -159,8 +188,8 @@ class BaseImage:
         with open(os.path.join(self.folder, "ok"), "w") as f:  # what ready() checks
             f.write(held)
         shutil.rmtree(work)
-        for old in glob.glob(os.path.join(os.path.dirname(self.folder), "spheremap-vm-system-*")):
-            if re.fullmatch(r"[0-9a-f]{12}(\.tmp)?", old.rsplit("-", 1)[1]) and old != self.folder:
+        for old in glob.glob(self.prefix + "*"):  # this suite's images of older keys
+            if re.fullmatch(r"[0-9a-f]{12}(\.tmp)?", old[len(self.prefix):]) and old != self.folder:
                 shutil.rmtree(old, ignore_errors=True)
                 if os.path.exists(old + ".lock"):
                     os.remove(old + ".lock")
@@ -179,12 +208,14 @@ class BaseImage:
         write("/etc/modprobe.d/spheremap-vm.conf", MODPROBE)
         for unit in ("serial-getty@ttyAMA0.service",  # it hangs up ttyAMA0, killing its writers
                      "apt-daily.timer", "apt-daily-upgrade.timer"):  # they would hold dpkg's lock
-            os.symlink("/dev/null", os.path.join(root, "etc/systemd/system", unit))
+            link = os.path.join(root, "etc/systemd/system", unit)
+            if not os.path.islink(link):  # made already by an interrupted try
+                os.symlink("/dev/null", link)
 
     @staticmethod
     def _initrd(root, modules, out):
         with open(os.path.join(modules, "modules.builtin")) as f:
-            builtin = {os.path.basename(line.strip())[:-3].replace("-", "_") for line in f}
+            builtin = {guest.module_name(line.strip()) for line in f}
         names = [m for m in INITRD_MODULES if m not in builtin]
         initrd = guest.Initramfs()
         initrd.file("/bin/busybox", os.path.join(root, "usr/bin/busybox"))
@@ -192,23 +223,30 @@ class BaseImage:
             initrd.dir(d)
         initrd.node("/dev/console", 5, 1)
         order = guest.module_order(modules, names)
-        for i, ko in enumerate(order):
-            initrd.file(f"/modules/{i:02d}-{os.path.basename(ko)}", ko)
-        initrd.data("/modules/order", "".join(f"{i:02d}-{os.path.basename(k)}\n" for i, k in enumerate(order)))
+        files = []
+        for i, ko in enumerate(order):  # uncompressed: busybox's insmod takes plain .ko files
+            files.append(f"{i:02d}-{guest.module_name(ko)}.ko")
+            if ko.endswith(".xz"):
+                with lzma.open(ko) as f:
+                    initrd.data(f"/modules/{files[-1]}", f.read())
+            else:
+                initrd.file(f"/modules/{files[-1]}", ko)
+        initrd.data("/modules/order", "".join(f + "\n" for f in files))
         with open(os.path.join(HERE, "init_system.sh")) as f:
             initrd.data("/init", f.read(), 0o755)
         initrd.write(out)
 
 
-def fetch_missing(held, debs, folder):
-    """arm64 .debs of what the packages depend on and the root lacks, with their own
+def fetch_missing(held, debs, folder, suite="bookworm", arch="arm64"):
+    """arm64 (or `arch`) .debs of what the packages depend on and the root lacks, with their own
     dependencies, from the package registry through a private apt state (the host's dpkg
     architectures are untouched): the guest's apt installs them with the packages, offline."""
     from gpio_test import Arm64Packages
     wanted = set(deb_depends(debs)) - held
     if not wanted:
         return []
-    apt = Arm64Packages(os.path.join(os.path.expanduser("~"), ".cache", "spheremap-vm-system-apt"))
+    apt = Arm64Packages(os.path.join(os.path.expanduser("~"), ".cache", "spheremap-vm-system-apt"),
+                        None if suite == "bookworm" else suite, arch)
     apt.update()
     closure, todo = set(), sorted(wanted)
     while todo:
@@ -243,13 +281,13 @@ def payload_disk(folder, texts, files):
     return image
 
 
-def standin_deb(folder):
+def standin_deb(folder, arch="arm64"):
     """A package named spheremap whose unit runs Debian's kmscube on tty1 (Type=simple), for
     proving the harness before the real package exists: install, tty1, stop and remove."""
     top = os.path.join(folder, "standin")
     shutil.rmtree(top, ignore_errors=True)
     files = {
-        "DEBIAN/control": "Package: spheremap\nVersion: 0~standin\nArchitecture: arm64\nMaintainer: test <test@localhost>\n"
+        "DEBIAN/control": f"Package: spheremap\nVersion: 0~standin\nArchitecture: {arch}\nMaintainer: test <test@localhost>\n"
                           "Depends: kmscube, systemd\nDescription: stand-in for the spheremap kiosk (kmscube)\n",
         "DEBIAN/postinst": "#!/bin/sh\nset -e\nsystemd-sysusers spheremap.conf\nsystemctl daemon-reload\n"
                            "systemctl enable --now spheremap.service\n",
@@ -268,6 +306,6 @@ def standin_deb(folder):
         with open(full, "w") as f:
             f.write(text)
         os.chmod(full, 0o755 if path.startswith("DEBIAN/p") else 0o644)
-    out = os.path.join(folder, "spheremap_0~standin_arm64.deb")
+    out = os.path.join(folder, f"spheremap_0~standin_{arch}.deb")
     _run(["dpkg-deb", "--root-owner-group", "--build", top, out])
     return out

@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
-"""The whole system on arm64: Debian 12 made with mmdebstrap, the arm64 spheremap package
-installed in it with apt, booted with Debian's arm64 kernel and systemd as PID 1 in QEMU's
-virt board (TCG) with a virtio-gpu display and the pl061 GPIO. On that system it checks:
+"""The whole system on arm64 (--arch armhf: 32-bit ARM): Debian 12 (--suite trixie: 13) made
+with mmdebstrap, the spheremap package for it installed with apt, booted with Debian's kernel
+and systemd as PID 1 in QEMU's virt board (TCG) with a virtio-gpu display and the pl061 GPIO.
+On that system it checks:
 
 - the unit reaches READY=1 on tty1 as user spheremap (journal, systemctl show), with Mesa's
   shader cache in the unit's cache directory;
@@ -9,14 +10,17 @@ virt board (TCG) with a virtio-gpu display and the pl061 GPIO. On that system it
 - a GPIO press (QMP system_powerdown: pl061 line 3) switches the environment once per press;
 - kill -STOP of the main process: the watchdog restarts the service, the picture comes back;
 - systemctl reload keeps the process; systemctl restart (a package upgrade) brings the show back;
+- started while another program holds the card, the show waits in place (READY=1, one
+  journal line, no restart) and takes the card once it is let go;
 - the restarted show sweeps its cache: an entry of an older format planted before goes;
 - systemctl stop gives tty1 back to the getty; apt remove leaves no process, the getty returns.
 
-Packages: --deb PATH..., or $SPHEREMAP_ARM64_DEBS (paths, space-separated), or by default
-`<source>/dev.sh package arm64` and dist/*_arm64.deb.
+Packages: --deb PATH..., or $SPHEREMAP_ARM64_DEBS (paths, space-separated; for another suite
+or architecture $SPHEREMAP_[TRIXIE_]ARCH_DEBS), or by default `<source>/dev.sh package
+[--suite trixie] ARCH` and dist/[trixie/]*_ARCH.deb.
 --standin installs a package of our own whose unit runs Debian's kmscube instead (the
 harness alone: install, tty1, picture, stop, remove). Exit status 0 pass, 1 fail, 77 skip
-(under CI=true a skip is a failure). Cache and run folder: $HOME/.cache/spheremap-vm-system-*
+(under CI=true a skip is a failure). Cache and run folders: $HOME/.cache/spheremap-vm-system-*
 (root.ext4, vmlinuz, initrd.cpio; run/ with serial.log, agent.log, screendumps, references)."""
 import argparse
 import glob
@@ -58,8 +62,8 @@ press = "NextEnvironment"
 """
 
 
-def machine(root, payload, qga):
-    return ["-machine", "virt,acpi=off", "-cpu", "cortex-a57", "-accel", "tcg,thread=multi", "-smp", "2",
+def machine(arch, root, payload, qga):
+    return ["-machine", "virt,acpi=off" if arch == "arm64" else "virt", "-cpu", system_image.ARCHES[arch]["cpu"], "-accel", "tcg,thread=multi", "-smp", "2",
             "-m", "1024", "-display", "none",
             "-drive", f"if=none,id=root,file={root},format=raw,snapshot=on", "-device", "virtio-blk-pci,drive=root",
             "-drive", f"if=none,id=payload,file={payload},format=raw", "-device", "virtio-blk-pci,drive=payload",
@@ -69,31 +73,34 @@ def machine(root, payload, qga):
 
 
 def packages(args):
-    """The .debs to install: --deb, else $SPHEREMAP_ARM64_DEBS (CI builds the package once,
-    in a stage of its own), else what `dev.sh package arm64` makes."""
+    """The .debs to install: --deb, else $SPHEREMAP_ARM64_DEBS (for --suite trixie,
+    $SPHEREMAP_TRIXIE_ARM64_DEBS; for armhf, ..._ARMHF_DEBS: CI builds each package once, in a
+    stage of its own), else what `dev.sh package [--suite trixie] ARCH` makes."""
     if args.standin:
         return []
     if args.deb:
         return [os.path.abspath(d) for d in args.deb]
-    if os.environ.get("SPHEREMAP_ARM64_DEBS"):
-        debs = [os.path.abspath(d) for d in os.environ["SPHEREMAP_ARM64_DEBS"].split()]
+    variable = "SPHEREMAP_" + ("" if args.suite == "bookworm" else args.suite.upper() + "_") + args.arch.upper() + "_DEBS"
+    if os.environ.get(variable):
+        debs = [os.path.abspath(d) for d in os.environ[variable].split()]
         missing = [d for d in debs if not os.path.isfile(d)]
         if missing:
-            raise Failure(f"$SPHEREMAP_ARM64_DEBS names {' '.join(missing)}, which is not a file")
-        print(f"vm: the arm64 package given: {', '.join(map(os.path.basename, debs))}")
+            raise Failure(f"${variable} names {' '.join(missing)}, which is not a file")
+        print(f"vm: the {args.arch} package given: {', '.join(map(os.path.basename, debs))}")
         return debs
     t = time.monotonic()
-    r = subprocess.run([os.path.join(args.source, "dev.sh"), "package", "arm64"], cwd=args.source,
-                       capture_output=True, text=True)
+    command = ["package"] + ([] if args.suite == "bookworm" else ["--suite", args.suite]) + [args.arch]
+    r = subprocess.run([os.path.join(args.source, "dev.sh"), *command], cwd=args.source, capture_output=True, text=True)
     if r.returncode:
         tail = (r.stdout + r.stderr).strip()[-1500:]
         if "usage:" in tail:
-            raise guest.Skip("dev.sh has no 'package arm64' command (give --deb PATH)")
-        raise Failure(f"dev.sh package arm64 failed ({r.returncode}):\n{tail}")
-    debs = sorted(glob.glob(os.path.join(args.source, "dist", "*_arm64.deb")))
+            raise guest.Skip(f"dev.sh has no '{' '.join(command)}' command (give --deb PATH)")
+        raise Failure(f"dev.sh {' '.join(command)} failed ({r.returncode}):\n{tail}")
+    dist = os.path.join(args.source, "dist", *([] if args.suite == "bookworm" else [args.suite]))
+    debs = sorted(glob.glob(os.path.join(dist, f"*_{args.arch}.deb")))
     if not debs:
-        raise Failure("dev.sh package arm64 made no dist/*_arm64.deb")
-    print(f"vm: dev.sh package arm64: {', '.join(map(os.path.basename, debs))} ({time.monotonic() - t:.0f} s)")
+        raise Failure(f"dev.sh {' '.join(command)} made no {dist}/*_{args.arch}.deb")
+    print(f"vm: dev.sh {' '.join(command)}: {', '.join(map(os.path.basename, debs))} ({time.monotonic() - t:.0f} s)")
     return debs
 
 
@@ -235,7 +242,8 @@ def check_press(system, number, refs, binary, folder, settings):
     deadline, bad = time.monotonic() + PRESS_WAIT, 1.0
     while bad > SAME_ENVIRONMENT:
         if time.monotonic() > deadline:
-            holder = system.agent.sh(f"gpioinfo {CHIP} | grep 'line *3:'; ls -l /dev/gpiochip*; id spheremap", check=False)[1]
+            holder = system.agent.sh(f"(gpioinfo -c {CHIP} 2>/dev/null || gpioinfo {CHIP}) | grep 'line *3:'; "
+                                     "ls -l /dev/gpiochip*; id spheremap", check=False)[1]
             raise Failure(f"press {number}: the screen is not environment {number} within {PRESS_WAIT} s ({bad * 100:.1f} % off); "
                           f"line 3 and who may open it:\n{holder}journal:\n{system.journal()[-2500:]}")
         time.sleep(1)
@@ -315,26 +323,83 @@ def check_cache_sweep(system, timeout=240):
     print("vm: cache sweep: " + line.split("spheremap: ", 1)[-1].strip() + "; left: " + kept.strip().replace("\n", ", "))
 
 
+def said(line):
+    """What the show said, without the journal's time, host and process."""
+    return re.split(r"spheremap\[\d+\]: ", line, maxsplit=1)[-1].strip()
+
+
+def hold_card(system):
+    """Another program, here a root shell's sleep holding the card open, is its DRM master
+    (the first to open a card while nobody is becomes master) before the show starts."""
+    system.agent.out("systemd-run --unit=card-holder --quiet sh -c 'exec sleep 900 < /dev/dri/card0'")
+    deadline = time.monotonic() + 30
+    while system.agent.sh("ls -l /proc/$(systemctl show card-holder -p MainPID --value)/fd/0 | grep -q dri/card0",
+                          check=False)[0] != 0:
+        if time.monotonic() > deadline:
+            raise Failure("the card holder did not open /dev/dri/card0 within 30 s")
+        time.sleep(1)
+
+
+def check_held_card(system):
+    """Started while another program holds the card, the show waits in place: READY=1 with a
+    status, one journal line for the whole wait, no restart by systemd; once the card is let
+    go, it takes it at its next try and shows."""
+    held = "is in use by another program"
+    deadline = time.monotonic() + 120
+    while held not in system.journal():
+        if time.monotonic() > deadline:
+            raise Failure(f"no '{held}' line within 120 s of the start:\n{system.journal()[-2500:]}")
+        time.sleep(1)
+    before = system.show()
+    time.sleep(7)  # two more tries, 2 s and 4 s after the first
+    lines = [l for l in system.journal().splitlines() if held in l]
+    state = system.show()
+    print(f"vm: held card: {said(lines[0])}; status '{state.get('StatusText')}'")
+    if len(lines) != 1 or "sudo fuser -v /dev/dri/card0" not in lines[0]:
+        raise Failure(f"expected one line naming how to find the holder, got {len(lines)}:\n" + "\n".join(lines))
+    if "in use by another program" not in state.get("StatusText", "") or state.get("MainPID") != before.get("MainPID") or \
+            state.get("NRestarts") != before.get("NRestarts"):
+        raise Failure(f"while the card was held: {before} -> {state}: not waiting in place")
+    t = time.monotonic()
+    system.agent.out("systemctl stop card-holder")
+    deadline = t + 120
+    while not (free := [l for l in system.journal().splitlines() if "is free after" in l]):
+        if time.monotonic() > deadline:
+            raise Failure(f"the card let go, but no 'is free after' line within 120 s:\n{system.journal()[-2500:]}")
+        time.sleep(1)
+    after = system.show()
+    print(f"vm: held card let go: {said(free[0])} ({time.monotonic() - t:.0f} s after), "
+          f"same pid {after.get('MainPID') == before.get('MainPID')}, NRestarts {before.get('NRestarts')} -> {after.get('NRestarts')}")
+    if after.get("MainPID") != before.get("MainPID") or after.get("NRestarts") != before.get("NRestarts"):
+        raise Failure(f"the show was restarted while it waited: {before} -> {after}")
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--binary", help="the host's spheremap build (for the headless references)")
     p.add_argument("--source", default=os.path.normpath(os.path.join(HERE, "../..")), help="source tree")
-    p.add_argument("--deb", nargs="+", help="arm64 package(s) to install (default: dev.sh package arm64)")
+    p.add_argument("--deb", nargs="+", help="package(s) to install (default: dev.sh package ARCH)")
     p.add_argument("--standin", action="store_true", help="a kmscube package instead of spheremap (the harness alone)")
     p.add_argument("--prepare", action="store_true", help="only make (or find) the cached base image, then exit")
+    p.add_argument("--suite", default="bookworm", choices=sorted(system_image.PACKAGES),
+                   help="the Debian release the guest runs and the package is built for (default bookworm)")
+    p.add_argument("--arch", default="arm64", choices=sorted(system_image.ARCHES),
+                   help="the guest's architecture (default arm64)")
     args = p.parse_args()
     args.source = os.path.abspath(args.source)
     if args.prepare:
         try:
             system_image.ensure_tools()
-            system_image.BaseImage().ensure()
+            system_image.BaseImage(args.suite, args.arch).ensure()
             return 0
         except guest.Skip as e:
             return guest.skipped(e)
     began = time.monotonic()
     vm = agent = None
     failures = []
-    folder = os.path.join(os.path.expanduser("~"), ".cache", "spheremap-vm-system-run")
+    folder = os.path.join(os.path.expanduser("~"), ".cache",
+                          "spheremap-vm-system-run" + ("" if args.suite == "bookworm" else "-" + args.suite) +
+                          ("" if args.arch == "arm64" else "-" + args.arch))
     shutil.rmtree(folder, ignore_errors=True)
     os.makedirs(folder)
     sockets = tempfile.mkdtemp(prefix="spheremap-vm-")
@@ -342,10 +407,10 @@ def main():
         system_image.ensure_tools()
         if not args.standin and not (args.binary and os.access(args.binary, os.X_OK)):
             raise guest.Skip(f"no host spheremap binary at {args.binary} for the references (give --binary)")
-        debs = packages(args) or [system_image.standin_deb(folder)]
-        base = system_image.BaseImage()
+        debs = packages(args) or [system_image.standin_deb(folder, args.arch)]
+        base = system_image.BaseImage(args.suite, args.arch)
         base.ensure()
-        depends = system_image.fetch_missing(base.held(), debs, folder)
+        depends = system_image.fetch_missing(base.held(), debs, folder, args.suite, args.arch)
         settings = os.path.join(folder, "spheremap.toml")
         with open(settings, "w") as f:
             f.write(SETTINGS)
@@ -354,8 +419,9 @@ def main():
 
         t = time.monotonic()
         qga = os.path.join(sockets, "qga")
-        vm = VM(shutil.which("qemu-system-aarch64"), base.kernel, base.initrd, folder, console="ttyAMA0",
-                control=False, machine=machine(base.root_image, payload, qga), append="root=/dev/vda")
+        vm = VM(shutil.which(system_image.ARCHES[args.arch]["qemu"]), base.kernel, base.initrd, folder, console="ttyAMA0",
+                control=False, machine=machine(args.arch, base.root_image, payload, qga),
+                append="root=/dev/vda" + system_image.ARCHES[args.arch]["append"])
         agent = Agent(qga, folder)
         agent.connect(vm, 240)
         system = System(vm, agent)
@@ -365,7 +431,7 @@ def main():
               f"{agent.out('uname -r').strip()}, {agent.out('systemd-analyze time | head -1').strip()}")
         console = system.picture("console-before", "1280x800")
         system.wait_unit("getty@tty1", 30)
-        print("vm: gpio: " + agent.out(f"gpiodetect; gpioinfo {CHIP} | grep 'line *3:'; "
+        print("vm: gpio: " + agent.out(f"gpiodetect; (gpioinfo -c {CHIP} 2>/dev/null || gpioinfo {CHIP}) | grep 'line *3:'; "
                                        "lsmod | grep gpio_keys || echo 'gpio_keys not loaded'").strip().replace("\n", "; "))
 
         t = time.monotonic()
@@ -438,9 +504,17 @@ def main():
         agent.out("systemctl stop spheremap", 120)
         system.getty_back(console, "systemctl stop")
         agent.out(f"printf SMRGBA01 > {STALE_ENTRY}")  # for check_cache_sweep: this start's sweep removes it
+        if not args.standin:
+            hold_card(system)
         agent.out("systemctl start spheremap", 120)
         system.wait_unit("spheremap", 300)
         if not args.standin:
+            try:
+                check_held_card(system)
+            except Failure as e:
+                print(f"vm: FAILED CHECK held card: {e}")
+                failures.append("held card")
+                agent.sh("systemctl stop card-holder", check=False)
             try:
                 check_cache_sweep(system)
             except Failure as e:
@@ -456,7 +530,7 @@ def main():
         unexpected = [f for f in failures if f not in KNOWN_FAILING] + [k for k in KNOWN_FAILING if k not in failures]
         if unexpected:
             raise Failure("checks failed or passed unexpectedly: " + ", ".join(unexpected))
-        print(f"vm: PASS system{' (stand-in)' if args.standin else ''}: boot {boot:.0f} s, "
+        print(f"vm: PASS system ({args.suite} {args.arch}{', stand-in' if args.standin else ''}): boot {boot:.0f} s, "
               f"whole test {time.monotonic() - began:.0f} s")
         return 0
     except guest.Skip as e:
