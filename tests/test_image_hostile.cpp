@@ -111,6 +111,18 @@ std::string errorOf(const fs::path& path)
     return "(no error)";
 }
 
+// An 8x8 EXR of `spec` (its size, channels, tiles, attributes) as OpenImageIO writes it,
+// as bytes; "" when it cannot write one.
+std::string exrBytes(const fs::path& path, const OIIO::ImageSpec& spec)
+{
+    const std::vector<float> pixels(std::size_t(spec.width) * spec.height * spec.nchannels, 0.5f);
+    auto out = OIIO::ImageOutput::create(path.string());
+    if (!out || !out->open(path.string(), spec)) return {};
+    out->write_image(OIIO::TypeDesc::FLOAT, pixels.data());
+    out->close();
+    return slurp(path);
+}
+
 class HostileImages : public ::testing::Test {
 protected:
     void SetUp() override
@@ -166,13 +178,9 @@ TEST_F(HostileImages, AnExrHeaderAttributeLongerThanTheFileIsRefusedBeforeOpenEx
     const fs::path good = dir / "good.exr";
     OIIO::ImageSpec spec(8, 8, 3, OIIO::TypeDesc::HALF);
     spec.attribute("DateTime", "2000:01:01 00:00:00");  // OpenEXR's capDate, a string
-    const std::vector<float> pixels(8 * 8 * 3, 0.5f);
-    auto out = OIIO::ImageOutput::create(good.string());
-    ASSERT_TRUE(out && out->open(good.string(), spec));
-    out->write_image(OIIO::TypeDesc::FLOAT, pixels.data());
-    out->close();
+    std::string bytes = exrBytes(good, spec);
+    ASSERT_FALSE(bytes.empty());
     ASSERT_NO_THROW(loadImage(good));
-    std::string bytes = slurp(good);
     const std::string tag = std::string("capDate") + '\0' + "string" + '\0';
     const auto at = bytes.find(tag);
     ASSERT_NE(at, std::string::npos) << "no capDate attribute in the EXR OpenImageIO wrote";
@@ -195,13 +203,9 @@ TEST_F(HostileImages, ExrTilesBiggerThanTheImageAreRefusedBeforeOpenExrAllocates
     const fs::path good = dir / "tiled.exr";
     OIIO::ImageSpec spec(8, 8, 3, OIIO::TypeDesc::HALF);
     spec.tile_width = spec.tile_height = 4;
-    const std::vector<float> pixels(8 * 8 * 3, 0.5f);
-    auto out = OIIO::ImageOutput::create(good.string());
-    ASSERT_TRUE(out && out->open(good.string(), spec));
-    out->write_image(OIIO::TypeDesc::FLOAT, pixels.data());
-    out->close();
+    const std::string bytes = exrBytes(good, spec);
+    ASSERT_FALSE(bytes.empty());
     ASSERT_NO_THROW(loadImage(good));
-    const std::string bytes = slurp(good);
     const std::string tag = std::string("tiles") + '\0' + "tiledesc" + '\0' + std::string("\x09\0\0\0", 4);
     const auto at = bytes.find(tag);
     ASSERT_NE(at, std::string::npos) << "no tiles attribute in the tiled EXR OpenImageIO wrote";
