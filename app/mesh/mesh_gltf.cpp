@@ -225,9 +225,12 @@ Elements elements(const tinygltf::Model& model, int id, int type, bool isIndex, 
               ic == TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT,
           "has sparse indices of unsupported type " + std::to_string(ic));
     const auto indexSize = std::size_t(tinygltf::GetComponentSizeInBytes(std::uint32_t(ic)));
-    // int in Debian 12's tinygltf, size_t in Debian 13's: a signed view catches both's bad values.
-    check(std::int64_t(a.sparse.indices.byteOffset) >= 0 && std::int64_t(a.sparse.values.byteOffset) >= 0,
-          "has a negative sparse offset");
+    // int in Debian 12's tinygltf, size_t in Debian 13's (which cannot be negative).
+    const auto negative = [](auto offset) {
+        if constexpr (std::is_signed_v<decltype(offset)>) return offset < 0;
+        return false;
+    };
+    check(!negative(a.sparse.indices.byteOffset) && !negative(a.sparse.values.byteOffset), "has a negative sparse offset");
     const Elements indices{viewBytes(model, a.sparse.indices.bufferView, std::size_t(a.sparse.indices.byteOffset),
                                      replaced * indexSize, path, what + " sparse indices"),
                            indexSize, replaced, indexSize, ic, false};
