@@ -50,7 +50,7 @@ GbmDevice openGbm(int fd, const std::string& path)
 
 class KmsDisplay final : public Display {
 public:
-    KmsDisplay(const KmsSettings& settings, const Warn& note);
+    KmsDisplay(const KmsSettings& settings, const Warn& note, CardsRead cards);
     ~KmsDisplay() override
     {
         if (firstShown_) say("frames: " + pacing_.describe());
@@ -123,8 +123,8 @@ private:
     bool blanked_ = false;  // the output is off (DPMS)
 };
 
-KmsDisplay::KmsDisplay(const KmsSettings& settings, const Warn& note)
-    : settings_(settings), note_(note), output_(settings, note), gbm_(openGbm(ourCard(output_), output_.path())),
+KmsDisplay::KmsDisplay(const KmsSettings& settings, const Warn& note, CardsRead cards)
+    : settings_(settings), note_(note), output_(settings, note, std::move(cards)), gbm_(openGbm(ourCard(output_), output_.path())),
       egl_(EglCalls::real(), EGL_PLATFORM_GBM_KHR, gbm_.get(), {true, GBM_FORMAT_XRGB8888, settings.samples}, "GBM"),
       savedCrtc_(output_.fd(), output_.crtcId(), output_.connectorId()), waiting_(notifier_, !hotplug_.active()), idle_(notifier_, false)
 {
@@ -311,20 +311,27 @@ void KmsDisplay::reprobe()
 
 std::unique_ptr<Display> openKmsDisplay(const KmsSettings& settings, const Warn& note, bool waitForCard)
 {
-    if (waitForCard) {
-        DrmHotplug hotplug;
-        ServiceNotifier notifier;
-        const CardProbe probe = [](std::vector<std::string>& problems) {
-            std::vector<KmsCard> cards;
-            for (auto& card : readAllCards(problems)) cards.push_back(std::move(card.card));
-            return cards;
-        };
-        spheremap::waitForCard(probe, {hotplug.fd(), [&] { hotplug.receive(); }}, notifier, say, settings.card);
-        std::unique_ptr<Display> display;
-        retryWhileHeld([&] { display = std::make_unique<KmsDisplay>(settings, note); }, notifier);
-        return display;
-    }
-    return std::make_unique<KmsDisplay>(settings, note);
+    if (!waitForCard) return std::make_unique<KmsDisplay>(settings, note, readAllCards());
+    DrmHotplug hotplug;
+    ServiceNotifier notifier;
+    std::optional<CardsRead> found;  // what the wait found, still open: the first try shows on it
+    const CardProbe probe = [&](std::vector<std::string>& problems) {
+        found = readAllCards();
+        problems = found->problems;
+        std::vector<KmsCard> cards = found->plain();
+        if (!hasDisplayCard(cards, settings.card)) found.reset();  // not held open while waiting
+        return cards;
+    };
+    spheremap::waitForCard(probe, {hotplug.fd(), [&] { hotplug.receive(); }}, notifier, say, settings.card);
+    std::unique_ptr<Display> display;
+    retryWhileHeld(
+        [&] {
+            CardsRead cards = found ? std::move(*found) : readAllCards();
+            found.reset();
+            display = std::make_unique<KmsDisplay>(settings, note, std::move(cards));
+        },
+        notifier);
+    return display;
 }
 
 }  // namespace spheremap

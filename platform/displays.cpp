@@ -1,9 +1,7 @@
 #include "displays.hpp"
 
-#include <fcntl.h>
 #include <sstream>
 #include <stdexcept>
-#include <unistd.h>
 
 #include "kms_device.hpp"
 
@@ -72,10 +70,9 @@ std::unique_ptr<Display> openDisplay(const Settings& settings, const Warn& note)
 void checkKmsSettings(const Settings& settings, const Warn& problem, const Warn& note)
 {
     const KmsSettings& kms = settings.kms;
-    std::vector<std::string> unreadable;
-    std::vector<KmsCard> cards;
-    for (const auto& c : readAllCards(unreadable)) cards.push_back(c.card);
-    for (const auto& line : unreadable) note("kms: " + line + "; that card is not checked");
+    const CardsRead read = readAllCards();
+    const std::vector<KmsCard> cards = read.plain();
+    for (const auto& line : read.problems) note("kms: " + line + "; that card is not checked");
     const bool asked = !kms.card.empty() || !kms.connector.empty() || !kms.mode.empty();
     try {
         const KmsChoice choice = chooseOutput(cards, {kms.card, kms.connector, kms.mode});
@@ -103,10 +100,10 @@ void checkKmsSettings(const Settings& settings, const Warn& problem, const Warn&
 
 std::string probeDisplays(bool json)
 {
-    std::vector<std::string> problems;
-    const std::vector<CardResources> cards = readAllCards(problems);
-    std::vector<KmsCard> plain;
-    for (const auto& c : cards) plain.push_back(c.card);
+    const CardsRead read = readAllCards();
+    const std::vector<CardResources>& cards = read.cards;
+    const std::vector<std::string>& problems = read.problems;
+    const std::vector<KmsCard> plain = read.plain();
     std::string choice;
     try {
         const KmsChoice chosen = chooseOutput(plain, {});
@@ -127,11 +124,7 @@ std::string probeDisplays(bool json)
     if (json) out << "{\"cards\":[";
     for (std::size_t i = 0; i < cards.size(); ++i) {
         const KmsCard& card = cards[i].card;
-        std::vector<std::string> rotations;
-        if (const int fd = open(card.path.c_str(), O_RDWR | O_CLOEXEC); fd >= 0) {
-            rotations = planeRotations(fd);
-            close(fd);
-        }
+        const std::vector<std::string> rotations = planeRotations(cards[i].fd.get());
         if (json) {
             out << (i ? "," : "") << "{\"path\":" << jsonString(card.path) << ",\"driver\":" << jsonString(card.driver)
                 << ",\"connectors\":[";

@@ -79,20 +79,27 @@ CardResources readCard(int fd, const std::string& path)
     return out;
 }
 
-std::vector<CardResources> readAllCards(std::vector<std::string>& problems)
+std::vector<KmsCard> CardsRead::plain() const
 {
-    std::vector<CardResources> cards;
+    std::vector<KmsCard> out;
+    for (const auto& c : cards) out.push_back(c.card);
+    return out;
+}
+
+CardsRead readAllCards()
+{
+    CardsRead read;
     for (const auto& path : listCardPaths()) {
-        const int fd = open(path.c_str(), O_RDWR | O_CLOEXEC);
-        if (fd < 0) {
-            problems.push_back(path + ": " + std::strerror(errno) +
-                               (errno == EACCES ? " (add the user to the 'video' group)" : ""));
+        UniqueFd fd(open(path.c_str(), O_RDWR | O_CLOEXEC));
+        if (fd.get() < 0) {
+            read.problems.push_back(path + ": " + std::strerror(errno) +
+                                    (errno == EACCES ? " (add the user to the 'video' group)" : ""));
             continue;
         }
-        cards.push_back(readCard(fd, path));
-        close(fd);
+        read.cards.push_back(readCard(fd.get(), path));
+        read.cards.back().fd = std::move(fd);
     }
-    return cards;
+    return read;
 }
 
 std::vector<std::string> planeRotations(int fd)

@@ -7,6 +7,7 @@
 
 #include <xf86drmMode.h>
 
+#include "kms_handles.hpp"
 #include "kms_select.hpp"
 
 namespace spheremap {
@@ -19,11 +20,21 @@ std::vector<std::string> listCardPaths();
 struct CardResources {
     KmsCard card;
     std::vector<std::vector<drmModeModeInfo>> modes;  // per connector
+    // The descriptor it was read through (readAllCards), for the display to show on. It
+    // is not closed and opened again: the open made while nobody was master is master,
+    // and a child spawned meanwhile (a worker's decoder, until its exec) holds a copy of it,
+    // which would keep master from the second open.
+    UniqueFd fd;
 };
 CardResources readCard(int fd, const std::string& path);
 
-// Every card that can be opened (errors, e.g. permissions, are collected in `problems`).
-std::vector<CardResources> readAllCards(std::vector<std::string>& problems);
+// Every card that can be opened, each still open (errors, e.g. permissions, in `problems`).
+struct CardsRead {
+    std::vector<CardResources> cards;
+    std::vector<std::string> problems;
+    std::vector<KmsCard> plain() const;  // the cards' descriptions, for kms_select
+};
+CardsRead readAllCards();
 
 // The rotations the card's planes support, e.g. "plane 31 (primary): rotate-0 rotate-180".
 std::vector<std::string> planeRotations(int fd);

@@ -1,21 +1,16 @@
 #include "kms_output.hpp"
 
-#include <cerrno>
-#include <cstring>
 #include <stdexcept>
-
-#include <fcntl.h>
 
 #include "displays.hpp"
 
 namespace spheremap {
 
-KmsOutput::KmsOutput(const KmsSettings& settings, const Warn& note)
+KmsOutput::KmsOutput(const KmsSettings& settings, const Warn& note, CardsRead read)
 {
-    std::vector<std::string> problems;
-    const std::vector<CardResources> cards = readAllCards(problems);
-    std::vector<KmsCard> plain;
-    for (const auto& c : cards) plain.push_back(c.card);
+    std::vector<CardResources>& cards = read.cards;
+    const std::vector<std::string>& problems = read.problems;
+    const std::vector<KmsCard> plain = read.plain();
     KmsChoice choice;
     try {
         choice = chooseOutput(plain, {settings.card, settings.connector, settings.mode});
@@ -29,7 +24,7 @@ KmsOutput::KmsOutput(const KmsSettings& settings, const Warn& note)
         for (const auto& p : problems) found += (found.empty() ? "" : ", ") + p;
         throw NoKmsDisplay("no DRM card with connectors (found: " + (found.empty() ? "no /dev/dri/card*" : found) + ")");
     }
-    const CardResources& card = cards[std::size_t(choice.card)];
+    CardResources& card = cards[std::size_t(choice.card)];
     const KmsConnector& connector = card.card.connectors[std::size_t(choice.connector)];
     path_ = card.card.path;
     driver_ = card.card.driver;
@@ -38,8 +33,7 @@ KmsOutput::KmsOutput(const KmsSettings& settings, const Warn& note)
     if (!choice.notes.empty()) note(choice.notes);
     if (!choice.waiting) initialMode_ = card.modes[std::size_t(choice.connector)][std::size_t(choice.mode)];
 
-    fd_.reset(open(path_.c_str(), O_RDWR | O_CLOEXEC));
-    if (fd() < 0) throw std::runtime_error(path_ + ": " + std::strerror(errno));
+    fd_ = std::move(card.fd);
     crtcId_ = findCrtc(fd(), connectorId_);
     if (!crtcId_) throw std::runtime_error(path_ + ": no CRTC can drive " + connectorName_);
     modesetter_ = makeAtomicModesetter(fd(), crtcId_, connectorId_, whyNotAtomic_);

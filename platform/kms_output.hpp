@@ -17,9 +17,10 @@ struct KmsSettings;
 
 class KmsOutput {
 public:
-    // Chooses from the cards there are now (a typo in the settings is noted, and the first
-    // output that works is used). Throws NoKmsDisplay with no card that has a connector.
-    KmsOutput(const KmsSettings& settings, const Warn& note);
+    // Chooses from `cards`, read just now (a typo in the settings is noted, and the first
+    // output that works is used), and shows on the chosen one's descriptor. Throws
+    // NoKmsDisplay with no card that has a connector.
+    KmsOutput(const KmsSettings& settings, const Warn& note, CardsRead cards);
 
     int fd() const { return fd_.get(); }
     const std::string& path() const { return path_; }

@@ -45,6 +45,10 @@ struct Kms {
     // kernel. It lets go once the card has been opened `heldForOpens` times (0: never).
     bool heldByAnother = false;
     int heldForOpens = 0;
+    // A child spawned while a card descriptor was open (a worker's posix_spawn, before its
+    // exec) holds a copy of it: closing ours leaves the card mastered by that copy, as if
+    // another program held it, for good here.
+    bool childKeepsClosedMaster = false;
     bool plugged = true;         // something is plugged into HDMI-A-1 (else it reads disconnected)
 
     // --- Failure injection ---

@@ -194,7 +194,7 @@ int __wrap_close(int fd)
     }
     kms->event("close " + what);
     kms->fds.erase(fd);
-    kms->masters.erase(fd);
+    if (kms->masters.erase(fd) && kms->childKeepsClosedMaster) kms->heldByAnother = true;
     return __real_close(fd);
 }
 

@@ -125,10 +125,17 @@ TEST(KmsFaults, BringsUpShowsFramesAndTearsDownInReverseOrder)
                                                       "KDSETMODE KD_TEXT"}));
     expectCleanTeardown(kms);
 
-    // Acquired in this order, released in the reverse one.
+    // Acquired in this order, released in the reverse one; the card (DRM master) is read
+    // and kept open before all of them, and closed after the GBM device, before the
+    // console is given back.
     const auto& events = kms.events;
     const int teardown = fake::indexOf(events, "teardown");
-    const int cardOpen = fake::indexOf(events, "open /dev/dri/card0", fake::indexOf(events, "close /dev/dri/card0") + 1);
+    const int cardOpen = fake::indexOf(events, "open /dev/dri/card0"), cardClose = fake::indexOf(events, "close /dev/dri/card0");
+    EXPECT_EQ(std::count(events.begin(), events.end(), std::string("open /dev/dri/card0")), 1) << join(events);
+    EXPECT_GE(cardOpen, 0) << join(events);
+    EXPECT_LT(cardOpen, fake::indexOf(events, "open tty")) << join(events);
+    EXPECT_GT(cardClose, fake::indexOf(events, "gbm_device_destroy", teardown)) << join(events);
+    EXPECT_LT(cardClose, fake::indexOf(events, "KDSETMODE KD_TEXT", teardown)) << join(events);
     struct Pair {
         int acquired, released;
         const char* what;
@@ -136,7 +143,6 @@ TEST(KmsFaults, BringsUpShowsFramesAndTearsDownInReverseOrder)
     std::vector<Pair> pairs = {
         {fake::indexOf(events, "open tty"), fake::indexOf(events, "close tty", teardown), "the terminal"},
         {fake::indexOf(events, "KDSETMODE KD_GRAPHICS"), fake::indexOf(events, "KDSETMODE KD_TEXT", teardown), "graphics mode"},
-        {cardOpen, fake::indexOf(events, "close /dev/dri/card0", teardown), "the card (DRM master)"},
         {fake::indexOf(events, "gbm_create_device"), fake::indexOf(events, "gbm_device_destroy", teardown), "the GBM device"},
 #ifndef SPHEREMAP_SANITIZE
         {fake::indexOf(events, "eglInitialize"), fake::indexOf(events, "eglTerminate", teardown), "the EGL display"},
@@ -253,7 +259,7 @@ TEST(KmsFaults, AHeldCardIsOpenedAnewUntilItIsFree)
 {
     fake::Kms kms;
     kms.heldByAnother = true;
-    kms.heldForOpens = 4;  // two tries: each opens the card to read it, then to use it
+    kms.heldForOpens = 2;  // two tries, each opening the card once
     std::unique_ptr<Display> display;
     ServiceNotifier notifier;
     testing::internal::CaptureStderr();
@@ -263,7 +269,7 @@ TEST(KmsFaults, AHeldCardIsOpenedAnewUntilItIsFree)
     EXPECT_EQ(tries, 3) << log;
     ASSERT_TRUE(display);
     const auto opens = std::count(kms.events.begin(), kms.events.end(), std::string("open /dev/dri/card0"));
-    EXPECT_EQ(opens, 6) << "not opened anew for each try";
+    EXPECT_EQ(opens, 3) << "not opened anew, once, for each try";
     EXPECT_EQ(std::count(kms.events.begin(), kms.events.end(), std::string("close /dev/dri/card0")), opens - 1)
         << "a try's card left open";
     EXPECT_NE(log.find("kms: /dev/dri/card0 is in use by another program"), std::string::npos) << log;
@@ -272,6 +278,41 @@ TEST(KmsFaults, AHeldCardIsOpenedAnewUntilItIsFree)
     display->attach(reactor);
     display->present();  // the modeset: ours now
     EXPECT_TRUE(kms.violations.empty()) << join(kms.violations);
+    kms.injecting = false;
+    display.reset();
+    expectCleanTeardown(kms);
+}
+
+// The descriptor that read the card is the one that shows on it. One closed and opened
+// again loses DRM master to a child spawned meanwhile (the loads' decoder, started on a
+// worker thread while the display comes up), whose copy of the first descriptor is master
+// until that child execs: the start then took its own card for another program's.
+TEST(KmsFaults, TheCardIsOpenedOnceSoASpawnedChildCannotTakeIt)
+{
+    fake::Kms kms;
+    kms.childKeepsClosedMaster = true;
+    const BringUp run = bringUp(kms, 1);
+    EXPECT_TRUE(run.error.empty()) << run.error;
+    EXPECT_EQ(std::count(kms.events.begin(), kms.events.end(), std::string("open /dev/dri/card0")), 1) << join(kms.events);
+    expectCleanTeardown(kms);
+}
+
+// The service's start (waitForCard): the card its wait read is the one it shows on.
+TEST(KmsFaults, TheServiceShowsOnTheDescriptorItsWaitRead)
+{
+    fake::Kms kms;
+    kms.childKeepsClosedMaster = true;
+    testing::internal::CaptureStderr();
+    std::unique_ptr<Display> display;
+    try {
+        display = openKmsDisplay({}, [](const std::string&) {}, true);
+    } catch (const std::exception& e) {
+        ADD_FAILURE() << e.what();
+    }
+    const std::string log = testing::internal::GetCapturedStderr();
+    ASSERT_TRUE(display) << log;
+    EXPECT_EQ(log.find("in use by another program"), std::string::npos) << log;
+    EXPECT_EQ(std::count(kms.events.begin(), kms.events.end(), std::string("open /dev/dri/card0")), 1) << join(kms.events);
     kms.injecting = false;
     display.reset();
     expectCleanTeardown(kms);

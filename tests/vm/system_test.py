@@ -185,6 +185,8 @@ def check_ready(system):
     for line in journal.splitlines():
         if "spheremap:" in line and ("kms:" in line or "first frame" in line or "gpio" in line):
             print("vm: journal: " + line.strip())
+    if "is in use by another program" in journal:  # its own card: a spawned child's copy kept master
+        raise Failure("nothing held the card, yet the start said another program did:\n" + journal[-2500:])
     if "first frame shown" not in journal:
         raise Failure("no 'first frame shown' in the journal:\n" + journal[-2500:])
     code, caches = system.agent.sh("ls -d /var/cache/spheremap/mesa_shader_cache*", check=False)
