@@ -22,17 +22,18 @@ std::string seconds(std::chrono::milliseconds d)
     return std::to_string((d.count() + 500) / 1000) + " s";
 }
 
-// Sleeps for `d`, feeding the watchdog on the way.
+// Sleeps for `d`, feeding the watchdog on the way: it wakes when the next ping is due,
+// counted from the last ping, not from this sleep's start (sleeps shorter than the interval,
+// one after another, must still ping).
 void sleepFeedingWatchdog(ServiceNotifier& notifier, std::chrono::milliseconds d)
 {
-    WaitingTimer watchdog(notifier, false);
-    watchdog.start(Clock::now());
     const Clock::time_point until = Clock::now() + d;
     for (Clock::time_point now = Clock::now(); now < until; now = Clock::now()) {
-        const Clock::time_point wake = std::min(until, watchdog.next().value_or(until));
-        poll(nullptr, 0, int(std::chrono::ceil<std::chrono::milliseconds>(wake - now).count()));
-        if (watchdog.next() && Clock::now() >= *watchdog.next()) watchdog.tick(Clock::now());
+        notifier.alive();
+        const Clock::time_point wake = std::min(until, notifier.nextPing().value_or(until));
+        poll(nullptr, 0, int(std::chrono::ceil<std::chrono::milliseconds>(std::max(wake - now, Clock::duration(0))).count()));
     }
+    notifier.alive();
 }
 
 }  // namespace
@@ -56,7 +57,7 @@ int retryWhileHeld(const std::function<void()>& open, ServiceNotifier& notifier,
             if (tries > 1) logNotice("kms: " + card + " is free after " + seconds(waited) + "; showing");
             return tries;
         } catch (const CardHeld& held) {
-            if (tries == 1) notifier.ready("waiting for " + held.card + ", in use by another program");
+            if (tries == 1) notifier.readyWhileWaiting("waiting for " + held.card + ", in use by another program");
             if (tries == 1 || held.holders != said)
                 logWarning("kms: " + held.card + " is in use by another program: " + held.holders +
                            "; waiting for it to let go, trying again in " + seconds(delay) + ", then less often, up to every " +
@@ -89,7 +90,7 @@ int waitForCard(const CardProbe& probe, const CardEvents& events, ServiceNotifie
     const std::string what = wanted.empty() ? "no DRM card with a connector yet" : "no card '" + wanted + "' with a connector yet";
     say("kms: " + what + (found.empty() ? "" : " (found: " + found + ")") + "; waiting for " +
         (wanted.empty() ? "one" : "it (spheremap probe lists the cards; --card or [kms] card names one)"));
-    notifier.ready(wanted.empty() ? "waiting for a DRM card with a connector" : "waiting for DRM card '" + wanted + "'");
+    notifier.readyWhileWaiting(wanted.empty() ? "waiting for a DRM card with a connector" : "waiting for DRM card '" + wanted + "'");
 
     using Clock = std::chrono::steady_clock;
     WaitingTimer timer(notifier, false);  // feeds the watchdog

@@ -1,5 +1,6 @@
 #include "service_notify.hpp"
 
+#include <algorithm>
 #include <cstdlib>
 #include <cstring>
 #include <ctime>
@@ -16,7 +17,8 @@ ServiceNotifier::ServiceNotifier()
     if (!socket || !*socket) return;
     socket_ = socket;
     fd_ = ::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
-    if (const char* usec = std::getenv("WATCHDOG_USEC")) watchdogMs_ = int(std::strtoll(usec, nullptr, 10) / 1000);
+    if (const char* usec = std::getenv("WATCHDOG_USEC")) watchdogUsec_ = std::max(0LL, std::strtoll(usec, nullptr, 10));
+    watchdogMs_ = int(watchdogUsec_ / 1000);
 }
 
 ServiceNotifier::~ServiceNotifier()
@@ -36,7 +38,17 @@ void ServiceNotifier::send(const std::string& message) const
     sendto(fd_, message.data(), message.size(), MSG_NOSIGNAL | MSG_DONTWAIT, reinterpret_cast<const sockaddr*>(&address), length);
 }
 
-void ServiceNotifier::ready(const std::string& status) { send("READY=1\nSTATUS=" + status); }
+void ServiceNotifier::ready(const std::string& status)
+{
+    send("READY=1\nSTATUS=" + status + (watchdogUsec_ > 0 ? "\nWATCHDOG_USEC=" + std::to_string(watchdogUsec_) : ""));
+}
+
+void ServiceNotifier::readyWhileWaiting(const std::string& status)
+{
+    const long long start = std::max(watchdogUsec_, kStartSeconds * 1000000LL);
+    send("READY=1\nSTATUS=" + status + (watchdogUsec_ > 0 ? "\nWATCHDOG_USEC=" + std::to_string(start) + "\nWATCHDOG=1" : ""));
+    lastPing_ = std::chrono::steady_clock::now();
+}
 
 void ServiceNotifier::reloading()
 {

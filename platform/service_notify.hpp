@@ -4,6 +4,7 @@
 #pragma once
 
 #include <chrono>
+#include <optional>
 #include <string>
 
 #include "service_manager.hpp"
@@ -17,7 +18,15 @@ public:
     ServiceNotifier(const ServiceNotifier&) = delete;
     ServiceNotifier& operator=(const ServiceNotifier&) = delete;
 
+    // READY=1 with a STATUS, and the unit's own watchdog timeout (WATCHDOG_USEC=), in case
+    // a wait raised it.
     void ready(const std::string& status);
+    // READY=1 while waiting (for a card), so `systemctl start` returns. The start that
+    // follows the wait (the GL context, the first frame: tens of seconds on a slow board)
+    // is then under the watchdog, so its timeout is raised to a start's, kStartSeconds,
+    // until ready() at the first frame gives the unit's back.
+    void readyWhileWaiting(const std::string& status);
+    static constexpr int kStartSeconds = 90;  // systemd's default TimeoutStartSec=
     // What a person would want to know now (systemctl status shows it).
     void status(const std::string& status) { send("STATUS=" + status); }
     // Around a reload: RELOADING=1 with the time (systemd 253's Type=notify-reload wants
@@ -37,12 +46,19 @@ public:
     void alive();
     // How often alive() must be called at the least (-1: no watchdog).
     int intervalMs() const { return watchdogMs_ > 0 ? watchdogMs_ / 2 : -1; }
+    // When alive() next pings (none: no watchdog).
+    std::optional<std::chrono::steady_clock::time_point> nextPing() const
+    {
+        if (watchdogMs_ <= 0) return std::nullopt;
+        return lastPing_ + std::chrono::milliseconds(intervalMs());
+    }
 
 private:
 
     int fd_ = -1;
     std::string socket_;
     int watchdogMs_ = 0;
+    long long watchdogUsec_ = 0;  // the unit's, from $WATCHDOG_USEC
     std::chrono::steady_clock::time_point lastPing_{};
 };
 

@@ -82,7 +82,7 @@ TEST(KmsCardWait, WithoutUdevItReprobesEverySecondTickAndFeedsTheWatchdog)
     EXPECT_EQ(said[0], "kms: no DRM card with a connector yet; waiting for one");
     const auto messages = notify.socket.drain();
     ASSERT_FALSE(messages.empty());
-    EXPECT_EQ(messages[0], "READY=1\nSTATUS=waiting for a DRM card with a connector");
+    EXPECT_EQ(messages[0], "READY=1\nSTATUS=waiting for a DRM card with a connector\nWATCHDOG_USEC=90000000\nWATCHDOG=1");
     long pings = std::count(messages.begin(), messages.end(), "WATCHDOG=1");
     EXPECT_GE(pings, 5);
 }
@@ -187,9 +187,29 @@ TEST(KmsCardWait, AHeldCardIsTriedAgainLessOftenAndTheHolderSaidWhenItChanges)
     EXPECT_NE(log.find("kms: /dev/dri/card0 is free after "), std::string::npos) << log;
     const auto messages = notify.socket.drain();
     ASSERT_FALSE(messages.empty());
-    EXPECT_EQ(messages[0], "READY=1\nSTATUS=waiting for /dev/dri/card0, in use by another program");
-    EXPECT_EQ(std::count(messages.begin(), messages.end(), std::string("READY=1\nSTATUS=waiting for /dev/dri/card0, in use by another program")), 1);
+    const std::string ready = "READY=1\nSTATUS=waiting for /dev/dri/card0, in use by another program\nWATCHDOG_USEC=90000000\nWATCHDOG=1";
+    EXPECT_EQ(messages[0], ready);
+    EXPECT_EQ(std::count(messages.begin(), messages.end(), ready), 1);
     EXPECT_GE(std::count(messages.begin(), messages.end(), std::string("WATCHDOG=1")), 5);  // ~290 ms of waits, a ping each 20 ms
+}
+
+// Waits each shorter than half the watchdog's interval still feed it: the time since the
+// last ping counts across them (the held-card start that systemd killed in a VM: waits of
+// 2, 4 and 8 s under a 30 s watchdog pinged never).
+TEST(KmsCardWait, ShortWaitsOneAfterAnotherStillFeedTheWatchdog)
+{
+    Notify notify("200000");  // a ping every 100 ms
+    int tries = 0;
+    ::testing::internal::CaptureStderr();
+    retryWhileHeld(
+        [&] {
+            if (++tries <= 4) throw CardHeld("/dev/dri/card0", "none that this user may see");
+        },
+        *notify.notifier, {std::chrono::milliseconds(30), std::chrono::milliseconds(90)});  // 30, 60, 90, 90 ms
+    ::testing::internal::GetCapturedStderr();
+    const auto messages = notify.socket.drain();
+    EXPECT_GE(std::count(messages.begin(), messages.end(), std::string("WATCHDOG=1")), 2)  // at ~100 and ~200 ms
+        << messages.size() << " messages";
 }
 
 // A card that is free at once is no wait: nothing said, nothing told to systemd.

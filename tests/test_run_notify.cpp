@@ -145,7 +145,7 @@ TEST(RunNotify, ReadyStatusReloadingWatchdogAndStoppingInOrder)
     long long beforeReload = 0, afterReload = 0;
     const pthread_t show = pthread_self();
     std::thread driver([&] {
-        if (waitFor("READY=1\nSTATUS=showing first (roughness off) on FAKE-1")) {
+        if (waitFor("READY=1\nSTATUS=showing first (roughness off) on FAKE-1\nWATCHDOG_USEC=20000")) {
             ctl("roughness off");  // already off: nothing changes, nothing is sent
             ctl("status");
             ctl("next");
@@ -207,7 +207,7 @@ TEST(RunNotify, ReadyStatusReloadingWatchdogAndStoppingInOrder)
         messages[2] = "RELOADING=1\nMONOTONIC_USEC=";
     }
     EXPECT_EQ(messages, (std::vector<std::string>{
-                            "READY=1\nSTATUS=showing first (roughness off) on FAKE-1",
+                            "READY=1\nSTATUS=showing first (roughness off) on FAKE-1\nWATCHDOG_USEC=20000",
                             "STATUS=showing second (roughness off) on FAKE-1",
                             "RELOADING=1\nMONOTONIC_USEC=",
                             "READY=1",

@@ -21,11 +21,14 @@ TEST(ServiceNotifier, SendsReadyAndWatchdogPingsAtHalfTheInterval)
     ServiceNotifier notifier;
     EXPECT_EQ(notifier.intervalMs(), 5000);
     notifier.ready("showing on HDMI-A-1");
-    EXPECT_EQ(socket.receive(), "READY=1\nSTATUS=showing on HDMI-A-1");
+    EXPECT_EQ(socket.receive(), "READY=1\nSTATUS=showing on HDMI-A-1\nWATCHDOG_USEC=10000000");  // the unit's own
     notifier.alive();
     EXPECT_EQ(socket.receive(), "WATCHDOG=1");
     notifier.alive();  // too soon: no second ping
     EXPECT_EQ(socket.receive(), "");
+    // Ready while waiting (for a card): the start that follows has a start's time, 90 s.
+    notifier.readyWhileWaiting("waiting for a DRM card with a connector");
+    EXPECT_EQ(socket.receive(), "READY=1\nSTATUS=waiting for a DRM card with a connector\nWATCHDOG_USEC=90000000\nWATCHDOG=1");
     unsetenv("NOTIFY_SOCKET");
     unsetenv("WATCHDOG_USEC");
 }
