@@ -116,6 +116,8 @@ pkg_check_modules(DRM REQUIRED IMPORTED_TARGET libdrm)
 pkg_check_modules(GBM REQUIRED IMPORTED_TARGET gbm)
 pkg_check_modules(UDEV REQUIRED IMPORTED_TARGET libudev)
 pkg_check_modules(EVDEV REQUIRED IMPORTED_TARGET libevdev)
+# Protocol A touch panels (no slots) made protocol B: platform/touch_panel.cpp.
+pkg_check_modules(MTDEV REQUIRED IMPORTED_TARGET mtdev)
 pkg_check_modules(GPIOD REQUIRED IMPORTED_TARGET libgpiod)
 # Same pkg-config name for both libgpiod APIs; platform/gpio_chip.hpp has one file for each.
 if(GPIOD_VERSION VERSION_LESS 2)
@@ -140,14 +142,17 @@ add_library(spheremap_platform STATIC
   platform/kms_select.cpp
   platform/console.cpp
   platform/service_notify.cpp
+  platform/input_devices.cpp
   platform/input_evdev.cpp
   platform/input_gpio.cpp
   ${GPIO_CHIP_SOURCE}
   platform/input_terminal.cpp
+  platform/input_touch.cpp
+  platform/touch_panel.cpp
   platform/inputs.cpp)
 target_include_directories(spheremap_platform PUBLIC platform)
 target_link_libraries(spheremap_platform PUBLIC spheremap_core spheremap_settings PRIVATE spheremap_render PUBLIC PkgConfig::EGL PkgConfig::DRM PkgConfig::GBM PkgConfig::UDEV
-  PkgConfig::EVDEV PkgConfig::GPIOD)
+  PkgConfig::EVDEV PkgConfig::MTDEV PkgConfig::GPIOD)
 if(HAVE_OSMESA)
   target_sources(spheremap_platform PRIVATE platform/display_osmesa.cpp)
   target_compile_definitions(spheremap_platform PUBLIC SPHEREMAP_HAVE_OSMESA=1)

@@ -78,6 +78,7 @@ public:
                       [this] { handleTimer(); });
     }
     std::string stats() const override { return pacing_.describe(); }
+    void onShown(std::function<void(double)> shown) override { shown_ = std::move(shown); }
     bool renderScaleApplied() const override { return planeScales_; }
     double refreshHz() const override { return double(mode_.vrefresh); }
     void setPowered(bool on) override;
@@ -113,6 +114,7 @@ private:
     WaitingTimer waiting_;  // runs while there is nothing to show on
     WaitingTimer idle_;     // feeds the watchdog while showing with no flip outstanding
     FramePacing pacing_;
+    std::function<void(double)> shown_;  // the loop's, told each frame that reaches the screen
     drmModeModeInfo mode_{};
     glm::ivec2 surfaceSize_{1, 1};
     bool connected_ = false;
@@ -212,7 +214,9 @@ void KmsDisplay::present()
         }
         window_->shown(bo);
         needsModeset_ = false;
-        pacing_.shown(std::chrono::steady_clock::now());
+        const auto now = std::chrono::steady_clock::now();
+        pacing_.shown(now);
+        if (shown_) shown_(std::chrono::duration<double>(now.time_since_epoch()).count());  // CLOCK_MONOTONIC
         notifier_.alive();  // a frame reached the screen: progress
         if (!firstShown_) say("first frame shown");
         firstShown_ = true;
@@ -260,7 +264,9 @@ void KmsDisplay::onFlip(int, unsigned, unsigned seconds, unsigned microseconds, 
     auto* self = static_cast<KmsDisplay*>(data);
     if (!self->window_ || !self->window_->pending()) return;  // the window was replaced meanwhile
     self->window_->flipped();
-    self->pacing_.flipped(double(seconds) + double(microseconds) * 1e-6);
+    const double flipped = double(seconds) + double(microseconds) * 1e-6;  // CLOCK_MONOTONIC
+    self->pacing_.flipped(flipped);
+    if (self->shown_) self->shown_(flipped);
     self->notifier_.alive();  // frames are flipping: we are not hung
 }
 

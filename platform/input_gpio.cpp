@@ -200,8 +200,9 @@ public:
         return fds;
     }
 
-    void handleReadable(int fd, double now, std::vector<ButtonEdge>& edges) override
+    void handleReadable(int fd, double now, InputEvents& events) override
     {
+        std::vector<ButtonEdge>& edges = events.edges;
         for (Line& line : lines_) {
             if (line.fd != fd || fd < 0) continue;
             std::vector<gpio::WatchedLine::Edge> read;

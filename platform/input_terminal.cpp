@@ -29,8 +29,9 @@ public:
         return {STDIN_FILENO};
     }
 
-    void handleReadable(int fd, double now, std::vector<ButtonEdge>& edges) override
+    void handleReadable(int fd, double now, InputEvents& events) override
     {
+        std::vector<ButtonEdge>& edges = events.edges;
         if (fd != STDIN_FILENO || hungUp_) return;
         char buffer[64];
         const ssize_t n = read(STDIN_FILENO, buffer, sizeof buffer);

@@ -1,4 +1,5 @@
-// Which input sources to open, from the keymap: in one place, like the display choice.
+// Which input sources to open, from the keymap and [touch]: in one place, like the display
+// choice.
 #include "inputs.hpp"
 #include "log.hpp"
 #include "settings.hpp"
@@ -24,22 +25,33 @@ std::vector<std::unique_ptr<InputSource>> openInputSources(const Settings& setti
     }
     std::vector<std::unique_ptr<InputSource>> sources;
     // A source that cannot open is reported and skipped: the show goes on with the rest.
-    auto add = [&](const char* what, auto&& open) {
+    auto add = [&](const std::string& off, auto&& open) {
         try {
             if (auto source = open()) sources.push_back(std::move(source));
         } catch (const InputError& e) {
-            warn(std::string(e.what()) + "; " + what + " buttons are off, the others still work");
+            warn(std::string(e.what()) + "; " + off + ", the others still work");
         }
     };
-    add("evdev", [&] {
-        // A device read as configured is news for the journal (info), not a problem.
-        const Warn news = [](const std::string& line) { logInfo(line); };
+    // A device read as configured is news for the journal (info), not a problem.
+    const Warn news = [](const std::string& line) { logInfo(line); };
+    add("evdev buttons are off", [&] {
         return openEvdevSource({settings.input.evdevDevices, settings.input.evdevGrab, reports.waiting, news}, keys, warn);
     });
-    add("GPIO", [&] {
+    add("GPIO buttons are off", [&] {
         return openGpioSource({settings.input.gpioChip, settings.input.gpioActiveLow, settings.input.gpioBias}, lines, warn);
     });
-    add("terminal", [&] { return openTerminalSource(terminalKeys, warn); });
+    add("terminal buttons are off", [&] { return openTerminalSource(terminalKeys, warn); });
+    if (settings.touch.enabled) {
+        const TouchSettings& touch = settings.touch;
+        // Looked for by capability (the default, on every machine), no panel is no problem:
+        // one notice at the start, and nothing for `check` to warn of. Panels named in
+        // [touch] devices are waited for as named keypads are.
+        const Warn notice = [](const std::string& line) { logNotice(line); };
+        const Warn& waiting = touch.devices.empty() ? notice : reports.waiting;
+        add("touch is off", [&] {
+            return openTouchSource({touch.devices, touch.swapAxes, touch.invertX, touch.invertY, waiting, news}, warn);
+        });
+    }
     return sources;
 }
 

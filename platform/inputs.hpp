@@ -1,6 +1,7 @@
 // The input sources behind app/show/input.hpp: evdev keys (keyboards, keypads, gpio-keys),
-// GPIO lines read directly (libgpiod), and the terminal on stdin. Choosing which to open
-// is the caller's business; each factory opens one and says what it found.
+// GPIO lines read directly (libgpiod), the terminal on stdin, and touch panels (evdev).
+// Choosing which to open is the caller's business; each factory opens one and says what
+// it found.
 #pragma once
 
 #include <memory>
@@ -50,8 +51,22 @@ std::unique_ptr<InputSource> openGpioSource(const GpioSettings& settings,
 // terminal, when we are in the background of one, or when keys is empty.
 std::unique_ptr<InputSource> openTerminalSource(const std::vector<char>& keys, const Warn& warn);
 
+struct TouchPanelSettings {
+    // Empty: every evdev device that says INPUT_PROP_DIRECT and has ABS_MT_POSITION_X or
+    // ABS_X with BTN_TOUCH. Otherwise names as evtest shows them, or paths.
+    std::vector<std::string> devices;
+    bool swapAxes = false, invertX = false, invertY = false;  // applied to the panel's fractions
+    Warn waiting = {};  // "no touch panel yet; waiting for one"
+    Warn news = {};     // "reading touch panel ..."
+};
+
+// Touch panels through libevdev: multitouch protocol B (slots), protocol A (through
+// libmtdev) and single-touch (ABS_X/ABS_Y + BTN_TOUCH). Each report (SYN_REPORT) is one
+// TouchFrame of every contact, in the panel's fractions; hotplugged like the keys.
+std::unique_ptr<InputSource> openTouchSource(const TouchPanelSettings& settings, const Warn& warn);
+
 struct Settings;
-// The sources the keymap needs; one that fails is reported through warn and skipped.
+// The sources the keymap and [touch] need; one that fails is reported through warn and skipped.
 std::vector<std::unique_ptr<InputSource>> openInputSources(const Settings& settings, const InputReports& reports);
 
 }  // namespace spheremap

@@ -67,7 +67,7 @@ spheremap_test(test_unit unit
   test_settings.cpp test_settings_input.cpp test_packaged_settings.cpp test_show.cpp test_assets.cpp test_image.cpp
   test_kms_select.cpp test_kms_holders.cpp test_kms_card_wait.cpp test_kms_pacing.cpp test_service_notify.cpp
   test_egl_context.cpp test_attract.cpp test_buttons.cpp test_input_choice.cpp test_render_scale.cpp
-  test_schedule.cpp test_cache_sweep.cpp
+  test_schedule.cpp test_cache_sweep.cpp test_touch.cpp
   # The settings schema against the reader, the flags, the packaged file, spheremap.toml(5)
   # and docs/settings.md; spheremap(1) against the commands and flags (--help: the binary).
   test_settings_schema.cpp test_settings_docs.cpp test_man_page.cpp
@@ -104,12 +104,12 @@ target_compile_definitions(test_render PRIVATE
   SPHEREMAP_MODULE="$<TARGET_FILE:spheremap_oiio>"
   SPHEREMAP_NOT_A_MODULE="$<TARGET_FILE:test_not_a_codec>")
 
-# Programs of their own: the evdev tests, which vm_kms also runs in its guest against
-# uinput; the corpus (label corpus): Debian 12's assimp-testmodels through `render
-# --strict`, ~5 min; its outcome table is for Debian 12's assimp 5.2, so neither the
-# sanitizer run nor the Debian 13 root (assimp 5.4, not yet measured) runs it; the soak,
-# tens of thousands of frames (a few minutes; SPHEREMAP_SOAK_FRAMES sets the length).
-spheremap_test(test_inputs unit test_inputs.cpp)
+# Programs of their own: the evdev tests (keys and touch panels), which vm_kms also runs
+# in its guest against uinput; the corpus (label corpus): Debian 12's assimp-testmodels
+# through `render --strict`, ~5 min; its outcome table is for Debian 12's assimp 5.2, so
+# neither the sanitizer run nor the Debian 13 root (assimp 5.4, not yet measured) runs it;
+# the soak, tens of thousands of frames (a few minutes; SPHEREMAP_SOAK_FRAMES sets the length).
+spheremap_test(test_inputs unit test_inputs.cpp test_touch_source.cpp)
 # Hostile and damaged images and cache entries, made with OpenImageIO and zlib: linking
 # OpenImageIO (~270 libraries) into test_unit would load them in every one of its tests.
 find_package(ZLIB REQUIRED)

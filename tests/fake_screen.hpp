@@ -5,6 +5,7 @@
 #pragma once
 
 #include <atomic>
+#include <chrono>
 
 #include "display.hpp"
 #include "headless.hpp"
@@ -23,7 +24,11 @@ public:
     {
         ++presents;
         watchdog_.alive();
+        // On screen `flipSeconds` later, as a completed flip's kernel timestamp says.
+        using namespace std::chrono;
+        if (shown_) shown_(duration<double>(steady_clock::now().time_since_epoch()).count() + flipSeconds);
     }
+    void onShown(std::function<void(double)> shown) override { shown_ = std::move(shown); }
     void setPowered(bool on) override
     {
         powered_ = on;
@@ -38,11 +43,13 @@ public:
     std::atomic<long> presents{0};
     std::atomic<int> powerChanges{0};
     std::atomic<long> presentsAtPowerOn{-1};
+    double flipSeconds = 0.010;
 
 private:
     const Headless& headless_;
     std::atomic<bool> powered_{true};
     ServiceNotifier watchdog_;
+    std::function<void(double)> shown_;
 };
 
 }  // namespace spheremap::testing

@@ -238,6 +238,7 @@ TEST(Control, EveryCommandThroughTheLoop)
     EXPECT_EQ(status.at("mode"), "64x48@60");
     EXPECT_GT(status.at("frames").get<long>(), 0);
     EXPECT_EQ(status.at("late_frames"), 3);
+    EXPECT_TRUE(status.at("touch_to_screen_ms").is_null()) << "no touch yet";
     EXPECT_GE(status.at("uptime_seconds").get<double>(), 0.0);
     EXPECT_EQ(status.at("last_warning"), "a \"quoted\"\nwarning");  // escaped: still one line
 

@@ -1,5 +1,5 @@
-// Opening the sources the keymap needs: one that fails is reported in one line and the
-// others still open, so the show keeps its other buttons.
+// Opening the sources the keymap and [touch] need: one that fails is reported in one line
+// and the others still open, so the show keeps its other buttons.
 #include <filesystem>
 
 #include <gtest/gtest.h>
@@ -21,6 +21,7 @@ TEST(InputChoice, AFailingSourceIsReportedAndTheOthersStillOpen)
     key.input = "KEY_D";
     key.press = Action::ToggleRoughness;
     settings.input.buttons = {gpio, key};
+    settings.touch.enabled = false;  // the buttons' sources alone
     std::vector<std::string> lines;
     const Warn keep = [&](const std::string& line) { lines.push_back(line); };
     const auto sources = openInputSources(settings, {keep, keep});
@@ -45,6 +46,7 @@ TEST(InputChoice, AKeymapEntryThatIsNoInputNameIsReportedAndTheOthersStillOpen)
     key.input = "KEY_D";
     key.press = Action::ToggleRoughness;
     settings.input.buttons = {nonsense, key};
+    settings.touch.enabled = false;
     std::vector<std::string> problems, waiting;
     const auto sources = openInputSources(settings, {[&](const std::string& line) { problems.push_back(line); },
                                                      [&](const std::string& line) { waiting.push_back(line); }});
@@ -53,4 +55,33 @@ TEST(InputChoice, AKeymapEntryThatIsNoInputNameIsReportedAndTheOthersStillOpen)
     ASSERT_EQ(problems.size(), 1u);
     EXPECT_NE(problems[0].find("'button-e'"), std::string::npos) << problems[0];
     EXPECT_NE(problems[0].find("that button is off"), std::string::npos) << problems[0];
+}
+
+// Touch panels are read unless [touch] says not; a named one not there yet is a wait, not a
+// problem.
+TEST(InputChoice, TouchPanelsAreWaitedForUnlessTouchIsOff)
+{
+    Settings settings;
+    settings.input.buttons = {};
+    settings.touch.devices = {"spheremap no such panel"};
+    std::vector<std::string> problems, waiting;
+    const InputReports reports{[&](const std::string& line) { problems.push_back(line); },
+                               [&](const std::string& line) { waiting.push_back(line); }};
+    auto sources = openInputSources(settings, reports);
+    ASSERT_EQ(sources.size(), 1u);
+    EXPECT_EQ(sources[0]->name(), "touch");
+    EXPECT_TRUE(problems.empty()) << problems.front();
+    EXPECT_EQ(waiting, std::vector<std::string>{"touch: no touch panel 'spheremap no such panel' yet; waiting for one to be plugged in"});
+
+    // Looked for by capability (the default): no panel is a notice of the journal's, not a
+    // wait for `check` to warn of; a panel is news. Either way, neither report hears of it.
+    waiting.clear();
+    settings.touch.devices = {};
+    sources = openInputSources(settings, reports);
+    ASSERT_EQ(sources.size(), 1u);
+    EXPECT_TRUE(waiting.empty()) << waiting.front();
+    EXPECT_TRUE(problems.empty()) << problems.front();
+
+    settings.touch.enabled = false;
+    EXPECT_TRUE(openInputSources(settings, reports).empty());
 }

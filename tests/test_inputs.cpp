@@ -21,51 +21,14 @@
 
 #include <gpiod.h>
 
+#include "input_sources.hpp"
 #include "inputs.hpp"
 #include "skip.hpp"
 
 using namespace spheremap;
+using namespace spheremap::testing;
 
 namespace {
-
-struct Log {
-    std::vector<std::string> lines;
-    Warn warn()
-    {
-        return [this](const std::string& line) { lines.push_back(line); };
-    }
-    int count(const std::string& part) const
-    {
-        int n = 0;
-        for (const std::string& line : lines) n += line.find(part) != std::string::npos;
-        return n;
-    }
-    std::string all() const
-    {
-        std::string out;
-        for (const std::string& line : lines) out += line + "\n";
-        return out;
-    }
-};
-
-double seconds()
-{
-    return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
-
-// What the loop does: poll the source's fds and hand it the readable ones, until `done`
-// or `limit` seconds have passed.
-void pump(InputSource& source, std::vector<ButtonEdge>& edges, double limit, const std::function<bool()>& done = [] { return false; })
-{
-    const double end = seconds() + limit;
-    while (!done() && seconds() < end) {
-        std::vector<pollfd> fds;
-        for (const int fd : source.pollFds()) fds.push_back({fd, POLLIN, 0});
-        if (poll(fds.data(), nfds_t(fds.size()), 50) <= 0) continue;
-        for (const pollfd& p : fds)
-            if (p.revents & (POLLIN | POLLHUP | POLLERR)) source.handleReadable(p.fd, seconds(), edges);
-    }
-}
 
 std::string messageOf(const std::function<void()>& f)
 {
@@ -75,13 +38,6 @@ std::string messageOf(const std::function<void()>& f)
         return e.what();
     }
     return "";
-}
-
-bool isInotify(int fd)
-{
-    char target[64] = {};
-    const std::string link = "/proc/self/fd/" + std::to_string(fd);
-    return readlink(link.c_str(), target, sizeof target - 1) > 0 && std::string(target) == "anon_inode:inotify";
 }
 
 }  // namespace
@@ -109,9 +65,9 @@ TEST(EvdevSource, WaitsForADeviceWhenNoneHasTheKeys)
     EXPECT_TRUE(isInotify(fds[0]));
     EXPECT_EQ(log.count("waiting"), 1) << log.all();
     EXPECT_EQ(log.count("BTN_TRIGGER_HAPPY40"), 1) << log.all();
-    std::vector<ButtonEdge> edges;
-    source->handleReadable(fds[0], 0.0, edges);  // nothing queued: must not block or warn
-    EXPECT_TRUE(edges.empty());
+    InputEvents events;
+    source->handleReadable(fds[0], 0.0, events);  // nothing queued: must not block or warn
+    EXPECT_TRUE(events.edges.empty());
     EXPECT_EQ(log.lines.size(), 1u) << log.all();
 }
 
@@ -254,47 +210,25 @@ TEST(TerminalSource, StopsPollingWhenTheTerminalHangsUp)
 
 namespace {
 
-// A virtual keypad: plugged in on construction, unplugged by unplug() or destruction.
-class Keypad {
-public:
-    Keypad(const std::string& name, const std::vector<int>& keys)
-    {
-        libevdev* dev = libevdev_new();
-        libevdev_set_name(dev, name.c_str());
-        libevdev_enable_event_type(dev, EV_KEY);
-        for (const int key : keys) libevdev_enable_event_code(dev, EV_KEY, unsigned(key), nullptr);
-        error_ = libevdev_uinput_create_from_device(dev, LIBEVDEV_UINPUT_OPEN_MANAGED, &uinput_);
-        libevdev_free(dev);
-    }
-    ~Keypad() { unplug(); }
-    Keypad(const Keypad&) = delete;
-    Keypad& operator=(const Keypad&) = delete;
+libevdev* keypadDescription(const std::string& name, const std::vector<int>& keys)
+{
+    libevdev* dev = libevdev_new();
+    libevdev_set_name(dev, name.c_str());
+    libevdev_enable_event_type(dev, EV_KEY);
+    for (const int key : keys) libevdev_enable_event_code(dev, EV_KEY, unsigned(key), nullptr);
+    return dev;
+}
 
-    int error() const { return error_; }
-    std::string node() const
-    {
-        const char* node = uinput_ ? libevdev_uinput_get_devnode(uinput_) : nullptr;
-        return node ? node : "";
-    }
+// A virtual keypad: plugged in on construction, unplugged by unplug() or destruction.
+class Keypad : public UinputDevice {
+public:
+    Keypad(const std::string& name, const std::vector<int>& keys) : UinputDevice(keypadDescription(name, keys)) {}
     void key(int code, int value, bool report = true)
     {
-        libevdev_uinput_write_event(uinput_, EV_KEY, unsigned(code), value);
-        if (report) libevdev_uinput_write_event(uinput_, EV_SYN, SYN_REPORT, 0);
+        write(EV_KEY, unsigned(code), value);
+        if (report) this->report();
     }
-    void unplug()
-    {
-        if (uinput_) libevdev_uinput_destroy(uinput_);
-        uinput_ = nullptr;
-    }
-
-private:
-    libevdev_uinput* uinput_ = nullptr;
-    int error_ = 0;
 };
-
-bool haveUinput() { return access("/dev/uinput", W_OK) == 0; }
-
-std::string uniqueName(const std::string& what) { return "spheremap test " + what + " " + std::to_string(getpid()); }
 
 }  // namespace
 
@@ -551,23 +485,7 @@ TEST(GpioSource, PermissionProblemSaysWhichGroup)
 {
     NEED_GPIO_SIM(sim);
     if (geteuid() != 0) SPHEREMAP_SKIP("needs root, to try as an unprivileged user");
-    chmod(("/dev/" + sim.chip()).c_str(), 0600);
-    int pipeFds[2];
-    ASSERT_EQ(pipe(pipeFds), 0);
-    const pid_t child = fork();
-    if (child == 0) {  // as nobody: the chip is root's
-        std::string message = "no error";
-        if (setgid(65534) == 0 && setuid(65534) == 0) {
-            message = messageOf([&] { openGpioSource({sim.chip(), true, "pull-up"}, {"3"}, Warn()); });
-        }
-        (void)!write(pipeFds[1], message.data(), message.size());
-        _exit(0);
-    }
-    close(pipeFds[1]);
-    std::string message;
-    char buffer[512];
-    for (ssize_t n; (n = read(pipeFds[0], buffer, sizeof buffer)) > 0;) message.append(buffer, size_t(n));
-    close(pipeFds[0]);
-    waitpid(child, nullptr, 0);
+    chmod(("/dev/" + sim.chip()).c_str(), 0600);  // as nobody: the chip is root's
+    const std::string message = asNobody([&] { return messageOf([&] { openGpioSource({sim.chip(), true, "pull-up"}, {"3"}, Warn()); }); });
     EXPECT_NE(message.find("'gpio' group"), std::string::npos) << message;
 }

@@ -5,6 +5,7 @@
 
 #include <unistd.h>
 
+#include "fake_screen.hpp"
 #include "headless.hpp"
 #include "loop.hpp"
 #include "stage.hpp"
@@ -58,6 +59,63 @@ TEST(ScriptedRun, ActionsGiveTheExpectedStatesAndPictures)
     EXPECT_GT(roughening, 0.02);
 }
 
+// A visitor's drag through the real loop, from a script: the object turned by the angle
+// the drag's length says (180 degrees per picture height) about the camera's vertical is
+// the picture of the same object turned by that much about its own (upright: no tilt).
+TEST(ScriptedRun, ADragTurnsTheObjectByTheAngleItsLengthSays)
+{
+    constexpr int kSide = 96;
+    Headless headless("surfaceless", {kSide, kSide});
+    SPHEREMAP_REQUIRE(headless);
+    Settings settings;
+    settings.assets = SPHEREMAP_SOURCE_ASSETS;
+    settings.camera.tiltDegrees = 0.0f;
+    settings.rotationSpeed = 0.0;
+    Stage stage(*headless.gl, settings, [](const std::string&) {});
+    Show show(stage.environmentCount(), settings.rotationSpeed, ShowState{2});
+    LoopOptions options;
+    options.maxFrames = 40;
+    options.script = parseScript({"1:drag 0.3 0.5 0.55 0.5 0.2"}, settings.fps);  // a quarter of the height: 45 degrees
+    Loop loop(*headless.display, stage, show, options);
+    Image last;
+    ShowState lastState;
+    loop.onFrameDone([&](long frame, const ShowState& state) {
+        if (frame == options.maxFrames - 1) last = headless.read(), lastState = state;
+    });
+    EXPECT_EQ(loop.run(), 40);
+    EXPECT_NE(lastState.handTurn, glm::quat(1, 0, 0, 0)) << "the drag did not turn it";
+
+    stage.draw(ShowState{2, false, false, 45.0}, {kSide, kSide});
+    const Image turnedItsOwnWay = headless.read();
+    stage.draw(ShowState{2, false, false, 0.0}, {kSide, kSide});
+    const Image unturned = headless.read();
+    EXPECT_LT(compareImages(last, turnedItsOwnWay, 2).overFraction(), 0.002);
+    EXPECT_GT(compareImages(last, unturned, 2).overFraction(), 0.05) << "the turn shows";
+}
+
+// From a touch's event to the flip that shows it: each frame a drag moved counts once,
+// measured to the screen's flip (the fake screen's comes 10 ms after the present).
+TEST(ScriptedRun, TouchToScreenLatencyIsMeasuredToTheFlip)
+{
+    Headless headless("surfaceless", {64, 48});
+    SPHEREMAP_REQUIRE(headless);
+    Settings settings;
+    settings.assets = SPHEREMAP_SOURCE_ASSETS;
+    Stage stage(*headless.gl, settings, [](const std::string&) {});
+    FakeScreen screen(headless);
+    Show show(stage.environmentCount(), settings.rotationSpeed);
+    LoopOptions options;
+    options.maxFrames = 30;
+    options.script = parseScript({"2:drag 0.2 0.5 0.8 0.5 0.1"}, settings.fps);  // 6 frames of motion
+    Loop loop(screen, stage, show, options);
+    loop.run();
+    const LatencyStats& latency = loop.touchLatency();
+    EXPECT_EQ(latency.total(), 6);
+    ASSERT_TRUE(latency.percentile(0.5));
+    EXPECT_GE(*latency.percentile(0.5), 0.010);
+    EXPECT_LT(*latency.percentile(0.99), 1.0);
+}
+
 // Rotation for portrait kiosks is done in rendering: the picture turned 90 degrees
 // clockwise in a landscape framebuffer is the upright portrait picture, transposed.
 TEST(Rotation, NinetyDegreesIsTheUprightPictureTurnedClockwise)
@@ -107,8 +165,9 @@ public:
     void send(const char* bytes) { EXPECT_GT(write(fds_[1], bytes, std::strlen(bytes)), 0); }
     std::string name() const override { return "pipe"; }
     std::vector<int> pollFds() const override { return {fds_[0]}; }
-    void handleReadable(int fd, double now, std::vector<ButtonEdge>& edges) override
+    void handleReadable(int fd, double now, InputEvents& events) override
     {
+        std::vector<ButtonEdge>& edges = events.edges;
         char byte = 0;
         if (read(fd, &byte, 1) == 1) edges.push_back({"KEY_E", byte == '1', now});
     }

@@ -259,28 +259,29 @@ using Steps = std::vector<std::pair<long, Action>>;
 TEST(Script, CommaSeparatedAndSeparateElementsReadTheSame)
 {
     const Steps expected{{10, Action::NextEnvironment}, {20, Action::ToggleRoughness}};
-    EXPECT_EQ(flat(parseScript({"10:NextEnvironment,20:ToggleRoughness"}, 60.0)), expected);
-    EXPECT_EQ(flat(parseScript({"10:NextEnvironment", "20:ToggleRoughness"}, 60.0)), expected);
+    EXPECT_EQ(flat(parseScript({"10:NextEnvironment,20:ToggleRoughness"}, 60.0).actions), expected);
+    EXPECT_EQ(flat(parseScript({"10:NextEnvironment", "20:ToggleRoughness"}, 60.0).actions), expected);
     EXPECT_TRUE(parseScript({}, 60.0).empty());
     EXPECT_TRUE(parseScript({"", " , ,"}, 60.0).empty());
-    EXPECT_EQ(flat(parseScript({"10:NextEnvironment,", ",20:ToggleRoughness"}, 60.0)), expected);
+    EXPECT_EQ(flat(parseScript({"10:NextEnvironment,", ",20:ToggleRoughness"}, 60.0).actions), expected);
 }
 
 TEST(Script, SecondsBecomeFrames)
 {
-    EXPECT_EQ(flat(parseScript({"0.5s:ToggleRoughness"}, 60.0)), (Steps{{30, Action::ToggleRoughness}}));
-    EXPECT_EQ(flat(parseScript({"1.5s:next-environment"}, 24.0)), (Steps{{36, Action::NextEnvironment}}));
-    EXPECT_EQ(flat(parseScript({"2s:Screenshot"}, 30.0)), (Steps{{60, Action::Screenshot}}));
-    EXPECT_EQ(flat(parseScript({"0s:Screenshot"}, 30.0)), (Steps{{0, Action::Screenshot}}));
+    EXPECT_EQ(flat(parseScript({"0.5s:ToggleRoughness"}, 60.0).actions), (Steps{{30, Action::ToggleRoughness}}));
+    EXPECT_EQ(flat(parseScript({"1.5s:next-environment"}, 24.0).actions), (Steps{{36, Action::NextEnvironment}}));
+    EXPECT_EQ(flat(parseScript({"2s:Screenshot"}, 30.0).actions), (Steps{{60, Action::Screenshot}}));
+    EXPECT_EQ(flat(parseScript({"0s:Screenshot"}, 30.0).actions), (Steps{{0, Action::Screenshot}}));
     // Rounded to the nearest frame.
-    EXPECT_EQ(flat(parseScript({"0.01s:PauseRotation"}, 60.0)), (Steps{{1, Action::PauseRotation}}));
-    EXPECT_EQ(flat(parseScript({"0.1s:PauseRotation"}, 24.0)), (Steps{{2, Action::PauseRotation}}));
+    EXPECT_EQ(flat(parseScript({"0.01s:PauseRotation"}, 60.0).actions), (Steps{{1, Action::PauseRotation}}));
+    EXPECT_EQ(flat(parseScript({"0.1s:PauseRotation"}, 24.0).actions), (Steps{{2, Action::PauseRotation}}));
 }
 
 TEST(Script, SortedByFrameStableForEqualFrames)
 {
     EXPECT_EQ(flat(parseScript({"20:ToggleRoughness,5:PauseRotation,5:NextEnvironment", "0:Screenshot,5:Screenshot"},
-                               60.0)),
+                               60.0)
+                       .actions),
               (Steps{{0, Action::Screenshot},
                      {5, Action::PauseRotation},
                      {5, Action::NextEnvironment},
@@ -296,16 +297,16 @@ TEST(Script, SortedByFrameStableForEqualFrames)
             if ((2 - i % 3) == frame) expected.emplace_back(frame, kAllActions[i % 5]);
     for (int i = 0; i < 60; ++i)
         entries.push_back(std::to_string(2 - i % 3) + ":" + std::string(actionName(kAllActions[i % 5])));
-    EXPECT_EQ(flat(parseScript(entries, 60.0)), expected);
+    EXPECT_EQ(flat(parseScript(entries, 60.0).actions), expected);
 
     // Seconds and frames that land on the same frame keep their input order too.
-    EXPECT_EQ(flat(parseScript({"1s:ToggleRoughness,60:NextEnvironment,0.5s:Screenshot"}, 60.0)),
+    EXPECT_EQ(flat(parseScript({"1s:ToggleRoughness,60:NextEnvironment,0.5s:Screenshot"}, 60.0).actions),
               (Steps{{30, Action::Screenshot}, {60, Action::ToggleRoughness}, {60, Action::NextEnvironment}}));
 }
 
 TEST(Script, SpacesAreIgnored)
 {
-    EXPECT_EQ(flat(parseScript({" 10 : next-environment ,\t20:toggle_roughness ", " 0.5 s : Pause Rotation"}, 60.0)),
+    EXPECT_EQ(flat(parseScript({" 10 : next-environment ,\t20:toggle_roughness ", " 0.5 s : Pause Rotation"}, 60.0).actions),
               (Steps{{10, Action::NextEnvironment}, {20, Action::ToggleRoughness}, {30, Action::PauseRotation}}));
 }
 
@@ -365,13 +366,14 @@ TEST(ScriptErrors, FramesThatAreNotFiniteOrTooLate)
         EXPECT_TRUE(startsWith(e, "script entry '" + std::string(entry) + "': ")) << e;
     }
     // Late but representable is fine.
-    EXPECT_EQ(flat(parseScript({"1e6:Screenshot"}, 60.0)), (Steps{{1000000, Action::Screenshot}}));
+    EXPECT_EQ(flat(parseScript({"1e6:Screenshot"}, 60.0).actions), (Steps{{1000000, Action::Screenshot}}));
 }
 
 TEST(ScriptErrors, UnknownActionListsTheActions)
 {
     const std::string e = scriptError({"10:Next"});
-    EXPECT_EQ(e, "script entry '10:Next': unknown action (choose one of " + actionNames() + ")");
+    EXPECT_TRUE(startsWith(e, "script entry '10:Next': unknown action or touch (choose one of " + actionNames() + "; or tap X Y"))
+        << e;
     EXPECT_TRUE(contains(e, "NextEnvironment, PreviousEnvironment, ToggleRoughness, PauseRotation, Screenshot"));
     EXPECT_TRUE(startsWith(scriptError({"10:"}), "script entry '10:': unknown action"));
     EXPECT_TRUE(startsWith(scriptError({"10:NextEnvironment:"}), "script entry '10:NextEnvironment:': unknown action"));

@@ -80,7 +80,7 @@ TEST(Soak, MemoryDescriptorsAndGlObjectsStayFlat)
             Show show(stage.environmentCount(), settings.rotationSpeed, ShowState{});
             LoopOptions options;
             options.maxFrames = perRound;
-            options.script = everyFewFrames(perRound);
+            options.script.actions = everyFewFrames(perRound);
             Loop loop(*headless.display, stage, show, options);
             // No read-back until the round's last frame: a `render` of many frames reads
             // back only its last one, so nothing else paces the queued GPU work.

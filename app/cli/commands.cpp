@@ -73,6 +73,15 @@ struct RenderOptions {
     bool strict = false;
 };
 
+// Touch, in both loops: what the gestures do, the picture's turn on the panel (touch
+// follows it), and how far the object may come or go.
+void useTouch(const Settings& settings, LoopOptions& options, Show& show)
+{
+    options.gestures = settings.touch.gestures;
+    options.rotationDegrees = settings.rotation;
+    show.setHandRules({.returnAfter = settings.touch.returnAfter, .nearest = nearestDistanceScale()});
+}
+
 // Headless frames through the real loop: scripted actions fire as buttons will.
 int render(const Overrides& overrides, const RenderOptions& r, const OpenDisplay& openDisplay)
 {
@@ -97,6 +106,7 @@ int render(const Overrides& overrides, const RenderOptions& r, const OpenDisplay
     options.script = script;
     Show show(session.stage->environmentCount(), settings.rotationSpeed,
               ShowState{session.startEnvironment, settings.startRoughness, false, 0.0});
+    useTouch(settings, options, show);
     Loop loop(*session.display, *session.stage, show, options);
     const bool everyFrame = r.output.find("{frame}") != std::string::npos;
     loop.onFrameDone([&](long frame, const ShowState& state) {
@@ -140,6 +150,7 @@ int run(const Overrides& overrides, const std::string& outputFolder, const Platf
     options.attractAfter = settings.input.attractAfter;
     options.attractInterval = settings.input.attractInterval;
     options.schedule = settings.schedule;
+    useTouch(settings, options, show);
     Loop loop(*session.display, *session.stage, show, options, settings.input.buttons);
     // A keypad not plugged in yet is news for the journal, not a problem: it is used once it is.
     const auto inputs = platform.openInputs(settings, {log.warn(), [](const std::string& line) { logNotice(line); }});
@@ -284,7 +295,7 @@ int runCommandLine(int argc, char** argv, const Platform& platform)
     renderCommand->add_option("--frames", r.frames, "Frames to render (fixed timestep)")->check(CLI::Range(1L, 10000000L));
     renderCommand->add_option("--seconds", r.seconds, "Time to render instead of --frames (up to 1 day)");
     renderCommand->add_option("-o,--output", r.output, "PNG path; with {frame} in it, every frame is written");
-    renderCommand->add_option("--script", r.script, "Timed actions, e.g. 10:NextEnvironment,1.5s:ToggleRoughness");
+    renderCommand->add_option("--script", r.script, "Timed actions and touches, e.g. 10:NextEnvironment,1.5s:ToggleRoughness,2s:drag 0.3 0.5 0.7 0.5 0.4");
     renderCommand->add_option("--gallery", r.gallery, "Write every environment, roughness off and on, to this folder");
     renderCommand->add_option("--frame", r.galleryFrame, "The frame whose angle the gallery shows")->check(CLI::Range(0L, 10000000L));
     renderCommand->add_flag("--strict", r.strict, "Exit with status 3 if anything fell back to a built-in");

@@ -106,6 +106,10 @@ std::string statusJson(const KioskStatus& s)
         {"mode", s.mode.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.mode)},
         {"frames", s.frames},
         {"late_frames", s.lateFrames},
+        {"touch_to_screen_ms", s.touchToScreenP50 ? nlohmann::json{{"p50", std::round(*s.touchToScreenP50 * 1e4) / 10.0},
+                                                                   {"p99", std::round(s.touchToScreenP99.value_or(0.0) * 1e4) / 10.0},
+                                                                   {"touches", s.touches}}
+                                                : nlohmann::json(nullptr)},
         {"uptime_seconds", std::round(s.uptimeSeconds * 10.0) / 10.0},
         {"last_warning", s.lastWarning.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.lastWarning)},
         {"cache_bytes", s.cacheBytes ? nlohmann::json(*s.cacheBytes) : nlohmann::json(nullptr)},

@@ -39,6 +39,9 @@ struct KioskStatus {
     std::string mode;          // "1920x1080@60"
     long frames = 0;           // drawn since start
     long lateFrames = 0;       // flips more than one refresh after the one before
+    // From a touch event's kernel time to the flip that showed what it did, seconds.
+    std::optional<double> touchToScreenP50, touchToScreenP99;
+    long touches = 0;          // touches that changed the picture
     double uptimeSeconds = 0.0;
     std::string lastWarning;   // empty: none
     // The on-disk cache as its last sweep (at start-up, after a reload) left it; unknown

@@ -20,7 +20,17 @@ namespace {
 double steadySeconds()
 {
     using namespace std::chrono;
-    return duration<double>(steady_clock::now().time_since_epoch()).count();
+    return duration<double>(steady_clock::now().time_since_epoch()).count();  // CLOCK_MONOTONIC, as input events and flips
+}
+
+std::string describeLatency(const LatencyStats& latency)
+{
+    const auto p50 = latency.percentile(0.5), p99 = latency.percentile(0.99);
+    if (!p50) return "";
+    char line[120];
+    std::snprintf(line, sizeof line, "touch to screen p50 %.1f ms, p99 %.1f ms (%ld touches)", *p50 * 1000, *p99 * 1000,
+                  latency.total());
+    return line;
 }
 
 }  // namespace
@@ -62,13 +72,17 @@ void holdReloadSignal()
 
 Loop::Loop(Display& display, Stage& stage, Show& show, LoopOptions options, std::vector<ButtonConfig> buttons)
     : display_(display), stage_(stage), show_(show), options_(std::move(options)), buttons_(std::move(buttons)),
-      attract_(options_.attractAfter, options_.attractInterval), power_(options_.schedule),
+      attract_(options_.attractAfter, options_.attractInterval), power_(options_.schedule), gestures_(options_.gestures),
       note_([](const std::string& line) { logNotice(line); })
 {
     // In this order each turn: a signal, the display, the stage's jobs, the timers, then
     // what is added later (inputs, the control socket, other watches).
     reactor_.watchReadable([this] { return signals_ ? signals_->fd() : -1; }, [this](int) { handleSignal(); });
     display_.attach(reactor_);
+    display_.onShown([this](double seconds) {
+        if (drawnTouch_) touchToScreen_.add(seconds - *drawnTouch_);
+        drawnTouch_.reset();
+    });
     // A model still being decoded: its worker's fd.
     reactor_.watchReadable([this] { return stage_.pendingMeshFd(); },
                            [this](int) { changed_ = stage_.takePendingMesh() || changed_; });
@@ -78,6 +92,7 @@ Loop::Loop(Display& display, Stage& stage, Show& show, LoopOptions options, std:
     // The show's own timers, in its clock; the work is done in run()'s turn.
     reactor_.timer([this] { return fromLoopSeconds(buttons_.nextDeadline()); });
     reactor_.timer([this] { return fromLoopSeconds(attract_.nextDeadline()); });
+    reactor_.timer([this] { return fromLoopSeconds(gestures_.nextDeadline()); });
     reactor_.timer([this] {
         return options_.statsInterval > 0 ? fromLoopSeconds(nextStats_) : std::nullopt;
     });
@@ -105,7 +120,7 @@ void Loop::addSource(InputSource& source)
             return fds;
         },
         [this, &source](const pollfd& ready) {
-            if (ready.revents & (POLLIN | POLLHUP | POLLERR)) source.handleReadable(ready.fd, loopSeconds(), edges_);
+            if (ready.revents & (POLLIN | POLLHUP | POLLERR)) source.handleReadable(ready.fd, loopSeconds(), inputs_);
         });
 }
 
@@ -160,15 +175,64 @@ void Loop::apply(Action action, long frame)
     if (onAction_) onAction_(action, frame);
 }
 
+void Loop::press(Action action)
+{
+    if (power_.press(wallNow())) return updatePower();  // a dark screen: the press only wakes it
+    apply(action, frames_);
+}
+
+void Loop::touch(const TouchFrame& report)
+{
+    const glm::ivec2 size = display_.size();
+    const bool sideways = options_.rotationDegrees == 90 || options_.rotationDegrees == 270;
+    gestures_.setPicture(sideways ? float(size.y) / float(std::max(size.x, 1)) : float(size.x) / float(std::max(size.y, 1)),
+                         options_.rotationDegrees);
+    gestures_.frame(report, touched_);
+    if (!turnsFirstReport_) turnsFirstReport_ = report.kernelTime > 0.0 ? report.kernelTime : steadySeconds();
+}
+
+// What this turn's touches did, to the show: a touch is a press (attract mode, the
+// schedule's wake); a touch that woke a dark screen does nothing more until it lifts.
+void Loop::applyTouch(double now)
+{
+    gestures_.advance(now, touched_);
+    if (touched_.began) {
+        lastTouch_ = now;
+        touchWoke_ = power_.press(wallNow());
+        if (touchWoke_) updatePower();
+    }
+    if (!touchWoke_) {
+        show_.handsOn(gestures_.touching());
+        show_.turnByHand(touched_.turn);
+        show_.zoomByHand(touched_.zoom);
+        if (touched_.release) show_.letGo(*touched_.release);
+        for (const Action action : touched_.actions) press(action);
+        const bool moved = touched_.turn != glm::vec2(0) || touched_.zoom != 1.0f;
+        if (moved) changed_ = true;
+        if (turnsFirstReport_ && !touchEvent_ && (moved || !touched_.actions.empty())) touchEvent_ = turnsFirstReport_;
+    }
+    turnsFirstReport_.reset();
+    if (!gestures_.touching()) touchWoke_ = false;
+    touched_.clear();
+}
+
 void Loop::drawFrame(long frame, double now)
 {
-    for (; nextScripted_ < options_.script.size() && options_.script[nextScripted_].frame <= frame; ++nextScripted_)
-        apply(options_.script[nextScripted_].action, frame);
+    for (; nextScripted_ < options_.script.actions.size() && options_.script.actions[nextScripted_].frame <= frame; ++nextScripted_)
+        apply(options_.script.actions[nextScripted_].action, frame);
+    const auto& touches = options_.script.touches;
+    for (; nextTouch_ < touches.size() && touches[nextTouch_].frame <= frame; ++nextTouch_) touch(touches[nextTouch_].report);
+    if (!touches.empty()) applyTouch(now);
     if (frame > 0) show_.advance(now - lastTime_);
     lastTime_ = now;
     stage_.draw(show_.state(), display_.size());
     if (frameDone_) frameDone_(frame, show_.state());
     display_.present();
+    if (touchEvent_) {  // offscreen, presented is shown
+        if (display_.offscreen()) touchToScreen_.add(steadySeconds() - *touchEvent_);
+        else drawnTouch_ = touchEvent_;
+        touchEvent_.reset();
+    }
     changed_ = false;
 }
 
@@ -287,6 +351,9 @@ KioskStatus Loop::status() const
     s.mode = display.mode;
     s.frames = frames_;
     s.lateFrames = display.lateFrames;
+    s.touchToScreenP50 = touchToScreen_.percentile(0.5);
+    s.touchToScreenP99 = touchToScreen_.percentile(0.99);
+    s.touches = touchToScreen_.total();
     s.uptimeSeconds = started_ > 0.0 ? steadySeconds() - started_ : 0.0;
     if (lastWarning_) s.lastWarning = lastWarning_();
     if (const auto cache = stage_.cacheSize()) {
@@ -324,19 +391,17 @@ long Loop::run()
         const double now = loopSeconds();
         // Frames skipped while still: resuming turns from here, not by the whole pause.
         if (options_.drawOnlyChanges && show_.still()) lastTime_ = now;
-        for (const ButtonEdge& edge : edges_) buttons_.edge(edge);
-        edges_.clear();
-        for (const Action action : buttons_.advance(now)) {
-            if (power_.press(wallNow())) {  // a dark screen: the press only wakes it
-                updatePower();
-                continue;
-            }
-            apply(action, frames_);
-        }
-        for (int steps = attract_.advance(now, buttons_.lastPress().value_or(0.0)); steps > 0; --steps)
+        for (const ButtonEdge& edge : inputs_.edges) buttons_.edge(edge);
+        for (const TouchFrame& report : inputs_.touches) touch(report);
+        inputs_.clear();
+        for (const Action action : buttons_.advance(now)) press(action);
+        applyTouch(now);
+        const double lastPress = std::max(buttons_.lastPress().value_or(0.0), lastTouch_.value_or(0.0));
+        for (int steps = attract_.advance(now, lastPress); steps > 0; --steps)
             apply(Action::NextEnvironment, frames_);
         if (options_.statsInterval > 0 && now >= nextStats_) {
-            if (const auto line = display_.stats(); !line.empty()) logInfo(line);
+            const std::string latency = describeLatency(touchToScreen_);
+            if (const auto line = display_.stats(); !line.empty()) logInfo(line + (latency.empty() ? "" : "; " + latency));
             nextStats_ += options_.statsInterval;
         }
         updatePower();

@@ -18,6 +18,7 @@
 #include "control_socket.hpp"
 #include "display.hpp"
 #include "input.hpp"
+#include "latency.hpp"
 #include "reactor.hpp"
 #include "schedule.hpp"
 #include "script.hpp"
@@ -35,7 +36,9 @@ struct LoopOptions {
     long maxFrames = -1;        // stop after this many frames; -1 = until a signal
     bool fixedTimestep = true;  // frame N happens at N / fps: the same picture every run
     double fps = 60.0;
-    std::vector<ScriptedAction> script;
+    Script script;
+    GestureActions gestures = {};  // what touch gestures do (none by default: the settings give them)
+    int rotationDegrees = 0;       // the picture turned on the panel: touch follows it
     double statsInterval = 0.0;    // seconds between the display's stats lines; 0 = none
     double attractAfter = 0.0;     // attract mode: seconds with no press; 0 = off
     double attractInterval = 8.0;  // seconds between its environment changes
@@ -89,12 +92,16 @@ public:
     // One control line -> its reply (what the socket sends back).
     std::string control(const std::string& line);
     KioskStatus status() const;
+    const LatencyStats& touchLatency() const { return touchToScreen_; }
 
 private:
     double loopSeconds() const;  // the show's clock: frame / fps, or steady time since run()
     Reactor::Deadline fromLoopSeconds(std::optional<double> deadline) const;
     void handleSignal();
     void apply(Action action, long frame);
+    void press(Action action);  // a button's or a gesture's action: on a dark screen it only wakes it
+    void touch(const TouchFrame& report);
+    void applyTouch(double now);
     void drawFrame(long frame, double now);
     bool frameWanted() const;
     void updatePower();
@@ -112,7 +119,16 @@ private:
     Reactor reactor_;
     class SignalFd;
     std::unique_ptr<SignalFd> signals_;  // while run() runs
-    std::vector<ButtonEdge> edges_;      // what the sources read this turn
+    InputEvents inputs_;                 // what the sources read this turn
+    TouchGestures gestures_;
+    TouchOutput touched_;                // what the touches did this turn
+    bool touchWoke_ = false;             // this touch woke the screen: the rest of it does nothing
+    std::optional<double> lastTouch_;
+    // From a touch's event (its kernel timestamp) to the frame that shows it on screen.
+    std::optional<double> touchEvent_;    // the first report this turn that moved the picture
+    std::optional<double> drawnTouch_;    // presented, its flip not yet done
+    std::optional<double> turnsFirstReport_;
+    LatencyStats touchToScreen_;
     FrameDone frameDone_;
     OnAction onAction_;
     std::function<void()> onReload_;
@@ -121,7 +137,7 @@ private:
     Warn note_;
     std::function<void(const std::string&)> statusLine_;
     std::string statusShown_;  // the last line given to statusLine_
-    std::size_t nextScripted_ = 0;
+    std::size_t nextScripted_ = 0, nextTouch_ = 0;
     double lastTime_ = 0.0;
     double started_ = 0.0;  // steady seconds at run()
     double nextStats_ = 0.0;

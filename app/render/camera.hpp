@@ -4,6 +4,7 @@
 #pragma once
 
 #include <glm/glm.hpp>
+#include <glm/gtc/quaternion.hpp>
 
 namespace spheremap {
 
@@ -21,12 +22,27 @@ struct View {
     float distance = 0.0f;  // camera to object centre
 };
 
-// aspect = width / height; angleDegrees = the object's turn about its y axis.
-View makeView(const CameraSettings& camera, float aspect, float angleDegrees);
+// Where the object is: its own turn about its (tilted) y axis, a visitor's turn about the
+// camera's axes on top, and its distance as a multiple of the one that fits it on screen.
+struct ObjectPose {
+    float angleDegrees = 0.0f;
+    glm::quat handTurn{1.0f, 0.0f, 0.0f, 0.0f};
+    float distanceScale = 1.0f;
+};
+
+// The nearest distanceScale that keeps the whole unit sphere on screen.
+float nearestDistanceScale();
+
+// aspect = width / height.
+View makeView(const CameraSettings& camera, float aspect, const ObjectPose& pose);
+inline View makeView(const CameraSettings& camera, float aspect, float angleDegrees)
+{
+    return makeView(camera, aspect, ObjectPose{angleDegrees});
+}
 
 // The same picture turned clockwise on the screen by 0, 90, 180 or 270 degrees, for
 // portrait kiosks: done in rendering, so it works on every display driver.
 // `framebuffer` is the physical size; the picture is composed for the turned one.
-View makeTurnedView(const CameraSettings& camera, glm::ivec2 framebuffer, float angleDegrees, int rotationDegrees);
+View makeTurnedView(const CameraSettings& camera, glm::ivec2 framebuffer, const ObjectPose& pose, int rotationDegrees);
 
 }  // namespace spheremap

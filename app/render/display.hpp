@@ -36,6 +36,10 @@ public:
     // timer (re-probing for a cable, feeding the watchdog while waiting for one) with the
     // loop's reactor, for as long as the reactor runs. Offscreen displays watch nothing.
     virtual void attach(Reactor& /*reactor*/) {}
+    // Called with the CLOCK_MONOTONIC time (seconds) each presented frame reached the
+    // screen: a completed page flip's kernel timestamp. Offscreen displays never call it
+    // (the loop counts their frames shown once presented).
+    virtual void onShown(std::function<void(double seconds)> /*shown*/) {}
     // Frame-pacing figures, one line; empty where there are none.
     virtual std::string stats() const { return {}; }
     // True when size() is already the render scale's size and the display hardware (a

@@ -83,6 +83,27 @@ void readButtons(Reader& top, const std::filesystem::path& origin, Settings& set
     if (!buttons.empty() || array->empty()) settings.input.buttons = buttons;
 }
 
+// [touch]: the panel's fields, and each gesture's action ("" for none).
+void readTouch(Reader& top, const std::filesystem::path& origin, Settings& settings, std::vector<SettingsMistake>& mistakes)
+{
+    const toml::table* table = subTable(top, "touch");
+    if (!table) return;
+    Reader reader(*table, "touch", "touch.", origin, mistakes);
+    reader.fields(settings);
+    for (int i = 0; i < kGestureCount; ++i) {
+        const Gesture gesture = Gesture(i);
+        const std::string key(gestureName(gesture));
+        const bool given = table->get(key) != nullptr;
+        std::string text;
+        reader.string(key, text);
+        if (!given) continue;
+        const auto action = parseAction(text);
+        if (text.empty() || action) settings.touch.gestures[gesture] = action;
+        else reader.mistake(keyNode(*table, key.c_str()), key, "unknown action '" + text + "' (choose " + actionNames() + ", or \"\" for none)");
+    }
+    reader.rejectUnknown();
+}
+
 void readInput(Reader& top, const std::filesystem::path& origin, Settings& settings, std::vector<SettingsMistake>& mistakes)
 {
     if (const toml::table* table = subTable(top, "input")) {
@@ -237,6 +258,7 @@ std::vector<SettingsMistake> loadSettingsText(const std::string& text, const std
     }
     readEnvironments(top, origin, settings, mistakes);
     readInput(top, origin, settings, mistakes);
+    readTouch(top, origin, settings, mistakes);
     readSchedule(top, origin, settings, mistakes);
     if (const toml::table* control = subTable(top, "control")) {
         Reader reader(*control, "control", "control.", origin, mistakes);
@@ -266,6 +288,16 @@ std::vector<ButtonConfig> InputSettings::defaultButtons()
         buttons.push_back(button);
     }
     return buttons;
+}
+
+GestureActions TouchSettings::defaultGestures()
+{
+    GestureActions gestures;
+    gestures[Gesture::Tap] = Action::NextEnvironment;
+    gestures[Gesture::LongPress] = Action::ToggleRoughness;
+    gestures[Gesture::SwipeLeft] = Action::NextEnvironment;
+    gestures[Gesture::SwipeRight] = Action::PreviousEnvironment;
+    return gestures;
 }
 
 std::vector<SettingsMistake> loadSettingsFile(const std::filesystem::path& file, Settings& settings)

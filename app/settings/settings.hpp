@@ -14,6 +14,7 @@
 #include "render_scale.hpp"
 #include "schedule.hpp"
 #include "settings_mistake.hpp"
+#include "touch.hpp"
 
 namespace spheremap {
 
@@ -57,6 +58,20 @@ struct InputSettings {
     static std::vector<ButtonConfig> defaultButtons();
 };
 
+// [touch]: touch panels (evdev devices that say INPUT_PROP_DIRECT) and what gestures do.
+struct TouchSettings {
+    bool enabled = true;
+    std::vector<std::string> devices;  // names or /dev/input paths; empty = every touch panel
+    // A panel wired the wrong way round, fixed here (after this, touch follows `rotation`).
+    bool swapAxes = false, invertX = false, invertY = false;
+    GestureActions gestures = defaultGestures();
+    double returnAfter = 20.0;  // seconds untouched before the object eases back to its own turn
+
+    // tap: NextEnvironment, long_press: ToggleRoughness, swipe_left: NextEnvironment,
+    // swipe_right: PreviousEnvironment; double_tap and the vertical swipes do nothing.
+    static GestureActions defaultGestures();
+};
+
 // A settings file larger than this is not a settings file (a device, a log, a mistake).
 constexpr std::uintmax_t kMaxSettingsFileBytes = 1 << 20;
 
@@ -78,6 +93,7 @@ struct Settings {
     int rotation = 0;   // 0, 90, 180, 270: the picture turned clockwise on the panel
     KmsSettings kms;
     InputSettings input;
+    TouchSettings touch;
 
     double fps = 60.0;  // the fixed timestep of headless rendering
 

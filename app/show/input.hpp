@@ -9,8 +9,21 @@
 
 #include "buttons.hpp"
 #include "errors.hpp"
+#include "touch.hpp"
 
 namespace spheremap {
+
+// What the sources read in one turn of the loop (kept between turns: clear() keeps the
+// capacity, so reading allocates nothing once warm).
+struct InputEvents {
+    std::vector<ButtonEdge> edges;
+    std::vector<TouchFrame> touches;  // touch panels' reports, in order
+    void clear()
+    {
+        edges.clear();
+        touches.clear();
+    }
+};
 
 class InputSource {
 public:
@@ -19,7 +32,7 @@ public:
     // May change between calls (a keypad plugged in or pulled out).
     virtual std::vector<int> pollFds() const = 0;
     // `fd` is readable (or hung up); append what happened. `now` is the loop's clock.
-    virtual void handleReadable(int fd, double now, std::vector<ButtonEdge>& edges) = 0;
+    virtual void handleReadable(int fd, double now, InputEvents& events) = 0;
 };
 
 struct Settings;

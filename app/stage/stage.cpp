@@ -112,7 +112,8 @@ int Stage::preloadFd() const
 
 void Stage::drawScene(const ShowState& state, glm::ivec2 size)
 {
-    const View view = makeTurnedView(settings_.camera, size, float(state.angleDegrees), settings_.rotation);
+    const ObjectPose pose{float(state.angleDegrees), state.handTurn, state.distanceScale};
+    const View view = makeTurnedView(settings_.camera, size, pose, settings_.rotation);
     renderer_.draw(view, environments_.toDraw(state.environment), state.roughness, size, settings_.background);
 }
 

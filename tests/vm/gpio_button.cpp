@@ -70,14 +70,15 @@ int main(int argc, char** argv)
         std::printf("gpio-button: ready (%s, line %s)\n", source->name().c_str(), line.c_str());
 
         Reactor reactor;
-        std::vector<ButtonEdge> edges;
+        InputEvents events;
+        std::vector<ButtonEdge>& edges = events.edges;
         reactor.watch(
             [&] {
                 std::vector<pollfd> fds;
                 for (const int fd : source->pollFds()) fds.push_back({fd, POLLIN, 0});
                 return fds;
             },
-            [&](const pollfd& ready) { source->handleReadable(ready.fd, now(), edges); });
+            [&](const pollfd& ready) { source->handleReadable(ready.fd, now(), events); });
         reactor.timer([&]() -> Reactor::Deadline {  // the buttons' clock is CLOCK_MONOTONIC, as steady_clock is
             const auto deadline = buttons.nextDeadline();
             if (!deadline) return std::nullopt;

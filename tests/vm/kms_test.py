@@ -267,7 +267,7 @@ def scenario_card_wait(vm):
     m = vm.wait_for(r"spheremap: first frame shown|" + gone, 180, start)
     if m.group(0).startswith("@@"):
         raise Failure(f"{name}: ended before its first frame once the card came:\n{vm.log(start).strip()}")
-    if vm.log(start).count("waiting for one") != 1:
+    if vm.log(start).count("no DRM card with a connector yet; waiting for one") != 1:  # (touch waits for a panel too)
         raise Failure(f"{name}: the wait was not said in exactly one line:\n{vm.log(start).strip()}")
     shot = vm.screendump(name)
     print(f"vm: {name}: shown once the card came ({shot.varied_fraction() * 100:.0f} % of pixels unlike the background)")
@@ -461,15 +461,18 @@ def scenario_kmscube(vm, console):
 
 
 def uinput_tests(vm, program):
-    """The evdev unit tests that need /dev/uinput (hotplug, capabilities, resync), run in
-    the guest: none may be skipped, none may fail."""
+    """The evdev unit tests that need /dev/uinput, run in the guest: the keys' (hotplug,
+    capabilities, resync) and the touch panels' (protocol B, A through libmtdev, single
+    touch, unplugged mid-drag, a flood, absurd ranges, permission). None may be skipped,
+    none may fail."""
     start = vm.log_size()
-    status = vm.run(f"CI=true {program} --gtest_filter='EvdevSource.*' --gtest_brief=1 --gtest_color=no 2>&1", timeout=180)
+    status = vm.run(f"CI=true {program} --gtest_filter='EvdevSource.*:TouchSource.*' --gtest_brief=1 --gtest_color=no 2>&1",
+                    timeout=180)
     out = vm.log(start)
     passed = re.search(r"\[  PASSED  \] (\d+) test", out)
     if status != 0 or not passed or "SKIPPED" in out or "FAILED" in out:
         raise Failure(f"evdev tests in the guest (status {status}):\n{out.strip()[-3000:]}")
-    print(f"vm: evdev tests with /dev/uinput in the guest: {passed.group(1)} passed")
+    print(f"vm: evdev tests with /dev/uinput in the guest: {passed.group(1)} passed (keys and touch panels)")
 
 
 def main():
@@ -478,8 +481,8 @@ def main():
     p.add_argument("--source", default=os.path.normpath(os.path.join(HERE, "../..")), help="source tree")
     p.add_argument("--scenario", choices=("spheremap", "kmscube"), default="spheremap")
     p.add_argument("--cache", help="default: <source>/.cache/vm")
-    p.add_argument("--uinput-tests", help="test_inputs (host build): its evdev tests run in the guest, "
-                                          "which has /dev/uinput")
+    p.add_argument("--uinput-tests", help="test_inputs (host build): its evdev and touch panel tests run in "
+                                          "the guest, which has /dev/uinput")
     args = p.parse_args()
     began = time.monotonic()
     cache = os.path.abspath(args.cache or os.path.join(args.source, ".cache/vm"))
