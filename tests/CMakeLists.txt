@@ -110,6 +110,10 @@ target_compile_definitions(test_render PRIVATE
 # neither the sanitizer run nor the Debian 13 root (assimp 5.4, not yet measured) runs it;
 # the soak, tens of thousands of frames (a few minutes; SPHEREMAP_SOAK_FRAMES sets the length).
 spheremap_test(test_inputs unit test_inputs.cpp test_touch_source.cpp)
+# vm_kms's touch player: a uinput panel of each kind playing a --script's touches.
+add_executable(spheremap-touch-player vm/touch_player.cpp)
+target_link_libraries(spheremap-touch-player PRIVATE spheremap_show PkgConfig::EVDEV)
+target_include_directories(spheremap-touch-player PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 # Hostile and damaged images and cache entries, made with OpenImageIO and zlib: linking
 # OpenImageIO (~270 libraries) into test_unit would load them in every one of its tests.
 find_package(ZLIB REQUIRED)
@@ -164,7 +168,7 @@ find_package(Python3 COMPONENTS Interpreter)
 if(Python3_Interpreter_FOUND)
   add_test(NAME vm_kms COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/vm/kms_test.py
            --binary $<TARGET_FILE:spheremap> --source ${CMAKE_SOURCE_DIR}
-           --uinput-tests $<TARGET_FILE:test_inputs>)
+           --uinput-tests $<TARGET_FILE:test_inputs> --touch-player $<TARGET_FILE:spheremap-touch-player>)
   set_tests_properties(vm_kms PROPERTIES LABELS vm SKIP_RETURN_CODE 77 TIMEOUT 900 RESOURCE_LOCK small_guest)
   # GPIO buttons on arm64 (QEMU virt's pl061, line 3 pulsed by QMP system_powerdown), with
   # input_gpio.cpp + buttons.cpp cross-built static: tests/vm/gpio_test.py. Skips (77)

@@ -31,6 +31,7 @@
 #include "fake_screen.hpp"
 #include "headless.hpp"
 #include "loop.hpp"
+#include "settings.hpp"
 #include "run_binary.hpp"
 #include "stage.hpp"
 
@@ -134,11 +135,13 @@ struct Kiosk {
         }
     }
 
-    long run(double speed, LoopOptions options, ControlSocket::Limits limits, const std::function<void()>& script)
+    long run(double speed, LoopOptions options, ControlSocket::Limits limits, const std::function<void()>& script,
+             InputSource* source = nullptr)
     {
         Show show(stage->environmentCount(), speed, ShowState{});
         options.fixedTimestep = false;
         Loop loop(*screen, *stage, show, options);
+        if (source) loop.addSource(*source);
         ControlSocket control(socketPath, [&](const std::string& line) { notes.push_back(line); }, limits);
         loop.addControl(control);
         loop.onReload([&] { ++reloads; });
@@ -567,6 +570,76 @@ TEST(Control, TheScheduleTurnsTheDisplayOffAndCtlOverridesIt)
     EXPECT_EQ(after.at("display_reason"), "ctl");
     EXPECT_GT(after.at("frames").get<long>(), during.at("frames").get<long>());
     EXPECT_EQ(kiosk.screen->powerChanges, 2);
+}
+
+namespace {
+
+// A touch panel through a pipe: 'd' puts a finger down mid-screen, 'u' lifts it.
+class TouchPipe final : public InputSource {
+public:
+    TouchPipe() { EXPECT_EQ(pipe(fds_), 0); }
+    ~TouchPipe() override
+    {
+        close(fds_[0]);
+        close(fds_[1]);
+    }
+    void send(char c) { EXPECT_EQ(write(fds_[1], &c, 1), 1); }
+    std::string name() const override { return "touch pipe"; }
+    std::vector<int> pollFds() const override { return {fds_[0]}; }
+    void handleReadable(int fd, double now, InputEvents& events) override
+    {
+        char c = 0;
+        if (read(fd, &c, 1) != 1) return;
+        TouchFrame frame;
+        frame.time = now;
+        if (c == 'd') frame.add({1, {0.5f, 0.5f}, false});
+        events.touches.push_back(frame);
+    }
+
+private:
+    int fds_[2] = {-1, -1};
+};
+
+}  // namespace
+
+// A touch is a press: on a screen the schedule has dark, a tap only wakes it (no action);
+// the next tap does its action.
+TEST(Control, ATapOnADarkScreenOnlyWakesIt)
+{
+    Kiosk kiosk;
+    REQUIRE_KIOSK(kiosk);
+    LoopOptions options;
+    options.drawOnlyChanges = true;
+    options.schedule.enabled = true;
+    options.schedule.days.fill({7 * 60, 8 * 60});  // on 07:00-08:00; the clock says noon
+    options.schedule.wakeMinutes = 5;
+    options.wallClock = [] { return 1768392000.0; };  // 2026-01-14 12:00 UTC
+    options.gestures = TouchSettings::defaultGestures();
+    setenv("TZ", "UTC", 1);
+    tzset();
+    TouchPipe panel;
+    nlohmann::json dark, woken, tapped;
+    kiosk.run(
+        20.0, options, {},
+        [&] {
+            Client client(kiosk.socketPath);
+            dark = nlohmann::json::parse(client.ask("status").substr(3));
+            for (const char c : {'d', 'u'}) panel.send(c), std::this_thread::sleep_for(60ms);
+            std::this_thread::sleep_for(200ms);
+            woken = nlohmann::json::parse(client.ask("status").substr(3));
+            for (const char c : {'d', 'u'}) panel.send(c), std::this_thread::sleep_for(60ms);
+            std::this_thread::sleep_for(200ms);
+            tapped = nlohmann::json::parse(client.ask("status").substr(3));
+        },
+        &panel);
+    unsetenv("TZ");
+    tzset();
+    EXPECT_EQ(dark.at("display"), "off");
+    EXPECT_EQ(woken.at("display"), "on");
+    EXPECT_EQ(woken.at("display_reason"), "wake");
+    EXPECT_EQ(woken.at("environment_index"), 0) << "the waking tap did nothing else";
+    EXPECT_EQ(tapped.at("environment_index"), 1) << "the next tap is NextEnvironment";
+    EXPECT_EQ(kiosk.actions, std::vector<Action>{Action::NextEnvironment});
 }
 
 // systemd's STATUS=: one line made from the show's state, given on each change a person

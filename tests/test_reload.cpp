@@ -210,6 +210,9 @@ TEST_F(Reload, KmsAndInputChangesAreNamedForARestart)
     next = running;
     next.input.buttons.pop_back();
     EXPECT_EQ(changesNeedingRestart(running, next), (std::vector<std::string>{"[[buttons]]"}));
+    next = running;
+    next.touch.gestures[Gesture::Tap].reset();
+    EXPECT_EQ(changesNeedingRestart(running, next), (std::vector<std::string>{"[touch]"}));
 }
 
 // Without an onReload callback (render), SIGHUP stops the loop as SIGTERM does.

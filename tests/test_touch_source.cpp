@@ -15,6 +15,7 @@
 #include "input_sources.hpp"
 #include "inputs.hpp"
 #include "skip.hpp"
+#include "touch_panels.hpp"
 #include "touch_panel.hpp"
 
 using namespace spheremap;
@@ -23,53 +24,6 @@ using namespace spheremap::testing;
 namespace {
 
 // --- the panels and what they are played ----------------------------------------------
-
-input_absinfo axis(int minimum, int maximum, int resolution = 0)
-{
-    input_absinfo info{};
-    info.minimum = minimum;
-    info.maximum = maximum;
-    info.resolution = resolution;
-    return info;
-}
-
-struct AxisCode {
-    unsigned code;
-    input_absinfo info;
-};
-
-libevdev* describePanel(const std::string& name, const std::vector<AxisCode>& axes, bool touchKey, bool direct = true)
-{
-    libevdev* dev = libevdev_new();
-    libevdev_set_name(dev, name.c_str());
-    if (direct) libevdev_enable_property(dev, INPUT_PROP_DIRECT);
-    for (const AxisCode& a : axes) libevdev_enable_event_code(dev, EV_ABS, a.code, &a.info);
-    if (touchKey) libevdev_enable_event_code(dev, EV_KEY, BTN_TOUCH, nullptr);
-    return dev;
-}
-
-// Protocol B: X from 100 to 2100 (not from 0: the range is the device's own), Y 0..1000,
-// ten slots, TOUCH_MAJOR at 10 units a millimetre, a tool type.
-libevdev* slotsPanel(const std::string& name, input_absinfo x = axis(100, 2100))
-{
-    return describePanel(name, {{ABS_MT_SLOT, axis(0, 9)}, {ABS_MT_TRACKING_ID, axis(0, 65535)}, {ABS_MT_POSITION_X, x},
-                                {ABS_MT_POSITION_Y, axis(0, 1000)}, {ABS_MT_TOUCH_MAJOR, axis(0, 1000, 10)},
-                                {ABS_MT_TOOL_TYPE, axis(0, MT_TOOL_MAX)}},
-                         false);
-}
-
-// Protocol A: MT positions without slots or tracking ids, BTN_TOUCH.
-libevdev* typeAPanel(const std::string& name)
-{
-    return describePanel(name, {{ABS_MT_POSITION_X, axis(0, 1000)}, {ABS_MT_POSITION_Y, axis(0, 1000)}, {ABS_MT_TOUCH_MAJOR, axis(0, 500, 10)}},
-                         true);
-}
-
-// A resistive panel: ABS_X/ABS_Y and BTN_TOUCH.
-libevdev* singleTouchPanel(const std::string& name)
-{
-    return describePanel(name, {{ABS_X, axis(0, 4000)}, {ABS_Y, axis(0, 3000)}}, true);
-}
 
 using Write = std::function<void(unsigned type, unsigned code, int value)>;
 

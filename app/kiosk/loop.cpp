@@ -181,8 +181,16 @@ void Loop::press(Action action)
     apply(action, frames_);
 }
 
-void Loop::touch(const TouchFrame& report)
+void Loop::touch(const TouchFrame& event)
 {
+    // The gestures' times are when the finger moved, not when a busy loop got to it (a
+    // tap read in one batch with its release after a slow frame is still a tap): the
+    // event's age by its kernel timestamp, taken off the loop's clock, never going back.
+    TouchFrame report = event;
+    if (report.kernelTime > 0.0 && !options_.fixedTimestep)
+        report.time -= std::clamp(steadySeconds() - report.kernelTime, 0.0, 1.0);
+    report.time = std::max(report.time, lastReportTime_);
+    lastReportTime_ = report.time;
     const glm::ivec2 size = display_.size();
     const bool sideways = options_.rotationDegrees == 90 || options_.rotationDegrees == 270;
     gestures_.setPicture(sideways ? float(size.y) / float(std::max(size.x, 1)) : float(size.x) / float(std::max(size.y, 1)),
@@ -412,6 +420,7 @@ long Loop::run()
         }
         publishStatus();
     }
+    if (const std::string latency = describeLatency(touchToScreen_); !latency.empty()) logInfo(latency);
     return frames_;
 }
 

@@ -128,6 +128,7 @@ private:
     std::optional<double> touchEvent_;    // the first report this turn that moved the picture
     std::optional<double> drawnTouch_;    // presented, its flip not yet done
     std::optional<double> turnsFirstReport_;
+    double lastReportTime_ = 0.0;
     LatencyStats touchToScreen_;
     FrameDone frameDone_;
     OnAction onAction_;

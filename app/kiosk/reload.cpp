@@ -32,6 +32,7 @@ std::vector<std::string> changesNeedingRestart(const Settings& running, const Se
     if (i.gpioChip != j.gpioChip || i.gpioActiveLow != j.gpioActiveLow || i.gpioBias != j.gpioBias)
         changed.push_back("[gpio]");
     if (i.attractAfter != j.attractAfter || i.attractInterval != j.attractInterval) changed.push_back("[input] attract");
+    if (!(running.touch == next.touch)) changed.push_back("[touch]");
     return changed;
 }
 
@@ -59,6 +60,7 @@ bool reloadShow(const Overrides& overrides, Settings& running, Stage& stage, Sho
     next.display = running.display;
     next.kms = running.kms;
     next.input = running.input;
+    next.touch = running.touch;
     next.width = running.width;
     next.height = running.height;
 

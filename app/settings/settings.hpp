@@ -70,6 +70,7 @@ struct TouchSettings {
     // tap: NextEnvironment, long_press: ToggleRoughness, swipe_left: NextEnvironment,
     // swipe_right: PreviousEnvironment; double_tap and the vertical swipes do nothing.
     static GestureActions defaultGestures();
+    bool operator==(const TouchSettings&) const = default;
 };
 
 // A settings file larger than this is not a settings file (a device, a log, a mistake).

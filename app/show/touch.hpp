@@ -49,6 +49,7 @@ struct GestureActions {
     std::array<std::optional<Action>, kGestureCount> actions{};
     std::optional<Action>& operator[](Gesture g) { return actions[std::size_t(g)]; }
     const std::optional<Action>& operator[](Gesture g) const { return actions[std::size_t(g)]; }
+    bool operator==(const GestureActions&) const = default;
 };
 
 struct TouchRules {

@@ -48,6 +48,19 @@ TOLERANCE, MAX_BAD = 2, 0.005
 SCALED_TOLERANCE = 4
 
 
+# The touch scenario: each gesture played by a uinput panel of its kind into the show in
+# the guest, in order; the screen after the first and after all of them against headless
+# renders of the same scripts. Straight drags and a pinch end where their path says,
+# however the guest's loop samples them, so the pictures match.
+TOUCH_GESTURES = [("slots", "0:drag 0.3 0.5 0.55 0.5 0.3"),     # turned right, 45 degrees
+                  ("type-a", "0:drag 0.5 0.3 0.5 0.55 0.3"),    # then its front down
+                  ("single", "0:drag 0.55 0.5 0.3 0.5 0.3"),    # then left
+                  ("slots", "0:pinch 0.5 0.5 0.2 0.3 0.3"),     # nearer
+                  ("slots", "0:tap 0.5 0.5")]                   # NextEnvironment: matte
+TOUCH_REFERENCES = {"touch-first": (TOUCH_GESTURES[0][1], 60),
+                    "touch-all": (", ".join(f"{i}s:{g.split(':', 1)[1]}" for i, (_, g) in enumerate(TOUCH_GESTURES)), 330)}
+
+
 def mesa_files():
     libs = [guest.soname_path(s) for s in MESA]
     dri = os.path.join(os.path.dirname(os.path.realpath(guest.soname_path("libgbm.so.1"))), "dri")
@@ -155,6 +168,10 @@ def prepare_spheremap(args, cache, folder):
     wanted = {0: ["--rotation", "0"], 90: ["--rotation", "90"],  # the same frames the guest shows
               "scaled": ["--render-scale", "0.5"],  # drawn at half size, upscaled by the GL pass
               "matte": ["--environment", "matte"], "matte-rough": ["--environment", "matte", "--roughness", "true"]}
+    # What the touch scenario's gestures show, from the same scripts (headless, through the
+    # same gesture rules); frames enough for each to end.
+    for key, (script, frames) in TOUCH_REFERENCES.items():
+        wanted[key] = ["--script", script, "--frames", str(frames)]
     for key, extra in wanted.items():
         out = os.path.join(folder, f"reference-{key}.png")
         cmd = [args.binary, "render", "--display", "surfaceless", "--size", f"{VM.WIDTH}x{VM.HEIGHT}",
@@ -168,7 +185,7 @@ def prepare_spheremap(args, cache, folder):
     return files, env, references
 
 
-def scenario_spheremap(vm, console, references, assets):
+def scenario_spheremap(vm, console, references, assets, touch_player=False):
     # The texture cache only hits if the guest sees the host's mtimes.
     start = vm.log_size()
     vm.run(f"stat -c '@@ mtime %Y %n' {assets}/*.png")
@@ -222,6 +239,8 @@ def scenario_spheremap(vm, console, references, assets):
         pacing.append(f"{name}: {line.group(0).strip()}")
 
     scenario_keys(vm, console, references)
+    if touch_player:
+        scenario_touch(vm, console, references)
     scenario_reload(vm, console, assets)
     scenario_control(vm, console, references)
 
@@ -438,6 +457,48 @@ def scenario_keys(vm, console, references):
     stop_and_check_console(vm, console, {0}, name, start, gone)
 
 
+def scenario_touch(vm, console, references):
+    """Touch panels of each kind (protocol B, protocol A through libmtdev, single-touch),
+    uinput devices in the guest played by spheremap-touch-player: drags turn the object, a
+    pinch brings it nearer, a tap does its action, and the screen is the headless render
+    of the same gestures. Prints the touch-to-screen latency the show measured."""
+    name = "spheremap-touch"
+    vm.run("printf '[touch]\\nreturn_after = 3600.0\\n' > /tmp/touch.toml")  # no easing home mid-test
+    start = vm.log_size()
+    gone = vm.start("spheremap run --display kms --speed 0 --config /tmp/touch.toml")
+    m = vm.wait_for(r"spheremap: first frame shown|" + gone, 180, start)
+    if m.group(0).startswith("@@"):
+        raise Failure(f"{name} ended before its first frame:\n{vm.log(start).strip()}")
+    for number, (kind, gesture) in enumerate(TOUCH_GESTURES):
+        mark = vm.log_size()
+        go = f"/tmp/touch-go-{number}"
+        # Not init.sh's start: that would make the player the program its stop ends.
+        vm.run(f"spheremap-touch-player {kind} {go} '{gesture}' < /tmp/idle 3<&- 4<&- 2>&1 &")
+        vm.wait_for(r"touch-player: ready", 30, mark)
+        vm.wait_for(r"spheremap: touch: reading touch panel .*spheremap touch player " + kind, 60, mark)
+        before = vm.screendump(f"{name}-before-{number}")
+        vm.run(f"touch {go}")
+        vm.wait_for(r"touch-player: played", 60, mark)
+        vm.wait_for(r"spheremap: touch: .*spheremap touch player .* was unplugged", 60, mark)
+        if "tap" in gesture:
+            vm.wait_for(r"spheremap: NextEnvironment: environment matte", 30, mark)
+        print(f"vm: touch {kind}: {gesture.split(':', 1)[1]} played")
+        if number == 0:
+            if isinstance(references["touch-first"], Failure):
+                raise references["touch-first"]
+            shot = vm.settled_screen(f"{name}-first", timeout=60, unlike=before)
+            check_image(shot, references["touch-first"], "after a drag on a protocol B panel vs headless --script")
+    if isinstance(references["touch-all"], Failure):
+        raise references["touch-all"]
+    shot = vm.settled_screen(f"{name}-all", timeout=60, unlike=before)
+    check_image(shot, references["touch-all"], "after drags on panels of all three kinds, a pinch and a tap vs headless --script")
+    stop_and_check_console(vm, console, {0}, name, start, gone)
+    latency = re.search(r"spheremap: touch to screen .*", vm.log(start))
+    if not latency:
+        raise Failure(f"{name}: no 'touch to screen' latency line at exit:\n{vm.log(start).strip()[-2000:]}")
+    print("vm: " + latency.group(0).strip())
+
+
 def scenario_kmscube(vm, console):
     start = vm.log_size()
     began = time.monotonic()
@@ -481,6 +542,7 @@ def main():
     p.add_argument("--source", default=os.path.normpath(os.path.join(HERE, "../..")), help="source tree")
     p.add_argument("--scenario", choices=("spheremap", "kmscube"), default="spheremap")
     p.add_argument("--cache", help="default: <source>/.cache/vm")
+    p.add_argument("--touch-player", help="spheremap-touch-player (host build): plays gestures on uinput panels in the guest")
     p.add_argument("--uinput-tests", help="test_inputs (host build): its evdev and touch panel tests run in "
                                           "the guest, which has /dev/uinput")
     args = p.parse_args()
@@ -515,13 +577,17 @@ def main():
         kernel, modules = guest.fetch_kernel(cache)
         t = time.monotonic()
         extra = [os.path.abspath(args.uinput_tests)] if args.uinput_tests and args.scenario == "spheremap" else []
-        initrd = build_initramfs(cache, modules, program, files, env, extra)
+        player = [os.path.abspath(args.touch_player)] if args.touch_player and args.scenario == "spheremap" else []
+        initrd = build_initramfs(cache, modules, program, files, env, extra + player)
         print(f"vm: kernel {os.path.basename(kernel)}; initramfs {os.path.getsize(initrd) / 2**20:.0f} MiB "
               f"({time.monotonic() - t:.1f} s)")
 
         t = time.monotonic()
         vm = VM(qemu, kernel, initrd, folder)
         ready = vm.wait_for(r"@@ ready uptime=(\S+)", 240)
+        if "Initramfs unpacking failed" in vm.log():
+            raise Failure("the kernel could not unpack the whole initramfs (" +
+                          re.search(r"Initramfs unpacking failed.*", vm.log()).group(0).strip() + "): give the guest more memory")
         boot = time.monotonic() - t
         print(f"vm: boot {boot:.1f} s (QEMU start to modules loaded; guest uptime {ready.group(1)} s)")
         console = vm.settled_screen("console-before")
@@ -530,7 +596,7 @@ def main():
         if args.scenario == "kmscube":
             pacing = scenario_kmscube(vm, console)
         else:
-            pacing = scenario_spheremap(vm, console, references, os.path.join(cache, "assets"))
+            pacing = scenario_spheremap(vm, console, references, os.path.join(cache, "assets"), bool(player))
             if extra:
                 uinput_tests(vm, os.path.basename(extra[0]))
         vm.poweroff()

@@ -48,8 +48,11 @@ class Failure(Exception):
 class VM:
     WIDTH, HEIGHT = 1024, 768
 
-    # The x86 machine: a bochs display (screendumps), the console on the first UART.
-    PC = ["-machine", "pc", "-accel", "tcg,thread=multi", "-smp", "2", "-m", "1024",
+    # The x86 machine: a bochs display (screendumps), the console on the first UART. 2 GiB:
+    # the kernel holds the initramfs (vm_kms's is over 300 MiB: Mesa, the test programs)
+    # twice while it unpacks it; with 1 GiB the unpacking ran out of room and the last
+    # files (texture cache entries) were silently missing.
+    PC = ["-machine", "pc", "-accel", "tcg,thread=multi", "-smp", "2", "-m", "2048",
           "-display", "none", "-vga", "none",
           "-device", f"bochs-display,id=video0,xres={WIDTH},yres={HEIGHT}"]
 
