@@ -46,8 +46,8 @@ std::vector<std::unique_ptr<InputSource>> openInputSources(const Settings& setti
         // Looked for by capability (the default, on every machine), no panel is no problem:
         // one notice at the start, and nothing for `check` to warn of. Panels named in
         // [touch] devices are waited for as named keypads are.
-        const Warn notice = [](const std::string& line) { logNotice(line); };
-        const Warn& waiting = touch.devices.empty() ? notice : reports.waiting;
+        const Warn quiet = [](const std::string&) {};
+        const Warn& waiting = !touch.devices.empty() ? reports.waiting : reports.notice ? reports.notice : quiet;
         add("touch is off", [&] {
             return openTouchSource({touch.devices, touch.swapAxes, touch.invertX, touch.invertY, waiting, news}, warn);
         });

@@ -153,7 +153,8 @@ int run(const Overrides& overrides, const std::string& outputFolder, const Platf
     useTouch(settings, options, show);
     Loop loop(*session.display, *session.stage, show, options, settings.input.buttons);
     // A keypad not plugged in yet is news for the journal, not a problem: it is used once it is.
-    const auto inputs = platform.openInputs(settings, {log.warn(), [](const std::string& line) { logNotice(line); }});
+    const Warn notice = [](const std::string& line) { logNotice(line); };
+    const auto inputs = platform.openInputs(settings, {log.warn(), notice, notice});
     for (const auto& input : inputs) loop.addSource(*input);
     const ServiceManager& service = platform.service;
     const auto tell = [](const auto& what, const auto&... arguments) {

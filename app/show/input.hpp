@@ -42,6 +42,9 @@ struct Settings;
 struct InputReports {
     Warn problem;
     Warn waiting;
+    // News with nothing to act on ("no touch panel yet"): the kiosk's journal says it,
+    // `check` leaves it out. Empty: not said.
+    Warn notice = {};
 };
 // Opens the input sources the keymap needs (evdev, GPIO, terminal); one that fails is
 // reported and the others still open. main() gives the app platform/'s.
