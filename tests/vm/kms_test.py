@@ -57,8 +57,18 @@ TOUCH_GESTURES = [("slots", "0:drag 0.3 0.5 0.55 0.5 0.3"),     # turned right, 
                   ("single", "0:drag 0.55 0.5 0.3 0.5 0.3"),    # then left
                   ("slots", "0:pinch 0.5 0.5 0.2 0.3 0.3"),     # nearer
                   ("slots", "0:tap 0.5 0.5")]                   # NextEnvironment: matte
-TOUCH_REFERENCES = {"touch-first": (TOUCH_GESTURES[0][1], 60),
-                    "touch-all": (", ".join(f"{i}s:{g.split(':', 1)[1]}" for i, (_, g) in enumerate(TOUCH_GESTURES)), 330)}
+# Then gestures whose action the journal says (the picture of each action is checked
+# elsewhere): a long press, an edge swipe, a double tap ([touch] double_tap set for it).
+TOUCH_ACTIONS = [("slots", "0:long-press 0.5 0.5", r"spheremap: ToggleRoughness: environment matte, roughness on"),
+                 ("type-a", "0:swipe left", r"spheremap: NextEnvironment: environment silver"),
+                 ("single", "0:double-tap 0.5 0.5", r"spheremap: PauseRotation: environment silver")]
+# A panel wired turned (its x is the screen's y) on a portrait kiosk (--rotation 90),
+# fixed with [touch] swap_axes alone: the player sends the drag's axes swapped.
+TOUCH_TURNED = "0:drag 0.3 0.5 0.55 0.5 0.3"
+TOUCH_REFERENCES = {"touch-first": ["--script", TOUCH_GESTURES[0][1], "--frames", "60"],
+                    "touch-all": ["--script", ", ".join(f"{i}s:{g.split(':', 1)[1]}" for i, (_, g) in enumerate(TOUCH_GESTURES)),
+                                  "--frames", "330"],
+                    "touch-turned": ["--script", TOUCH_TURNED, "--frames", "60", "--rotation", "90"]}
 
 
 def mesa_files():
@@ -112,6 +122,20 @@ def check_image(shot, reference, what, tolerance=TOLERANCE):
     print(f"vm: {what}: {bad * 100:.3f} % of pixels off by > {tolerance} (largest difference {worst})")
     if bad > MAX_BAD:
         raise Failure(f"{what}: {bad * 100:.2f} % of pixels differ by more than {tolerance} (allowed {MAX_BAD * 100} %)")
+
+
+def screen_becomes(vm, reference, name, what, timeout=90):
+    """The screen once it matches `reference`, checked: under TCG on a loaded host a frame
+    can take longer than the gap between two screendumps, so a screen that only stopped
+    changing may still be the frame before the last touch. After `timeout`, fails with the
+    last difference."""
+    deadline = time.monotonic() + timeout
+    while True:
+        shot = vm.screendump(name)
+        if images.compare(shot, reference, TOLERANCE)[0] <= MAX_BAD or time.monotonic() > deadline:
+            check_image(shot, reference, what)
+            return shot
+        time.sleep(1)
 
 
 def stop_and_check_console(vm, console, expect_status, name, start, gone):
@@ -170,8 +194,7 @@ def prepare_spheremap(args, cache, folder):
               "matte": ["--environment", "matte"], "matte-rough": ["--environment", "matte", "--roughness", "true"]}
     # What the touch scenario's gestures show, from the same scripts (headless, through the
     # same gesture rules); frames enough for each to end.
-    for key, (script, frames) in TOUCH_REFERENCES.items():
-        wanted[key] = ["--script", script, "--frames", str(frames)]
+    wanted.update(TOUCH_REFERENCES)
     for key, extra in wanted.items():
         out = os.path.join(folder, f"reference-{key}.png")
         cmd = [args.binary, "render", "--display", "surfaceless", "--size", f"{VM.WIDTH}x{VM.HEIGHT}",
@@ -461,42 +484,74 @@ def scenario_touch(vm, console, references):
     """Touch panels of each kind (protocol B, protocol A through libmtdev, single-touch),
     uinput devices in the guest played by spheremap-touch-player: drags turn the object, a
     pinch brings it nearer, a tap does its action, and the screen is the headless render
-    of the same gestures. Prints the touch-to-screen latency the show measured."""
+    of the same gestures; then a long press, an edge swipe and a double tap do theirs.
+    Prints the touch-to-screen latency the show measured."""
     name = "spheremap-touch"
-    vm.run("printf '[touch]\\nreturn_after = 3600.0\\n' > /tmp/touch.toml")  # no easing home mid-test
+    # No easing home mid-test; a double tap that does something (a tap then waits 0.3 s).
+    vm.run("printf '[touch]\\nreturn_after = 3600.0\\ndouble_tap = \"PauseRotation\"\\n' > /tmp/touch.toml")
     start = vm.log_size()
-    gone = vm.start("spheremap run --display kms --speed 0 --config /tmp/touch.toml")
+    socket = "/run/spheremap/touch-control"
+    vm.run("mkdir -p /run/spheremap")
+    gone = vm.start(f"spheremap run --display kms --speed 0 --samples 0 --config /tmp/touch.toml --control-socket {socket}")
     m = vm.wait_for(r"spheremap: first frame shown|" + gone, 180, start)
     if m.group(0).startswith("@@"):
         raise Failure(f"{name} ended before its first frame:\n{vm.log(start).strip()}")
-    for number, (kind, gesture) in enumerate(TOUCH_GESTURES):
+    def play(number, kind, gesture, swapped=False):
+        """One gesture on a new panel of its kind, played to its end; returns the log mark."""
         mark = vm.log_size()
         go = f"/tmp/touch-go-{number}"
         # Not init.sh's start: that would make the player the program its stop ends.
-        vm.run(f"spheremap-touch-player {kind} {go} '{gesture}' < /tmp/idle 3<&- 4<&- 2>&1 &")
+        vm.run(f"spheremap-touch-player {kind} {go} '{gesture}'{' swapped' if swapped else ''} < /tmp/idle 3<&- 4<&- 2>&1 &")
         vm.wait_for(r"touch-player: ready", 30, mark)
         vm.wait_for(r"spheremap: touch: reading touch panel .*spheremap touch player " + kind, 60, mark)
-        before = vm.screendump(f"{name}-before-{number}")
         vm.run(f"touch {go}")
         vm.wait_for(r"touch-player: played", 60, mark)
         vm.wait_for(r"spheremap: touch: .*spheremap touch player .* was unplugged", 60, mark)
+        return mark
+
+    for number, (kind, gesture) in enumerate(TOUCH_GESTURES):
+        mark = play(number, kind, gesture)
         if "tap" in gesture:
             vm.wait_for(r"spheremap: NextEnvironment: environment matte", 30, mark)
         print(f"vm: touch {kind}: {gesture.split(':', 1)[1]} played")
         if number == 0:
             if isinstance(references["touch-first"], Failure):
                 raise references["touch-first"]
-            shot = vm.settled_screen(f"{name}-first", timeout=60, unlike=before)
-            check_image(shot, references["touch-first"], "after a drag on a protocol B panel vs headless --script")
+            screen_becomes(vm, references["touch-first"], f"{name}-first", "after a drag on a protocol B panel vs headless --script")
     if isinstance(references["touch-all"], Failure):
         raise references["touch-all"]
-    shot = vm.settled_screen(f"{name}-all", timeout=60, unlike=before)
-    check_image(shot, references["touch-all"], "after drags on panels of all three kinds, a pinch and a tap vs headless --script")
+    screen_becomes(vm, references["touch-all"], f"{name}-all",
+                   "after drags on panels of all three kinds, a pinch and a tap vs headless --script")
+    for number, (kind, gesture, said) in enumerate(TOUCH_ACTIONS, len(TOUCH_GESTURES)):
+        line = vm.wait_for(said, 30, play(number, kind, gesture))
+        print(f"vm: touch {kind}: {gesture.split(':', 1)[1]}: {line.group(0).strip()}")
+    # What an operator reads: the latency in `ctl status`.
+    mark = vm.log_size()
+    vm.run(f"echo \"@@ status $(spheremap ctl --socket {socket} status 2>&1)\"")
+    status = re.search(r"@@ status (\{.*\})", vm.log(mark))
+    figure = json.loads(status.group(1)).get("touch_to_screen_ms") if status else None
+    if not figure or figure.get("touches", 0) < 1:
+        raise Failure(f"{name}: ctl status gives no touch_to_screen_ms:\n{vm.log(mark).strip()[-1500:]}")
+    print(f"vm: ctl status: touch_to_screen_ms {json.dumps(figure)}")
     stop_and_check_console(vm, console, {0}, name, start, gone)
     latency = re.search(r"spheremap: touch to screen .*", vm.log(start))
     if not latency:
         raise Failure(f"{name}: no 'touch to screen' latency line at exit:\n{vm.log(start).strip()[-2000:]}")
     print("vm: " + latency.group(0).strip())
+
+    # A panel wired turned on a portrait kiosk: the settings alone make the drag right.
+    vm.run("printf '[touch]\\nreturn_after = 3600.0\\nswap_axes = true\\n' > /tmp/touch-turned.toml")
+    start = vm.log_size()
+    gone = vm.start("spheremap run --display kms --speed 0 --samples 0 --rotation 90 --config /tmp/touch-turned.toml")
+    m = vm.wait_for(r"spheremap: first frame shown|" + gone, 180, start)
+    if m.group(0).startswith("@@"):
+        raise Failure(f"{name}-turned ended before its first frame:\n{vm.log(start).strip()}")
+    play(len(TOUCH_GESTURES) + len(TOUCH_ACTIONS), "slots", TOUCH_TURNED, swapped=True)
+    if isinstance(references["touch-turned"], Failure):
+        raise references["touch-turned"]
+    screen_becomes(vm, references["touch-turned"], f"{name}-turned",
+                   "a drag on a panel wired turned (swap_axes), rotation 90, vs headless --script")
+    stop_and_check_console(vm, console, {0}, f"{name}-turned", start, gone)
 
 
 def scenario_kmscube(vm, console):

@@ -2,7 +2,8 @@
 // script in render --script's syntax (app/show/script.hpp) at their frames' times, 60 a
 // second, so the show in the guest gets the gesture that a headless render of the same
 // script shows, through the kernel, libevdev (and libmtdev) and the real loop.
-//   spheremap-touch-player slots|type-a|single GO_FILE SCRIPT
+//   spheremap-touch-player slots|type-a|single GO_FILE SCRIPT [swapped]
+// ("swapped": a panel wired turned, its x the screen's y, for [touch] swap_axes to undo.)
 // Says "touch-player: ready NODE" once the panel is there, plays once GO_FILE exists (the
 // test makes it when the show has said it reads the panel), then unplugs the panel.
 #include <array>
@@ -29,11 +30,12 @@ struct Panel {
     libevdev_uinput* uinput = nullptr;
     int width = 0, height = 0;  // the position axes' maxima (all start at 0 here)
     int nextId = 1;
+    bool swapped = false;
     std::array<int, TouchFrame::kMaxContacts> slotIds{};  // the tracking id in each slot, 0: none
 
     void write(unsigned type, unsigned code, int value) { libevdev_uinput_write_event(uinput, type, code, value); }
-    int x(const TouchContact& c) const { return int(std::lround(c.at.x * float(width))); }
-    int y(const TouchContact& c) const { return int(std::lround(c.at.y * float(height))); }
+    int x(const TouchContact& c) const { return int(std::lround((swapped ? c.at.y : c.at.x) * float(width))); }
+    int y(const TouchContact& c) const { return int(std::lround((swapped ? c.at.x : c.at.y) * float(height))); }
 
     // One report of every contact down, in this panel's protocol.
     void report(const TouchFrame& frame)
@@ -75,11 +77,12 @@ struct Panel {
 
 int main(int argc, char** argv)
 {
-    if (argc != 4) {
-        std::fprintf(stderr, "usage: spheremap-touch-player slots|type-a|single GO_FILE SCRIPT\n");
+    if (argc != 4 && !(argc == 5 && std::strcmp(argv[4], "swapped") == 0)) {
+        std::fprintf(stderr, "usage: spheremap-touch-player slots|type-a|single GO_FILE SCRIPT [swapped]\n");
         return 2;
     }
     Panel panel{argv[1]};
+    panel.swapped = argc == 5;
     const std::string go = argv[2];
     Script script;
     try {
