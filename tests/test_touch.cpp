@@ -173,6 +173,23 @@ TEST(TouchGestures, APinchZoomsByTheFingersSpreadAndIsNoTap)
     EXPECT_EQ(p.turned, glm::vec2(0));
 }
 
+TEST(TouchGestures, ATapThenAPinchIsATapAndAPinch)
+{
+    GestureActions g = TouchSettings::defaultGestures();
+    g[Gesture::DoubleTap] = Action::PauseRotation;  // so the tap waits
+    Panel p(g);
+    p.report(0.0, {{1, {0.5f, 0.5f}, false}});
+    p.report(0.1, {});
+    p.report(0.2, {{2, {0.4f, 0.5f}, false}});
+    p.report(0.22, {{2, {0.4f, 0.5f}, false}, {3, {0.6f, 0.5f}, false}});
+    EXPECT_EQ(p.actions, std::vector<Action>{Action::NextEnvironment}) << "the tap before the pinch";
+    p.report(0.3, {{2, {0.3f, 0.5f}, false}, {3, {0.7f, 0.5f}, false}});
+    p.report(0.4, {});
+    p.at(2.0);
+    EXPECT_EQ(p.actions, std::vector<Action>{Action::NextEnvironment});
+    EXPECT_NEAR(p.zoom, 2.0f, 1e-5f);
+}
+
 TEST(TouchGestures, OneOfTwoFingersLiftedDragsOnWithoutAJump)
 {
     Panel p;

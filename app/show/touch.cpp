@@ -145,7 +145,8 @@ void TouchGestures::frame(const TouchFrame& frame, TouchOutput& out)
     if (fingers_.size() == 2) {
         const float spread = glm::distance(fingers_[0].at, fingers_[1].at);
         if (phase_ == Phase::Pinching && pinchSpread_ > 0.0f && spread > 0.0f) out.zoom *= spread / pinchSpread_;
-        if (phase_ == Phase::Pressing) tapPending_.reset();  // two fingers are no tap
+        // Two fingers are no tap, nor the second of a double tap: a tap before them was one.
+        if (phase_ == Phase::Pressing && secondTap_) fire(Gesture::Tap, out), tapPending_.reset(), secondTap_ = false;
         phase_ = Phase::Pinching;
         pinchSpread_ = spread;
         return;
