@@ -225,6 +225,22 @@ TEST_F(HostileImages, ExrTilesBiggerThanTheImageAreRefusedBeforeOpenExrAllocates
     // Tiles bigger than a small image, but within 4096: files do that (one tile for all), so
     // they are read.
     EXPECT_NO_THROW(loadImage(withTiles(std::string("\x00\x01\0\0\x00\x01\0\0", 8))));  // 256x256
+    // A channel list that declares a byte fewer than it holds: OpenEXR reads the list by its
+    // own structure and goes on to the tiles; a walk by declared sizes would lose step there
+    // (fuzz_image_header: regressions/exr-tiles-behind-a-channel-list-of-another-size.exr).
+    std::string shorter = bytes;
+    shorter.replace(at + tag.size(), 8, std::string("\x04\0\0\0\xb1\x7f\x81\x01", 8));
+    const std::string channels = std::string("channels") + '\0' + "chlist" + '\0';
+    const auto list = shorter.find(channels);
+    ASSERT_NE(list, std::string::npos);
+    shorter[list + channels.size()] = char(shorter[list + channels.size()] - 1);
+    const fs::path desynced = dir / "desynced.exr";
+    spit(desynced, shorter);
+    resetPeak();
+    const long beforeDesynced = currentMegabytes();
+    const std::string desyncedError = errorOf(desynced);
+    EXPECT_NE(desyncedError.find("its tiles are 4x25264049 pixels"), std::string::npos) << desyncedError;
+    EXPECT_LT(peakMegabytes() - beforeDesynced, 100) << "allocated before the check";
 }
 
 TEST_F(HostileImages, AValidButEnormousPngIsRefusedWithoutAllocatingIt)

@@ -106,22 +106,54 @@ bool readsRowByRow(const OIIO::ImageInput& input, const OIIO::ImageSpec& spec)
 void refuseDamagedExrHeader(const std::string& name, const std::vector<unsigned char>& head, std::uint64_t fileSize)
 {
     if (head.size() < 8 || head[0] != 0x76 || head[1] != 0x2f || head[2] != 0x31 || head[3] != 0x01) return;
-    const bool multipart = head[5] & 0x10;  // the version field's bit 12: headers one after another
     const std::string damaged = name + ": damaged OpenEXR file: ";
-    std::size_t at = 8;
-    const auto word = [&](std::size_t& pos) {  // a NUL-terminated name, or "" at the end of the bytes read
-        const std::size_t start = pos;
-        while (pos < head.size() && head[pos] != 0) ++pos;
-        if (pos >= head.size()) return std::string();
-        return std::string(head.begin() + std::ptrdiff_t(start), head.begin() + std::ptrdiff_t(pos++));
-    };
     const auto int32At = [&](std::size_t pos) {
         return std::int32_t(std::uint32_t(head[pos]) | std::uint32_t(head[pos + 1]) << 8 |
                             std::uint32_t(head[pos + 2]) << 16 | std::uint32_t(head[pos + 3]) << 24);
     };
-    std::int64_t width = 0, height = 0, tileWidth = 0, tileHeight = 0;  // of this header (part)
-    const auto checkTiles = [&] {
-        if (tileWidth == 0 && tileHeight == 0) return;
+    // The attributes by their declared sizes: none may run past the end of the file.
+    const bool multipart = head[5] & 0x10;  // the version field's bit 12: headers one after another
+    for (std::size_t at = 8; at < head.size();) {
+        const auto word = [&] {  // a NUL-terminated name, or "" at the end of the bytes read
+            const std::size_t start = at;
+            while (at < head.size() && head[at] != 0) ++at;
+            if (at >= head.size()) return std::string();
+            return std::string(head.begin() + std::ptrdiff_t(start), head.begin() + std::ptrdiff_t(at++));
+        };
+        const std::string attribute = word();
+        if (attribute.empty()) {  // a header's end (or the bytes read ran out)
+            if (!multipart || at >= head.size() || head[at] == 0) break;
+            continue;
+        }
+        const std::string type = word();
+        if (type.empty() || at + 4 > head.size()) break;
+        const std::int32_t size = int32At(at);
+        at += 4;
+        if (size < 0 || at + std::uint64_t(size) > fileSize)
+            throw InputError(damaged + "its header's '" + attribute + "' says " + std::to_string(size) +
+                             " bytes, and the file has " + std::to_string(fileSize) + " (export it again)");
+        at += std::size_t(size);
+    }
+    // The data windows and tile sizes, found by search rather than by that walk: OpenEXR
+    // reads some values (a channel list) by their own structure, not by the size they
+    // declare, so a walk by sizes can lose step where OpenEXR does not (a channel list one
+    // byte longer than it said hid 4x25 million pixel tiles from it). The largest window
+    // stands for every part's.
+    const auto found = [&](const std::string& tag, std::size_t valueBytes, const auto& use) {
+        for (auto at = std::search(head.begin(), head.end(), tag.begin(), tag.end()); at != head.end();
+             at = std::search(at + 1, head.end(), tag.begin(), tag.end())) {
+            const std::size_t value = std::size_t(at - head.begin()) + tag.size();
+            if (value + valueBytes <= head.size()) use(value);
+        }
+    };
+    using namespace std::string_literals;
+    std::int64_t width = 0, height = 0;
+    found("dataWindow\0box2i\0\x10\0\0\0"s, 16, [&](std::size_t at) {
+        width = std::max(width, std::int64_t(int32At(at + 8)) - int32At(at) + 1);
+        height = std::max(height, std::int64_t(int32At(at + 12)) - int32At(at + 4) + 1);
+    });
+    found("tiles\0tiledesc\0\x09\0\0\0"s, 8, [&](std::size_t at) {
+        const std::int64_t tileWidth = std::uint32_t(int32At(at)), tileHeight = std::uint32_t(int32At(at + 4));
         const std::string tiles = std::to_string(tileWidth) + "x" + std::to_string(tileHeight);
         if (tileWidth > std::max<std::int64_t>(width, 4096) || tileHeight > std::max<std::int64_t>(height, 4096))
             throw InputError(damaged + "its tiles are " + tiles + " pixels, for an image of " + std::to_string(width) + "x" +
@@ -129,32 +161,7 @@ void refuseDamagedExrHeader(const std::string& name, const std::vector<unsigned 
         if (tileWidth * tileHeight > kMaxBufferedPixels)
             throw InputError(name + ": its tiles are " + tiles + " pixels, more than this kiosk decodes (save it with "
                              "smaller tiles, or as scanlines)");
-        width = height = tileWidth = tileHeight = 0;
-    };
-    while (at < head.size()) {
-        const std::string attribute = word(at);
-        if (attribute.empty()) {  // a header's end (or the bytes read ran out)
-            checkTiles();
-            if (!multipart || at >= head.size() || head[at] == 0) return;
-            continue;
-        }
-        const std::string type = word(at);
-        if (type.empty() || at + 4 > head.size()) return;
-        const std::int32_t size = int32At(at);
-        at += 4;
-        if (size < 0 || at + std::uint64_t(size) > fileSize)
-            throw InputError(damaged + "its header's '" + attribute + "' says " + std::to_string(size) +
-                             " bytes, and the file has " + std::to_string(fileSize) + " (export it again)");
-        if (attribute == "dataWindow" && type == "box2i" && size == 16 && at + 16 <= head.size()) {
-            width = std::int64_t(int32At(at + 8)) - int32At(at) + 1;
-            height = std::int64_t(int32At(at + 12)) - int32At(at + 4) + 1;
-        }
-        if (attribute == "tiles" && type == "tiledesc" && size == 9 && at + 8 <= head.size()) {
-            tileWidth = std::uint32_t(int32At(at));
-            tileHeight = std::uint32_t(int32At(at + 4));
-        }
-        at += std::size_t(size);
-    }
+    });
 }
 
 // The first bytes of the file (through `proxy` when there is one) and its size.
